@@ -1,0 +1,1 @@
+"""Launcher, MCAP recorder, bag replay and run analysis for the Juggler graph."""

@@ -1,0 +1,1 @@
+"""Mirror law, wall law and the inverse-dynamics torque controller."""

@@ -1,0 +1,22 @@
+# One ball seen by the stereo pair in one frame, triangulated to a 3D point.
+# The enclosing BallMeasurementArray carries the exposure stamp and the frame.
+
+# Track id the camera processing gave this blob (-1: not yet associated).
+int32 id
+
+# Triangulated ball centre in the array's frame_id (world), metres.
+geometry_msgs/Point position
+
+# Row-major 3x3 covariance of position, m^2 (from the pixel noise propagated through
+# the triangulation).
+float64[9] position_covariance
+
+# Blob centroids (first-order moments) in each rectified image, pixels (u right, v down).
+float64 left_u
+float64 left_v
+float64 right_u
+float64 right_v
+
+# Blob areas, pixels, in each image.
+float64 left_area
+float64 right_area

@@ -1,0 +1,7 @@
+# Joint torques to apply. header.stamp is the (sim or hardware) time the command is for:
+# in lockstep the simulator applies it over the control period that starts there.
+# effort in N*m, one per name.
+
+std_msgs/Header header
+string[] name
+float64[] effort

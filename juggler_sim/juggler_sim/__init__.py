@@ -1,0 +1,1 @@
+"""MuJoCo hardware simulator of the Juggler arms: physics, balls, stereo cameras, ground truth."""

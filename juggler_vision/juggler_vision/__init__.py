@@ -1,0 +1,1 @@
+"""Stereo ball detection, triangulation and the ball observer."""
