@@ -1,0 +1,22 @@
+# Juggler: the two commands. Both set the workspace up first (idempotent, seconds when done).
+#   make demo   run the main job
+#   make test   run the test suite
+.PHONY: setup demo test bench clean
+
+VENV := .venv
+PY := $(VENV)/bin/python
+
+setup:
+	@bash scripts/setup.sh
+
+demo: setup
+	@$(PY) -m juggler_bringup.demo
+
+test: setup
+	@$(PY) -m pytest -q
+
+bench: setup
+	@$(PY) -m juggler_sim.bench
+
+clean:
+	rm -rf build $(VENV)

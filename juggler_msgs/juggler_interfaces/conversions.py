@@ -1,0 +1,165 @@
+"""Message <-> numpy conversions, in one place for every node.
+
+Validation lives here too: a message that does not fit raises ``ValueError`` naming what was
+wrong and what was expected, so a node can log it, count it and keep running.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+from geometry_msgs.msg import Point, Vector3
+from juggler_msgs.msg import (BallMeasurement, BallMeasurementArray, BallState, BallStateArray,
+                              JointReference, JointTorqueCommand)
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+
+from juggler_interfaces.stamps import from_ns, to_ns
+from juggler_interfaces.topics import WORLD_FRAME
+
+
+@dataclass
+class Ball:
+    """One ball's state as numpy arrays (world frame, SI units)."""
+
+    id: int
+    position: np.ndarray
+    velocity: np.ndarray
+    covariance: np.ndarray = field(default_factory=lambda: np.zeros((6, 6)))
+    status: int = BallState.STATUS_TRACKING
+    last_measurement_ns: int = 0
+
+
+def header(stamp_ns: int, frame_id: str = WORLD_FRAME) -> Header:
+    return Header(stamp=from_ns(stamp_ns), frame_id=frame_id)
+
+
+def point(v: Sequence[float]) -> Point:
+    return Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def vector3(v: Sequence[float]) -> Vector3:
+    return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def xyz(p: Point | Vector3) -> np.ndarray:
+    return np.array([p.x, p.y, p.z])
+
+
+def ball_state_array(stamp_ns: int, balls: Sequence[Ball]) -> BallStateArray:
+    msg = BallStateArray(header=header(stamp_ns))
+    for b in balls:
+        msg.balls.append(BallState(
+            id=int(b.id), position=point(b.position), velocity=vector3(b.velocity),
+            covariance=np.asarray(b.covariance, dtype=float).reshape(36),
+            status=int(b.status), last_measurement=from_ns(int(b.last_measurement_ns))))
+    return msg
+
+
+def balls_from_msg(msg: BallStateArray) -> list[Ball]:
+    balls = []
+    for s in msg.balls:
+        p, v = xyz(s.position), xyz(s.velocity)
+        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(v))):
+            raise ValueError(f'ball {s.id}: position/velocity must be finite, got {p}, {v}')
+        balls.append(Ball(s.id, p, v, np.asarray(s.covariance, dtype=float).reshape(6, 6),
+                          s.status, to_ns(s.last_measurement)))
+    return balls
+
+
+def _named_vector(names: Sequence[str], values: Sequence[float], what: str,
+                  expected_names: Sequence[str]) -> np.ndarray:
+    """Reorder ``values`` by ``names`` into the order of ``expected_names``, validating both."""
+    names = list(names)
+    if len(values) != len(names):
+        raise ValueError(f'{what}: {len(values)} values for {len(names)} joint names '
+                         f'(expected one value per name)')
+    unknown = sorted(set(names) - set(expected_names))
+    if unknown:
+        raise ValueError(f'{what}: unknown joint names {unknown}, expected {list(expected_names)}')
+    missing = sorted(set(expected_names) - set(names))
+    if missing:
+        raise ValueError(f'{what}: missing joints {missing}, expected {list(expected_names)}')
+    out = np.array([values[names.index(n)] for n in expected_names], dtype=float)
+    if not np.all(np.isfinite(out)):
+        raise ValueError(f'{what}: values must be finite, got {out.tolist()}')
+    return out
+
+
+def torque_command(stamp_ns: int, names: Sequence[str], effort: Sequence[float]
+                   ) -> JointTorqueCommand:
+    return JointTorqueCommand(header=header(stamp_ns, ''), name=list(names),
+                              effort=[float(e) for e in effort])
+
+
+def efforts_from_msg(msg: JointTorqueCommand, joint_names: Sequence[str]) -> np.ndarray:
+    return _named_vector(msg.name, msg.effort, 'joint_torque_cmd.effort', joint_names)
+
+
+def joint_state(stamp_ns: int, names: Sequence[str], q: Sequence[float], qd: Sequence[float],
+                effort: Sequence[float]) -> JointState:
+    return JointState(header=header(stamp_ns, ''), name=list(names),
+                      position=[float(x) for x in q], velocity=[float(x) for x in qd],
+                      effort=[float(x) for x in effort])
+
+
+def joint_state_from_msg(msg: JointState, joint_names: Sequence[str]
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    q = _named_vector(msg.name, msg.position, 'joint_states.position', joint_names)
+    qd = _named_vector(msg.name, msg.velocity, 'joint_states.velocity', joint_names)
+    return q, qd
+
+
+def joint_reference(stamp_ns: int, names: Sequence[str], q: Sequence[float],
+                    qd: Sequence[float], qdd: Sequence[float]) -> JointReference:
+    return JointReference(header=header(stamp_ns, ''), name=list(names),
+                          position=[float(x) for x in q], velocity=[float(x) for x in qd],
+                          acceleration=[float(x) for x in qdd])
+
+
+def reference_from_msg(msg: JointReference, joint_names: Sequence[str]
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return (_named_vector(msg.name, msg.position, 'joint_reference.position', joint_names),
+            _named_vector(msg.name, msg.velocity, 'joint_reference.velocity', joint_names),
+            _named_vector(msg.name, msg.acceleration, 'joint_reference.acceleration',
+                          joint_names))
+
+
+@dataclass
+class Measurement:
+    """One triangulated ball in one stereo frame."""
+
+    position: np.ndarray
+    covariance: np.ndarray
+    left_uv: tuple[float, float]
+    right_uv: tuple[float, float]
+    left_area: float = 0.0
+    right_area: float = 0.0
+    id: int = -1
+
+
+def measurement_array(stamp_ns: int, measurements: Sequence[Measurement],
+                      frame_dropped: bool = False) -> BallMeasurementArray:
+    msg = BallMeasurementArray(header=header(stamp_ns), frame_dropped=frame_dropped)
+    for m in measurements:
+        msg.measurements.append(BallMeasurement(
+            id=int(m.id), position=point(m.position),
+            position_covariance=np.asarray(m.covariance, dtype=float).reshape(9),
+            left_u=float(m.left_uv[0]), left_v=float(m.left_uv[1]),
+            right_u=float(m.right_uv[0]), right_v=float(m.right_uv[1]),
+            left_area=float(m.left_area), right_area=float(m.right_area)))
+    return msg
+
+
+def measurements_from_msg(msg: BallMeasurementArray) -> list[Measurement]:
+    out = []
+    for m in msg.measurements:
+        p = xyz(m.position)
+        if not np.all(np.isfinite(p)):
+            raise ValueError(f'measurement position must be finite, got {p}')
+        out.append(Measurement(p, np.asarray(m.position_covariance, dtype=float).reshape(3, 3),
+                               (m.left_u, m.left_v), (m.right_u, m.right_v),
+                               m.left_area, m.right_area, m.id))
+    return out

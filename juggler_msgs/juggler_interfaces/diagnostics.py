@@ -1,0 +1,50 @@
+"""Counters every node keeps (inputs, outputs, rejections by reason), published on /diagnostics."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+
+from juggler_interfaces import qos, topics
+
+
+class NodeDiagnostics:
+    """Counts events and rejected inputs; logs each rejection (throttled) and publishes at 1 Hz.
+
+    A node calls :meth:`reject` for every bad input with what was wrong, keeps running, and the
+    count is visible on ``/diagnostics`` (and in a bag).
+    """
+
+    def __init__(self, node: Node, period_s: float = 1.0) -> None:
+        self._node = node
+        self.counts: Counter[str] = Counter()
+        self.rejected: Counter[str] = Counter()
+        self._pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.EVENTS)
+        self._timer = node.create_timer(period_s, self.publish)
+
+    def count(self, key: str, n: int = 1) -> None:
+        self.counts[key] += n
+
+    def reject(self, reason: str, detail: str) -> None:
+        """Record a rejected input: ``reason`` is a short key, ``detail`` the full explanation."""
+        self.rejected[reason] += 1
+        self._node.get_logger().error(
+            f'rejected input ({reason}, {self.rejected[reason]} so far): {detail}',
+            throttle_duration_sec=1.0)
+
+    def status(self) -> DiagnosticStatus:
+        level = DiagnosticStatus.WARN if self.rejected else DiagnosticStatus.OK
+        values = [KeyValue(key=k, value=str(v)) for k, v in sorted(self.counts.items())]
+        values += [KeyValue(key=f'rejected/{k}', value=str(v))
+                   for k, v in sorted(self.rejected.items())]
+        message = (f'{sum(self.rejected.values())} inputs rejected' if self.rejected else 'ok')
+        return DiagnosticStatus(level=level, name=self._node.get_fully_qualified_name(),
+                                message=message, hardware_id='', values=values)
+
+    def publish(self) -> None:
+        msg = DiagnosticArray()
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        msg.status.append(self.status())
+        self._pub.publish(msg)

@@ -1,0 +1,31 @@
+"""Default topic and service names of the Juggler graph (docs/architecture.md, DESIGN.md).
+
+Names may be remapped with ``--ros-args -r``; these defaults are what bags, tests and outside
+tools rely on. Relative names, so a node namespace prefixes them.
+"""
+
+CLOCK = '/clock'
+JOINT_STATES = 'joint_states'
+JOINT_TORQUE_CMD = 'joint_torque_cmd'
+JOINT_REFERENCE = 'joint_reference'
+
+LEFT_IMAGE = 'stereo/left/image_raw'
+RIGHT_IMAGE = 'stereo/right/image_raw'
+LEFT_CAMERA_INFO = 'stereo/left/camera_info'
+RIGHT_CAMERA_INFO = 'stereo/right/camera_info'
+
+BALL_MEASUREMENTS = 'ball/measurements'
+BALL_STATES = 'ball/states'
+
+# Ground truth only a simulator has: recorded, never read by a control node.
+SIM_BALL_TRUTH = 'sim/ball_truth'
+SIM_IMPACTS = 'sim/impacts'
+SIM_SPAWN_BALL = 'sim/spawn_ball'
+SIM_PERTURB_BALL = 'sim/perturb_ball'
+SIM_RESET_BALLS = 'sim/reset_balls'
+
+DIAGNOSTICS = '/diagnostics'
+
+WORLD_FRAME = 'world'
+LEFT_OPTICAL_FRAME = 'stereo_left_optical'
+RIGHT_OPTICAL_FRAME = 'stereo_right_optical'
