@@ -24,6 +24,8 @@ setup(
         'console_scripts': [
             'recorder = juggler_bringup.recorder_node:main',
             'player = juggler_bringup.player_node:main',
+            'composed = juggler_bringup.composed:main',
+            'juggler = juggler_bringup.cli:main',
         ],
     },
 )

@@ -1,0 +1,142 @@
+"""Start a scenario's node graph as processes, watch it, stop it cleanly.
+
+The thin stand-in for ``ros2 launch`` (not on PyPI): one process per node (or all node classes
+in one process with ``composed``), each started through the ament index like ``ros2 run``
+with ``--ros-args --params-file``. If any node dies the whole run is stopped and reported;
+Ctrl-C stops every process (SIGINT, then SIGTERM, then SIGKILL) so nothing is left behind.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from juggler_bringup.executables import executable_path
+from juggler_bringup.scenario import NodeSpec, Scenario
+
+
+def isolated_ros_env(domain_id: int | None = None) -> dict[str, str]:
+    """Environment for a run that hears no other run: own domain id, localhost discovery."""
+    env = dict(os.environ)
+    if domain_id is None:
+        domain_id = int(env.get('ROS_DOMAIN_ID', '0')) or (os.getpid() % 100) + 1
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+@dataclass
+class NodeProcess:
+    name: str
+    command: list[str]
+    process: subprocess.Popen
+    log_path: Path
+
+    def tail(self, lines: int = 15) -> str:
+        try:
+            return ''.join(self.log_path.read_text(errors='replace').splitlines(True)[-lines:])
+        except OSError:
+            return ''
+
+
+@dataclass
+class GraphProcesses:
+    """The running processes of one graph; a context manager that always stops them."""
+
+    scenario: Scenario
+    log_dir: Path
+    env: dict[str, str]
+    composed: bool = False
+    processes: list[NodeProcess] = field(default_factory=list)
+
+    def __enter__(self) -> 'GraphProcesses':
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        params = self.scenario.write_params_file(self.log_dir / 'params.yaml')
+        if self.composed:
+            spec = ','.join(f'{n.package}/{n.executable}/{n.name}' for n in self.scenario.nodes)
+            exe = executable_path('juggler_bringup', 'composed')
+            self._start('composed', [str(exe), '--nodes', spec, '--params-file', str(params)])
+        else:
+            for node in self.scenario.nodes:
+                self._start(node.name, node_command(node, params))
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def _start(self, name: str, command: list[str]) -> None:
+        log_path = self.log_dir / f'{name}.log'
+        log = open(log_path, 'wb')
+        # Own session: Ctrl-C in the terminal reaches the launcher only, which then stops the
+        # nodes in order instead of all of them racing.
+        proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=self.env,
+                                start_new_session=True)
+        log.close()
+        self.processes.append(NodeProcess(name, command, proc, log_path))
+
+    def add(self, name: str, command: list[str]) -> None:
+        """Start one more process (a recorder, say) that is stopped with the graph."""
+        self._start(name, command)
+
+    def dead(self) -> list[NodeProcess]:
+        return [p for p in self.processes if p.process.poll() is not None]
+
+    def stop(self, grace_s: float = 5.0) -> None:
+        """SIGINT every process, then SIGTERM, then SIGKILL their process groups."""
+        for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+            alive = [p for p in reversed(self.processes) if p.process.poll() is None]
+            if not alive:
+                return
+            for p in alive:
+                try:
+                    os.killpg(p.process.pid, sig)
+                except ProcessLookupError:
+                    pass
+            deadline = time.monotonic() + wait
+            while time.monotonic() < deadline and any(p.process.poll() is None for p in alive):
+                time.sleep(0.05)
+
+
+def node_command(node: NodeSpec, params_file: Path, extra_ros_args: list[str] | None = None
+                 ) -> list[str]:
+    """The command line ``ros2 run PACKAGE EXECUTABLE --ros-args ...`` would execute."""
+    return [str(executable_path(node.package, node.executable)), '--ros-args',
+            '-r', f'__node:={node.name}', '--params-file', str(params_file),
+            *(extra_ros_args or [])]
+
+
+def watch(graph: GraphProcesses, done: Callable[[], bool], progress: Callable[[], str] | None,
+          period_s: float = 1.0) -> list[NodeProcess]:
+    """Block until ``done()`` or a process dies; print ``progress()`` each period.
+
+    Returns the processes that died (empty on a normal end).
+    """
+    last = 0.0
+    while True:
+        dead = graph.dead()
+        if dead or done():
+            if progress is not None and sys.stdout.isatty():
+                print()
+            return dead
+        now = time.monotonic()
+        if progress is not None and now - last >= period_s:
+            line = progress()
+            if sys.stdout.isatty():
+                print('\r' + line.ljust(100), end='', flush=True)
+            else:
+                print(line, flush=True)
+            last = now
+        time.sleep(0.05)
+
+
+def default_log_dir(scenario: str) -> Path:
+    return Path(tempfile.mkdtemp(prefix=f'juggler-{scenario}-'))

@@ -1,0 +1,74 @@
+"""The launcher's own small node: sim time, real-time factor and impacts for the progress line."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import Counter
+
+import rclpy
+from juggler_interfaces import qos, topics
+from juggler_interfaces.stamps import to_ns
+from juggler_msgs.msg import ImpactEvent
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+
+class RunMonitor(Node):
+    def __init__(self, context: rclpy.Context | None = None) -> None:
+        super().__init__('juggler_run_monitor', context=context)
+        self.sim_ns = 0
+        self.impacts: Counter[str] = Counter()
+        self._t0_wall = time.monotonic()
+        self._first_sim_ns: int | None = None
+        self._first_wall: float | None = None
+        self.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
+        self.create_subscription(ImpactEvent, topics.SIM_IMPACTS, self._on_impact, qos.EVENTS)
+
+    def _on_clock(self, msg: Clock) -> None:
+        self.sim_ns = to_ns(msg.clock)
+        if self._first_sim_ns is None:
+            self._first_sim_ns, self._first_wall = self.sim_ns, time.monotonic()
+
+    def _on_impact(self, msg: ImpactEvent) -> None:
+        self.impacts[msg.body] += 1
+
+    @property
+    def sim_time(self) -> float:
+        return self.sim_ns * 1e-9
+
+    def real_time_factor(self) -> float:
+        if self._first_sim_ns is None:
+            return 0.0
+        wall = time.monotonic() - self._first_wall
+        return (self.sim_ns - self._first_sim_ns) * 1e-9 / wall if wall > 0 else 0.0
+
+    def progress(self) -> str:
+        hits = ', '.join(f'{k} {v}' for k, v in sorted(self.impacts.items())) or 'none'
+        return (f'sim time {self.sim_time:8.2f} s | real-time factor '
+                f'{self.real_time_factor():5.2f} | impacts: {hits}')
+
+
+class MonitorThread:
+    """rclpy context + monitor node spun on a daemon thread."""
+
+    def __init__(self) -> None:
+        self._context = rclpy.Context()
+        rclpy.init(context=self._context)
+        self._executor = SingleThreadedExecutor(context=self._context)
+        self.node = RunMonitor(self._context)
+        self._executor.add_node(self.node)
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        try:
+            self._executor.spin()
+        except Exception:  # context shut down while spinning
+            pass
+
+    def close(self) -> None:
+        self._executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        rclpy.shutdown(context=self._context)

@@ -1,0 +1,104 @@
+"""Scenario files: which nodes a run starts and with which parameters (core, no rclpy).
+
+A scenario is a YAML file in ``juggler_bringup/scenarios/``::
+
+    description: one ball dropped above the paddle and juggled
+    nodes:
+      - {package: juggler_sim, executable: sim, name: juggler_sim}
+      - ...
+    parameters:            # ROS 2 parameter-file format, written out for --params-file
+      /**:
+        ros__parameters: {use_sim_time: true}
+      juggler_sim:
+        ros__parameters: {control_rate: 500.0}
+
+``--param NODE.NAME=VALUE`` overrides land in the same parameter file, so a node started
+alone with that file behaves exactly as in the run.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+SCENARIO_DIR = Path(__file__).resolve().parent / 'scenarios'
+
+
+class ScenarioError(ValueError):
+    """A scenario file or override that does not fit; the message says what was expected."""
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    package: str
+    executable: str
+    name: str
+
+
+@dataclass
+class Scenario:
+    name: str
+    description: str
+    nodes: list[NodeSpec]
+    parameters: dict[str, Any] = field(default_factory=dict)
+
+    def node(self, name: str) -> NodeSpec:
+        for n in self.nodes:
+            if n.name == name:
+                return n
+        raise ScenarioError(f'scenario {self.name!r} has no node {name!r}; '
+                            f'nodes: {[n.name for n in self.nodes]}')
+
+    def with_overrides(self, overrides: list[str]) -> 'Scenario':
+        """Apply ``NODE.NAME=VALUE`` overrides (VALUE parsed as YAML: 0.5, true, [1, 2])."""
+        params = copy.deepcopy(self.parameters)
+        for item in overrides:
+            key, sep, value = item.partition('=')
+            node, dot, pname = key.partition('.')
+            if not sep or not dot or not node or not pname:
+                raise ScenarioError(f'override {item!r}: expected NODE.NAME=VALUE, '
+                                    f'for example juggler_sim.control_rate=500.0')
+            if node != '/**':
+                self.node(node)
+            section = params.setdefault(node, {}).setdefault('ros__parameters', {})
+            section[pname] = yaml.safe_load(value)
+        return Scenario(self.name, self.description, list(self.nodes), params)
+
+    def parameter(self, node: str, name: str, default: Any = None) -> Any:
+        for key in (node, '/**'):
+            section = self.parameters.get(key, {}).get('ros__parameters', {})
+            if name in section:
+                return section[name]
+        return default
+
+    def write_params_file(self, path: Path) -> Path:
+        path.write_text(yaml.safe_dump(self.parameters, sort_keys=False))
+        return path
+
+
+def available() -> list[str]:
+    return sorted(p.stem for p in SCENARIO_DIR.glob('*.yaml'))
+
+
+def load(name_or_path: str) -> Scenario:
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = SCENARIO_DIR / f'{name_or_path}.yaml'
+    if not path.is_file():
+        raise ScenarioError(f'no scenario {name_or_path!r}: expected one of {available()} '
+                            f'or a path to a scenario YAML file')
+    data = yaml.safe_load(path.read_text()) or {}
+    try:
+        nodes = [NodeSpec(n['package'], n['executable'], n.get('name', n['executable']))
+                 for n in data['nodes']]
+    except (KeyError, TypeError) as exc:
+        raise ScenarioError(f'{path}: each entry of "nodes" needs package and executable '
+                            f'(and optionally name): {exc}') from exc
+    names = [n.name for n in nodes]
+    if len(set(names)) != len(names):
+        raise ScenarioError(f'{path}: node names must be unique, got {names}')
+    return Scenario(path.stem, data.get('description', ''), nodes, data.get('parameters', {}))

@@ -1,0 +1,46 @@
+"""Scenario files and --param overrides (no processes started)."""
+
+import pytest
+import yaml
+from juggler_bringup import scenario
+
+
+def write(tmp_path, data):
+    path = tmp_path / 'sc.yaml'
+    path.write_text(yaml.safe_dump(data))
+    return str(path)
+
+
+BASE = {'description': 'test', 'nodes': [{'package': 'juggler_sim', 'executable': 'sim',
+                                          'name': 'juggler_sim'}],
+        'parameters': {'juggler_sim': {'ros__parameters': {'control_rate': 500.0}}}}
+
+
+def test_override_parses_yaml_values(tmp_path):
+    sc = scenario.load(write(tmp_path, BASE)).with_overrides(
+        ['juggler_sim.control_rate=250', 'juggler_sim.apex=[0.1, 0.2]', '/**.lockstep=false'])
+    assert sc.parameter('juggler_sim', 'control_rate') == 250
+    assert sc.parameter('juggler_sim', 'apex') == [0.1, 0.2]
+    assert sc.parameter('juggler_sim', 'lockstep') is False
+    params = yaml.safe_load(sc.write_params_file(tmp_path / 'p.yaml').read_text())
+    assert params['juggler_sim']['ros__parameters']['control_rate'] == 250
+
+
+@pytest.mark.parametrize('bad, complaint', [
+    ('control_rate=5', 'expected NODE.NAME=VALUE'),
+    ('nobody.x=1', "has no node 'nobody'"),
+])
+def test_bad_override_says_what_is_expected(tmp_path, bad, complaint):
+    with pytest.raises(scenario.ScenarioError, match=complaint):
+        scenario.load(write(tmp_path, BASE)).with_overrides([bad])
+
+
+def test_unknown_scenario_lists_the_known_ones():
+    with pytest.raises(scenario.ScenarioError, match='expected one of'):
+        scenario.load('no_such_scenario')
+
+
+def test_shipped_scenarios_load():
+    for name in scenario.available():
+        sc = scenario.load(name)
+        assert sc.nodes, name
