@@ -87,11 +87,12 @@ class BagWriter:
         chunk_size: int = DEFAULT_CHUNK_SIZE,
         custom_data: dict[str, str] | None = None,
         overwrite: bool = False,
+        file_name: str | None = None,
     ) -> None:
         self.bag_dir = Path(bag_dir)
         self.chunk_size = chunk_size
         self.overwrite = overwrite
-        self._info = BagInfo(relative_file_path=mcap_file_name(self.bag_dir))
+        self._info = BagInfo(relative_file_path=file_name or mcap_file_name(self.bag_dir))
         self._stream: _ChunkFlushingFile | None = None
         self._writer: Writer | None = None
         self._schemas: dict[str, int] = {}
