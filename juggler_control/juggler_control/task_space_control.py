@@ -1,0 +1,85 @@
+"""Task-space linearising compensator of the wall arm (Nakashima et al., eqs. 4 and 8-10). No ROS.
+
+Eq. (8): tau = J_R^T (M_R u_R + C_R xdot_R + N_R), with the task-space model of eq. (4)
+
+    M_R = J^-T M J^-1,   C_R xdot_R = J^-T (C qd - M J^-1 Jdot qd),   N_R = J^-T N
+
+(using d/dt J^-1 = -J^-1 Jdot J^-1), which is the same torque as
+
+    tau = M J_R^-1 (u_R - Jdot_R qd) + C qd + N          (computed this way: no explicit inverses)
+
+and turns eq. (4) into xdd_R = u_R (eqs. 9-10). The new input is a PD on the racket pose:
+u_R = xdd_d + Kp (x_d - x_R) + Kd (xd_d - xd_R), the angle errors wrapped. The datasheet's viscous
+joint friction D qd is compensated too (eq. 1 has none; the simulated arm does). Torques clip at the
+datasheet limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from juggler_control.serial_chain_dynamics import SerialChainDynamics
+from juggler_control.wall_arm_kinematics import (WallArm, default_wall_arm, pose_error, racket_jacobian,
+                                                 racket_jacobian_dot_qd, racket_pose)
+
+Array = np.ndarray
+
+
+def _gains(omega: float, zeta: float = 1.0) -> tuple[Array, Array]:
+    return np.full(5, omega**2), np.full(5, 2.0 * zeta * omega)
+
+
+@dataclass(frozen=True)
+class TaskSpaceGains:
+    """Kp (1/s^2) and Kd (1/s) per racket coordinate [x, y, z, theta_Rx, theta_Ry]: by default
+    critically damped at 25 rad/s (settles in ~0.2 s, well inside one flight of ~0.6 s)."""
+
+    kp: Array = field(default_factory=lambda: _gains(25.0)[0])
+    kd: Array = field(default_factory=lambda: _gains(25.0)[1])
+
+
+def wall_arm_dynamics(arm: WallArm | None = None) -> SerialChainDynamics:
+    """Eq. (1) for the wall arm: the datasheet's chain (racket included) and joint friction."""
+    a = default_wall_arm() if arm is None else arm
+    return SerialChainDynamics(a.chain, a.damping)
+
+
+class TaskSpaceController:
+    """Eqs. (8)-(10): racket-pose reference (x_d, xd_d, xdd_d) and joint state in, joint torques out."""
+
+    def __init__(self, arm: WallArm | None = None, gains: TaskSpaceGains | None = None) -> None:
+        self.arm = default_wall_arm() if arm is None else arm
+        self.gains = TaskSpaceGains() if gains is None else gains
+        self.dynamics = wall_arm_dynamics(self.arm)
+
+    def pd_input(self, x_d: Array, xd_d: Array, xdd_d: Array, x: Array, xd: Array) -> Array:
+        """u_R of eqs. (9)-(10): feedforward acceleration plus PD on the pose error."""
+        return (np.asarray(xdd_d, float) + self.gains.kp * pose_error(x_d, x)
+                + self.gains.kd * (np.asarray(xd_d, float) - np.asarray(xd, float)))
+
+    def compensator(self, q: Array, qd: Array, u: Array) -> Array:
+        """Eq. (8), unclipped: tau = M J^-1 (u - Jdot qd) + C qd + N (+ D qd)."""
+        j = racket_jacobian(q, self.arm)
+        qdd = np.linalg.solve(j, np.asarray(u, float) - racket_jacobian_dot_qd(q, qd, self.arm))
+        return self.dynamics.inverse_dynamics(q, qd, qdd)
+
+    def torque(self, q: Array, qd: Array, x_d: Array, xd_d: Array, xdd_d: Array) -> Array:
+        """The clipped joint torques that make the racket track the reference."""
+        x = racket_pose(q, self.arm)
+        xd = racket_jacobian(q, self.arm) @ np.asarray(qd, float)
+        tau = self.compensator(q, qd, self.pd_input(x_d, xd_d, xdd_d, x, xd))
+        return np.clip(tau, -self.arm.torque_max, self.arm.torque_max)
+
+    def task_space_model(self, q: Array, qd: Array) -> tuple[Array, Array, Array]:
+        """(M_R, C_R xdot_R, N_R) of eq. (4), for checks and analysis (friction excluded)."""
+        j = racket_jacobian(q, self.arm)
+        j_inv = np.linalg.inv(j)
+        m = self.dynamics.mass_matrix(q)
+        jdqd = racket_jacobian_dot_qd(q, qd, self.arm)
+        return (j_inv.T @ m @ j_inv, j_inv.T @ (self.dynamics.coriolis(q, qd) - m @ j_inv @ jdqd),
+                j_inv.T @ self.dynamics.gravity_torque(q))
+
+
+__all__ = ['TaskSpaceController', 'TaskSpaceGains', 'wall_arm_dynamics']
