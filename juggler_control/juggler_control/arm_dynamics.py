@@ -154,6 +154,19 @@ class ArmDynamics:
         """qdd = M(q)^{-1} (tau - C qd - g - D qd)."""
         return np.linalg.solve(self.mass_matrix(q), np.asarray(tau, dtype=float) - self.bias(q, qd))
 
+    def step_rk4(self, q: Array, qd: Array, tau: Array, dt: float) -> tuple[Array, Array]:
+        """One classical Runge-Kutta step of the arm under constant torque (a pure-numpy arm simulator)."""
+        def f(x: Array) -> Array:
+            return np.concatenate([x[3:], self.forward_dynamics(x[:3], x[3:], tau)])
+
+        x = np.concatenate([np.asarray(q, dtype=float), np.asarray(qd, dtype=float)])
+        k1 = f(x)
+        k2 = f(x + 0.5 * dt * k1)
+        k3 = f(x + 0.5 * dt * k2)
+        k4 = f(x + dt * k3)
+        x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return x[:3], x[3:]
+
     # --- energies (independent of the RNEA, for checks) -----------------------------------------
     def kinetic_energy(self, q: Array, qd: Array) -> float:
         """Sum over links of 1/2 m v_com^2 + 1/2 omega^T I omega (from the link kinematics, not from M)."""

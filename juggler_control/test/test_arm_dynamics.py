@@ -57,19 +57,6 @@ def test_coriolis_from_christoffel_symbols() -> None:
         np.testing.assert_allclose(ARM.coriolis(q, qd), expected, atol=1e-7)
 
 
-def rk4(q: np.ndarray, qd: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    def f(x: np.ndarray) -> np.ndarray:
-        return np.concatenate([x[3:], ARM.forward_dynamics(x[:3], x[3:], tau)])
-
-    x = np.concatenate([q, qd])
-    k1 = f(x)
-    k2 = f(x + 0.5 * dt * k1)
-    k3 = f(x + 0.5 * dt * k2)
-    k4 = f(x + dt * k3)
-    x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return x[:3], x[3:]
-
-
 def test_energy_consistency_along_integrated_motion() -> None:
     """d/dt KE = qd^T (tau - g - D qd) and E(T) - E(0) = integral of qd^T (tau - D qd)."""
     q, qd = np.array([0.2, -1.3, 0.3]), np.array([1.0, -2.0, 3.0])
@@ -80,10 +67,10 @@ def test_energy_consistency_along_integrated_motion() -> None:
     for _ in range(200):
         power = qd @ (tau - ARM.damping * qd)
         ke0, qd_before = ARM.kinetic_energy(q, qd), qd
-        q_new, qd_new = rk4(q, qd, tau, dt)
+        q_new, qd_new = ARM.step_rk4(q, qd, tau, dt)
         # Instantaneous balance at the midpoint (central difference of KE).
         qd_mid = 0.5 * (qd_before + qd_new)
-        q_mid = rk4(q, qd, tau, 0.5 * dt)[0]
+        q_mid = ARM.step_rk4(q, qd, tau, 0.5 * dt)[0]
         dke = (ARM.kinetic_energy(q_new, qd_new) - ke0) / dt
         expected = qd_mid @ (tau - ARM.gravity_torque(q_mid) - ARM.damping * qd_mid)
         assert dke == pytest.approx(expected, rel=1e-3, abs=1e-3)
