@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from juggler_control.arm_dynamics import ArmDynamics
-from juggler_control.buehgler_kinematics import ArmDatasheet, default_datasheet
+from juggler_control.buehgler_kinematics import JointLimits, default_datasheet
 
 Array = np.ndarray
 
@@ -35,26 +35,39 @@ Array = np.ndarray
 NOMINAL_POSE = np.array([0.0, -0.5 * math.pi, 0.0])
 
 
-@dataclass(frozen=True)
-class TorqueGains:
-    """Error-dynamics gains. Defaults: natural frequency 40 rad/s (settling ~0.1 s, well inside the
-    ~0.3 s a ball falls from its apex, yet far below the 500 Hz control rate), critically damped.
+#: Default error dynamics: natural frequency (rad/s) and damping ratio of every joint. 40 rad/s settles
+#: in ~0.1 s, well inside the ~0.3 s a ball falls from its apex, yet far below the 500 Hz control rate.
+DEFAULT_NATURAL_FREQUENCY = 40.0
+DEFAULT_DAMPING_RATIO = 1.0
+#: The reference is kept this far (rad) inside the datasheet's joint range.
+DEFAULT_JOINT_MARGIN = 0.05
 
-    natural_frequency (rad/s) and damping_ratio are per joint; Kp = w^2 (1/s^2), Kd = 2 zeta w (1/s).
-    joint_margin (rad): the reference is kept this far inside the joint range.
+
+@dataclass(frozen=True)
+class TrackingGains:
+    """Per-joint error-dynamics gains e'' + Kd e' + Kp e = 0: kp (1/s^2), kd (1/s).
+
+    Defaults: Kp = w^2, Kd = 2 zeta w with w = 40 rad/s, zeta = 1 (critically damped); see
+    :meth:`from_frequency` for other bandwidths.
     """
 
-    natural_frequency: tuple[float, float, float] = (40.0, 40.0, 40.0)
-    damping_ratio: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    joint_margin: float = 0.05
+    kp: tuple[float, float, float] = (DEFAULT_NATURAL_FREQUENCY**2,) * 3
+    kd: tuple[float, float, float] = (2.0 * DEFAULT_DAMPING_RATIO * DEFAULT_NATURAL_FREQUENCY,) * 3
+
+    @classmethod
+    def from_frequency(cls, natural_frequency: float | tuple[float, float, float],
+                       damping_ratio: float | tuple[float, float, float] = DEFAULT_DAMPING_RATIO) -> TrackingGains:
+        w = np.broadcast_to(np.asarray(natural_frequency, dtype=float), (3,))
+        z = np.broadcast_to(np.asarray(damping_ratio, dtype=float), (3,))
+        return cls(kp=tuple(float(v) for v in w**2), kd=tuple(float(v) for v in 2.0 * z * w))
 
     @property
-    def kp(self) -> Array:
-        return np.asarray(self.natural_frequency) ** 2
+    def natural_frequency(self) -> Array:
+        return np.sqrt(np.asarray(self.kp, dtype=float))
 
     @property
-    def kd(self) -> Array:
-        return 2.0 * np.asarray(self.damping_ratio) * np.asarray(self.natural_frequency)
+    def damping_ratio(self) -> Array:
+        return np.asarray(self.kd, dtype=float) / (2.0 * self.natural_frequency)
 
 
 @dataclass(frozen=True)
@@ -69,22 +82,28 @@ class TorqueCommand:
 
 @dataclass
 class ComputedTorqueController:
-    """tau(q, qd, reference): computed torque, or PD + gravity with ``pd_only``."""
+    """tau(q, qd, reference): computed torque, or PD + gravity with ``pd_only``.
 
-    gains: TorqueGains = field(default_factory=TorqueGains)
-    pd_only: bool = False
-    datasheet: ArmDatasheet | None = None
+    ``model`` and ``joints`` default to the packaged Buehgler datasheet.
+    """
+
     model: ArmDynamics | None = None
+    joints: JointLimits | None = None
+    gains: TrackingGains = field(default_factory=TrackingGains)
+    pd_only: bool = False
+    joint_margin: float = DEFAULT_JOINT_MARGIN
 
     def __post_init__(self) -> None:
-        ds = default_datasheet() if self.datasheet is None else self.datasheet
-        self.model = ArmDynamics(ds) if self.model is None else self.model
-        self.q_min = np.asarray(ds.joints.position_min) + self.gains.joint_margin
-        self.q_max = np.asarray(ds.joints.position_max) - self.gains.joint_margin
-        self.tau_max = np.asarray(ds.joints.torque_max)
+        self.model = ArmDynamics() if self.model is None else self.model
+        joints = default_datasheet().joints if self.joints is None else self.joints
+        self.q_min = np.asarray(joints.position_min) + self.joint_margin
+        self.q_max = np.asarray(joints.position_max) - self.joint_margin
+        self.tau_max = np.asarray(joints.torque_max)
+        self.kp = np.asarray(self.gains.kp, dtype=float)
+        self.kd = np.asarray(self.gains.kd, dtype=float)
         m_nominal = np.diag(self.model.mass_matrix(NOMINAL_POSE))
-        self.pd_kp = m_nominal * self.gains.kp
-        self.pd_kd = m_nominal * self.gains.kd
+        self.pd_kp = m_nominal * self.kp
+        self.pd_kd = m_nominal * self.kd
 
     def clamp_reference(self, q_ref: Array, qd_ref: Array, qdd_ref: Array) -> tuple[Array, Array, Array, Array]:
         """Reference kept inside the joint range less the margin; clamped joints get zero qd, qdd."""
@@ -95,18 +114,27 @@ class ComputedTorqueController:
         qdd_c = np.where(clamped, 0.0, np.asarray(qdd_ref, dtype=float))
         return q_c, qd_c, qdd_c, clamped
 
-    def command(self, q: Array, qd: Array, q_ref: Array, qd_ref: Array, qdd_ref: Array) -> TorqueCommand:
-        """Joint torques for measured (q, qd) and reference (q_ref, qd_ref, qdd_ref)."""
+    def command(self, q: Array, qd: Array, q_ref: Array, qd_ref: Array, qdd_ref: Array,
+                pd_only: bool | None = None) -> TorqueCommand:
+        """Joint torques for measured (q, qd) and reference (q_ref, qd_ref, qdd_ref).
+
+        ``pd_only`` overrides the controller's mode for this call.
+        """
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
         q_ref, qd_ref, qdd_ref, clamped = self.clamp_reference(q_ref, qd_ref, qdd_ref)
         e, ed = q_ref - q, qd_ref - qd
-        if self.pd_only:
+        if self.pd_only if pd_only is None else pd_only:
             tau = self.pd_kp * e + self.pd_kd * ed + self.model.gravity_torque(q)
         else:
-            acc = qdd_ref + self.gains.kp * e + self.gains.kd * ed
+            acc = qdd_ref + self.kp * e + self.kd * ed
             tau = self.model.mass_matrix(q) @ acc + self.model.bias(q, qd)
         clipped = np.clip(tau, -self.tau_max, self.tau_max)
         return TorqueCommand(tau=clipped, tau_unclipped=tau, saturated=clipped != tau, reference_clamped=clamped)
+
+    def torque(self, q: Array, qd: Array, q_ref: Array, qd_ref: Array, qdd_ref: Array,
+               pd_only: bool | None = None) -> Array:
+        """The clipped torque of :meth:`command` alone."""
+        return self.command(q, qd, q_ref, qd_ref, qdd_ref, pd_only).tau
 
     def hold(self, q: Array, qd: Array, q_hold: Array) -> TorqueCommand:
         """Gravity-compensated hold of q_hold (used before any reference exists)."""
@@ -114,4 +142,12 @@ class ComputedTorqueController:
         return self.command(q, qd, q_hold, zero, zero)
 
 
-__all__ = ['NOMINAL_POSE', 'ComputedTorqueController', 'TorqueCommand', 'TorqueGains']
+__all__ = [
+    'DEFAULT_DAMPING_RATIO',
+    'DEFAULT_JOINT_MARGIN',
+    'DEFAULT_NATURAL_FREQUENCY',
+    'NOMINAL_POSE',
+    'ComputedTorqueController',
+    'TorqueCommand',
+    'TrackingGains',
+]

@@ -9,7 +9,7 @@ import pytest
 
 from juggler_control import ideal_paddle_sim as sim
 from juggler_control.arm_dynamics import ArmDynamics
-from juggler_control.computed_torque import ComputedTorqueController, TorqueGains
+from juggler_control.computed_torque import ComputedTorqueController, TrackingGains
 from juggler_control.impact_model import predict_ball
 from juggler_control.mirror_law import MirrorLaw
 
@@ -19,15 +19,20 @@ LEVEL = np.array([-1.3, -0.5 * math.pi, 0.0])
 
 
 def test_default_gains_critically_damped() -> None:
-    g = TorqueGains()
-    np.testing.assert_allclose(g.kd**2, 4 * g.kp)
+    g = TrackingGains()
+    np.testing.assert_allclose(np.square(g.kd), 4 * np.asarray(g.kp))
     assert 30 <= min(g.natural_frequency) and max(g.natural_frequency) <= 50
+    np.testing.assert_allclose(g.damping_ratio, 1.0)
+    assert TrackingGains.from_frequency(40.0) == g
 
 
 def test_zero_error_gives_inverse_dynamics() -> None:
     q, qd, qdd = np.array([0.3, -1.2, 0.2]), np.array([0.5, -1.0, 0.3]), np.array([2.0, 1.0, -3.0])
     cmd = CTRL.command(q, qd, q, qd, qdd)
     np.testing.assert_allclose(cmd.tau, ARM.inverse_dynamics(q, qd, qdd), atol=1e-12)
+    np.testing.assert_allclose(CTRL.torque(q, qd, q, qd, qdd), cmd.tau)
+    # pd_only with zero error is gravity compensation alone.
+    np.testing.assert_allclose(CTRL.torque(q, qd, q, qd, qdd, pd_only=True), ARM.gravity_torque(q), atol=1e-12)
     assert not cmd.saturated.any() and not cmd.reference_clamped.any()
 
 
