@@ -1,0 +1,256 @@
+"""Scene assembly: robot MJCF + ping-pong balls + stereo cameras -> one MuJoCo model (no ROS).
+
+The robot-specific facts (model file, joint/actuator names, the striking geom, home pose, where a
+ball starts, the default stereo rig) live in one :class:`RobotDescription`; everything else here is
+robot-agnostic, so a second arm (the 6-DOF wall-juggling arm, ``models/wall_arm.xml``) plugs in by
+adding one description to :data:`ROBOTS`.
+
+Contact model (measured in ``test/test_restitution.py``)
+--------------------------------------------------------
+MuJoCo's default soft contact does not bounce. A bounce with coefficient of restitution ``e`` is
+obtained with a *direct* ``solref = (-k, -b)`` with stiffness ``k = 0`` and damping
+``b = (1 + e) / h`` (``h`` = timestep), and a flat impedance ``solimp = (0.995, 0.995, 0.001)``:
+MuJoCo's reference acceleration ``aref = -b v_n`` then reverses the normal relative velocity to
+``-e v_n`` within the single step in which the contact appears, and a separating contact is
+force-free. The striking geom (paddle) and the floor get ``priority 2``, arm geoms ``priority 1``,
+balls ``0``: the higher-priority geom's parameters decide each ball contact. Ball-ball contacts
+(equal priority) use the balls' own parameters.
+
+Robot MJCF conventions a robot file must follow
+-----------------------------------------------
+* world frame = robot base frame, z up; a floor geom; physics timestep set in ``<option>``;
+* geoms that balls can hit: ``contype=2 conaffinity=0`` and ``priority >= 1`` (the striking geom
+  and the floor ``priority 2``);
+* torque actuators (``motor``, gear 1) with ``ctrlrange`` = torque limits, one per joint;
+* everything matte black with no emission (only the balls may be bright for the cameras).
+"""
+
+from __future__ import annotations
+
+import ctypes.util
+import math
+import os
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+
+def _select_gl_backend() -> None:
+    """Pick MuJoCo's headless GL backend before ``import mujoco``: EGL, else OSMesa.
+
+    A value already set in ``MUJOCO_GL`` is respected.
+    """
+    if 'MUJOCO_GL' in os.environ:
+        return
+    if ctypes.util.find_library('EGL') is None and ctypes.util.find_library('OSMesa') is not None:
+        os.environ['MUJOCO_GL'] = 'osmesa'
+        os.environ.setdefault('PYOPENGL_PLATFORM', 'osmesa')
+    else:
+        os.environ['MUJOCO_GL'] = 'egl'
+
+
+_select_gl_backend()
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .stereo_rig import StereoConfig, add_stereo_cameras, configure_black_visuals  # noqa: E402
+
+MODELS_DIR = Path(__file__).resolve().parent / 'models'
+
+#: ping-pong ball (ITTF 40 mm, 2.7 g), a thin shell: I = 2/3 m r^2
+BALL_RADIUS = 0.02
+BALL_MASS = 0.0027
+BALL_INERTIA = 2.0 / 3.0 * BALL_MASS * BALL_RADIUS ** 2
+
+#: flat impedance used for every bouncing contact (see module docstring)
+BOUNCE_SOLIMP = (0.995, 0.995, 0.001, 0.5, 2.0)
+
+#: where ball i waits while out of play: far from everything, one metre apart, no contacts, no
+#: gravity (see SimWorld.park_ball). Rendering hides parked balls.
+PARK_ORIGIN = np.array([40.0, 40.0, 0.0])
+PARK_SPACING = 1.0
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """Everything robot-specific that the scene and the world need.
+
+    Attributes:
+        name: short name (``'buehgler'``).
+        model_file: the robot MJCF (must follow the conventions in this module's docstring).
+        joint_names: actuated joints, in command order.
+        actuator_names: the torque actuators, same order as ``joint_names``.
+        striker_geom: the geom that bats the ball (paddle / racket); gets restitution ``alpha``.
+        striker_body: the body carrying ``striker_geom``.
+        floor_geom: the floor geom; gets the floor restitution.
+        home_q: joint positions the world starts in (rad).
+        ball_start: default spawn position of ball 0 (m, world); ball i is offset by
+            ``ball_spacing * i`` along x.
+        ball_spacing: spawn offset between consecutive default ball positions (m).
+        surface_categories: geom name -> impact category for the geoms that are not ``'arm'``
+            (``'paddle'``, ``'floor'``, later ``'wall'``). Balls are ``'ball'``, every other geom
+            ``'arm'``.
+        stereo: default stereo rig looking at this robot's juggling volume.
+    """
+
+    name: str
+    model_file: Path
+    joint_names: tuple[str, ...]
+    actuator_names: tuple[str, ...]
+    striker_geom: str
+    striker_body: str
+    floor_geom: str
+    home_q: tuple[float, ...]
+    ball_start: tuple[float, float, float]
+    ball_spacing: float
+    surface_categories: dict[str, str]
+    stereo: StereoConfig
+
+
+BUEHGLER = RobotDescription(
+    name='buehgler',
+    model_file=MODELS_DIR / 'buehgler.xml',
+    joint_names=('joint1', 'joint2', 'joint3'),
+    actuator_names=('joint1', 'joint2', 'joint3'),
+    striker_geom='paddle',
+    striker_body='link3',
+    floor_geom='floor',
+    # paddle horizontal, facing up, major axis along -x: paddle centre at (-0.45, 0.12, 0.05)
+    home_q=(0.0, -math.pi / 2, 0.0),
+    ball_start=(-0.45, 0.12, 0.60),
+    ball_spacing=0.1,
+    surface_categories={'paddle': 'paddle', 'floor': 'floor'},
+    # juggling volume: cylinder r <= 0.66 m about the z axis, z in [dg - 0.1, dg + 1.0]
+    stereo=StereoConfig(),
+)
+
+#: robots known by name (the wall-juggling arm adds its description here)
+ROBOTS: dict[str, RobotDescription] = {'buehgler': BUEHGLER}
+
+
+def get_robot(robot: str | RobotDescription) -> RobotDescription:
+    """Return the description for a robot name (or pass a description through)."""
+    if isinstance(robot, RobotDescription):
+        return robot
+    try:
+        return ROBOTS[robot]
+    except KeyError:
+        raise ValueError(f'unknown robot {robot!r}; known: {sorted(ROBOTS)}') from None
+
+
+@dataclass(frozen=True)
+class SceneOptions:
+    """Options of the assembled scene.
+
+    Attributes:
+        robot: robot name or description.
+        n_balls: number of balls ``ball0..ball{n-1}`` (all start parked; the world spawns them).
+        alpha: coefficient of restitution of the striker (paddle) contact, eq. (3).
+        floor_restitution: coefficient of restitution of ball-floor contacts.
+        ball_restitution: coefficient of restitution of ball-ball contacts.
+        timestep: physics step (s); ``None`` keeps the robot file's (1 ms for the Buehgler arm).
+        stereo: stereo rig; ``None`` takes the robot's default.
+        cameras: add the stereo cameras to the model.
+    """
+
+    robot: str | RobotDescription = 'buehgler'
+    n_balls: int = 1
+    alpha: float = 0.8
+    floor_restitution: float = 0.7
+    ball_restitution: float = 0.8
+    timestep: float | None = None
+    stereo: StereoConfig | None = None
+    cameras: bool = True
+
+    @property
+    def robot_description(self) -> RobotDescription:
+        return get_robot(self.robot)
+
+    @property
+    def stereo_config(self) -> StereoConfig:
+        return self.stereo if self.stereo is not None else self.robot_description.stereo
+
+    def with_(self, **changes) -> 'SceneOptions':
+        """Copy with some fields changed."""
+        return replace(self, **changes)
+
+
+def bounce_solref(restitution: float, timestep: float) -> tuple[float, float]:
+    """Direct ``solref`` that gives coefficient of restitution ``restitution`` (see module doc)."""
+    if not 0.0 <= restitution <= 1.0:
+        raise ValueError(f'restitution must be in [0, 1], got {restitution}')
+    return (0.0, -(1.0 + restitution) / timestep)
+
+
+def park_position(ball_id: int) -> np.ndarray:
+    """Position of ball ``ball_id`` while it is parked out of play (m, world)."""
+    return PARK_ORIGIN + np.array([PARK_SPACING * ball_id, 0.0, 0.0])
+
+
+def ball_name(ball_id: int) -> str:
+    """Body, joint and geom name of ball ``ball_id``."""
+    return f'ball{ball_id}'
+
+
+def _set_bounce(geom, restitution: float, timestep: float) -> None:
+    geom.solref = bounce_solref(restitution, timestep)
+    geom.solimp = BOUNCE_SOLIMP
+
+
+def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
+    """Assemble the scene as an (uncompiled) ``MjSpec``."""
+    robot = options.robot_description
+    spec = mujoco.MjSpec.from_file(str(robot.model_file))
+    if options.timestep is not None:
+        spec.option.timestep = options.timestep
+    h = spec.option.timestep
+
+    _set_bounce(spec.geom(robot.striker_geom), options.alpha, h)
+    _set_bounce(spec.geom(robot.floor_geom), options.floor_restitution, h)
+
+    # white and self-luminous: the cameras see white balls on black whatever the lighting
+    spec.add_material(name='ball_white', rgba=[1, 1, 1, 1], emission=1.0,
+                      specular=0.0, shininess=0.0, reflectance=0.0)
+    for i in range(options.n_balls):
+        name = ball_name(i)
+        body = spec.worldbody.add_body(name=name, pos=park_position(i).tolist(), gravcomp=1.0)
+        # explicit inertial: thin-shell ping-pong ball
+        body.explicitinertial = True
+        body.ipos = [0.0, 0.0, 0.0]
+        body.iquat = [1.0, 0.0, 0.0, 0.0]
+        body.mass = BALL_MASS
+        body.inertia = [BALL_INERTIA] * 3
+        body.add_freejoint(name=name)
+        geom = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                             size=[BALL_RADIUS, 0, 0], material='ball_white',
+                             contype=1, conaffinity=3, priority=0, condim=1)
+        _set_bounce(geom, options.ball_restitution, h)
+
+    # parked balls are far away: pin the visual statistics to the robot's workspace so that the
+    # OpenGL near/far planes (znear = map.znear * extent) stay sensible
+    spec.stat.extent = 2.0
+    spec.stat.center = [0.0, 0.0, 0.3]
+
+    configure_black_visuals(spec)
+    if options.cameras:
+        add_stereo_cameras(spec, options.stereo_config)
+    return spec
+
+
+def build_model(options: SceneOptions = SceneOptions()) -> mujoco.MjModel:
+    """Assemble and compile the scene."""
+    return build_spec(options).compile()
+
+
+def scene_xml(options: SceneOptions = SceneOptions()) -> str:
+    """The assembled scene as MJCF text (for inspection and the MuJoCo viewer)."""
+    spec = build_spec(options)
+    spec.compile()
+    return spec.to_xml()
+
+
+__all__ = [
+    'BALL_INERTIA', 'BALL_MASS', 'BALL_RADIUS', 'BOUNCE_SOLIMP', 'BUEHGLER', 'MODELS_DIR', 'ROBOTS',
+    'RobotDescription', 'SceneOptions', 'ball_name', 'bounce_solref', 'build_model', 'build_spec',
+    'get_robot', 'park_position', 'scene_xml',
+]

@@ -1,0 +1,399 @@
+"""Simulated stereo camera pair: geometry (ROS CameraInfo), MJCF cameras, rendering, noise (no ROS).
+
+Geometry
+--------
+Two pinhole cameras with the same orientation (a rectified pair, no distortion), the right one
+``baseline`` metres along the left one's x axis. Optical frames follow ROS: z forward, x right,
+y down. Pixel coordinates follow ROS/OpenCV: the centre of pixel (col, row) is at (col, row), so
+an image of width W has its optical centre at ``cx = (W - 1) / 2``. CameraInfo:
+
+* ``K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]``, ``D = 0`` (plumb_bob), ``R = I``;
+* ``P_left = [K | 0]``, ``P_right = [K | (-fx * baseline, 0, 0)]``: both project points
+  expressed in the **left** optical frame (``stereo_left_optical``), as ROS stereo does.
+
+Rendering
+---------
+White, self-luminous balls on black (everything else has zero colour and emission, no lights, no
+headlight); shadows, reflections, skybox and MSAA off. ``mujoco.Renderer`` on EGL (OSMesa
+fallback, chosen in :mod:`juggler_sim.scene` before ``import mujoco``); a renderer must be created
+and used in the same thread. :class:`StereoRenderer` owns a private model and ``MjData``, so a
+separate process that only knows the joint positions and the ball positions can render
+(:meth:`StereoRenderer.render_pair`).
+
+Noise (:class:`CameraNoise`)
+----------------------------
+* ``pixel_sigma``: per frame and per camera the rendered image is displaced by a random sub-pixel
+  shift ``(du, dv) ~ N(0, sigma^2)`` per axis (camera vibration / read-out jitter), realised by
+  moving the principal point the renderer uses, while the published CameraInfo keeps the nominal
+  one. Every blob centroid in that image then scatters by ``sigma`` px per axis.
+* ``intensity_sigma``: additive Gaussian grey-level noise (0 = off; costs ~3 ms per image).
+* ``latency``: seconds from exposure to delivery; the camera node publishes a frame stamped with
+  its exposure time ``latency`` later (this module only carries the number).
+* ``drop_probability``: a frame (both images) is lost with this probability; a dropped frame is
+  not rendered.
+All random draws come from one ``numpy.random.Generator`` seeded at construction.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class CameraNoise:
+    """Camera noise model (see module docstring). Defaults: 0.5 px jitter, nothing else."""
+
+    pixel_sigma: float = 0.5
+    intensity_sigma: float = 0.0
+    latency: float = 0.0
+    drop_probability: float = 0.0
+
+
+#: noise switched off (geometry tests, ground-truth renders)
+NO_NOISE = CameraNoise(pixel_sigma=0.0, intensity_sigma=0.0, latency=0.0, drop_probability=0.0)
+
+
+@dataclass(frozen=True)
+class StereoConfig:
+    """Stereo rig: resolution, focal length, baseline, pose, noise.
+
+    The defaults see the Buehgler juggling volume (cylinder of radius 0.66 m about the z axis,
+    z from dg - 0.1 to dg + 1.0 m) whole in both cameras with >= 20 px margin: the rig stands
+    3 m from (0, 0, 0.5) at 20 deg elevation on the +x side, looking at it.
+
+    Attributes:
+        width, height: image size (px).
+        fx: focal length in pixels (square pixels: fy = fx).
+        baseline: distance between the optical centres along the left camera's x axis (m).
+        position: midpoint of the two optical centres (m, world).
+        target: point the optical axes are parallel to the direction to (m, world).
+        up: world direction that appears up in the image (the image y axis points against it).
+        name: camera prefix: cameras ``{name}_left``/``{name}_right``, optical frames
+            ``{name}_left_optical``/``{name}_right_optical``.
+        noise: noise model.
+    """
+
+    width: int = 640
+    height: int = 480
+    fx: float = 700.0
+    baseline: float = 0.8
+    position: tuple[float, float, float] = (2.819, 0.0, 1.526)
+    target: tuple[float, float, float] = (0.0, 0.0, 0.5)
+    up: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    name: str = 'stereo'
+    noise: CameraNoise = field(default_factory=CameraNoise)
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """One rectified pinhole camera of the pair, with its ROS CameraInfo matrices.
+
+    Attributes:
+        name: MuJoCo camera name (``stereo_left``).
+        frame_id: ROS optical frame (``stereo_left_optical``).
+        width, height: image size (px).
+        K: 3x3 intrinsics. P: 3x4 projection of points in the *left* optical frame.
+        position: optical centre (m, world).
+        R_world_optical: 3x3 rotation whose columns are the optical x, y, z axes in world.
+    """
+
+    name: str
+    frame_id: str
+    width: int
+    height: int
+    K: np.ndarray
+    P: np.ndarray
+    position: np.ndarray
+    R_world_optical: np.ndarray
+
+    def camera_info(self) -> dict:
+        """CameraInfo fields (flattened row-major, as in ``sensor_msgs/CameraInfo``)."""
+        return {
+            'frame_id': self.frame_id,
+            'width': self.width,
+            'height': self.height,
+            'distortion_model': 'plumb_bob',
+            'd': [0.0] * 5,
+            'k': self.K.reshape(-1).tolist(),
+            'r': np.eye(3).reshape(-1).tolist(),
+            'p': self.P.reshape(-1).tolist(),
+        }
+
+    def quaternion_xyzw(self) -> np.ndarray:
+        """Orientation of the optical frame in world as a unit quaternion (x, y, z, w)."""
+        w, x, y, z = _mat_to_quat_wxyz(self.R_world_optical)
+        return np.array([x, y, z, w])
+
+
+class StereoGeometry:
+    """Poses, CameraInfo and projections of a :class:`StereoConfig`."""
+
+    def __init__(self, config: StereoConfig = StereoConfig()):
+        self.config = config
+        c = np.asarray(config.position, float)
+        R = look_at_rotation(c, np.asarray(config.target, float), np.asarray(config.up, float))
+        fx = float(config.fx)
+        cx = (config.width - 1) / 2.0
+        cy = (config.height - 1) / 2.0
+        K = np.array([[fx, 0.0, cx], [0.0, fx, cy], [0.0, 0.0, 1.0]])
+        half = 0.5 * config.baseline * R[:, 0]
+        P_left = np.hstack([K, np.zeros((3, 1))])
+        P_right = P_left.copy()
+        P_right[0, 3] = -fx * config.baseline
+        self.left = CameraModel(f'{config.name}_left', f'{config.name}_left_optical',
+                                config.width, config.height, K, P_left, c - half, R)
+        self.right = CameraModel(f'{config.name}_right', f'{config.name}_right_optical',
+                                 config.width, config.height, K.copy(), P_right, c + half, R.copy())
+
+    @property
+    def cameras(self) -> tuple[CameraModel, CameraModel]:
+        return (self.left, self.right)
+
+    def to_left_optical(self, points_world: np.ndarray) -> np.ndarray:
+        """World points (N, 3) -> coordinates in the left optical frame (N, 3)."""
+        p = np.atleast_2d(np.asarray(points_world, float))
+        return (p - self.left.position) @ self.left.R_world_optical
+
+    def project(self, points_world: np.ndarray, camera: str = 'left') -> np.ndarray:
+        """Pixel coordinates (N, 2) of world points through CameraInfo ``P`` of ``camera``."""
+        cam = self.left if camera == 'left' else self.right
+        X = self.to_left_optical(points_world)
+        uvw = X @ cam.P[:, :3].T + cam.P[:, 3]
+        return uvw[:, :2] / uvw[:, 2:3]
+
+
+def look_at_rotation(position: np.ndarray, target: np.ndarray,
+                     up: np.ndarray = np.array([0.0, 0.0, 1.0])) -> np.ndarray:
+    """Rotation (columns = optical x, y, z in world) of a camera at ``position`` facing ``target``."""
+    z = target - position
+    z = z / np.linalg.norm(z)
+    x = np.cross(z, up)
+    nx = np.linalg.norm(x)
+    if nx < 1e-9:
+        raise ValueError('camera looks along its up vector')
+    x = x / nx
+    y = np.cross(z, x)
+    return np.column_stack([x, y, z])
+
+
+def _mat_to_quat_wxyz(R: np.ndarray) -> np.ndarray:
+    import mujoco
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, float).reshape(-1))
+    return q
+
+
+# ------------------------------------------------------------------------------------------------
+# MJCF side (called by juggler_sim.scene)
+
+#: sensor pixel pitch used to express the intrinsics in MuJoCo's length units (any value works)
+_PIXEL_PITCH = 1e-5
+
+
+def add_stereo_cameras(spec, config: StereoConfig) -> None:
+    """Add the two cameras of ``config`` to an ``MjSpec`` (world-fixed, intrinsics-based)."""
+    geom = StereoGeometry(config)
+    gl = spec.visual.global_
+    gl.offwidth = max(int(gl.offwidth), config.width)
+    gl.offheight = max(int(gl.offheight), config.height)
+    for cam in geom.cameras:
+        # MuJoCo camera frame: looks along -z, y up = optical (x, -y, -z)
+        R_mj = cam.R_world_optical @ np.diag([1.0, -1.0, -1.0])
+        c = spec.worldbody.add_camera(name=cam.name, pos=cam.position.tolist(),
+                                      quat=_mat_to_quat_wxyz(R_mj).tolist())
+        c.resolution = [config.width, config.height]
+        c.sensor_size = [config.width * _PIXEL_PITCH, config.height * _PIXEL_PITCH]
+        c.focal_pixel = [config.fx, config.fx]
+        c.principal_pixel = [0.0, 0.0]
+
+
+def configure_black_visuals(spec) -> None:
+    """Visual settings for white-on-black rendering: no headlight, no shadows, no MSAA."""
+    hl = spec.visual.headlight
+    hl.active = 0
+    hl.ambient = [0, 0, 0]
+    hl.diffuse = [0, 0, 0]
+    hl.specular = [0, 0, 0]
+    spec.visual.quality.shadowsize = 0
+    spec.visual.quality.offsamples = 0
+    spec.visual.rgba.haze = [0, 0, 0, 1]
+    spec.visual.rgba.fog = [0, 0, 0, 1]
+
+
+# ------------------------------------------------------------------------------------------------
+# rendering
+
+
+@dataclass
+class StereoFrame:
+    """One exposure of the pair.
+
+    Attributes:
+        left, right: mono8 images (height, width), or ``None`` if the frame was dropped.
+        dropped: the frame was lost (no images; the CameraInfo still applies).
+        jitter: applied image shift (du, dv) in px, rows left/right (zeros with noise off).
+        latency: delivery delay of this frame (s), from the noise model.
+    """
+
+    left: np.ndarray | None
+    right: np.ndarray | None
+    dropped: bool
+    jitter: np.ndarray
+    latency: float
+
+
+class StereoRenderer:
+    """Renders the stereo pair from joint positions and ball positions, with its own model copy.
+
+    Create and use it in one thread (an OpenGL context is bound to its thread).
+
+    Args:
+        options: a :class:`juggler_sim.scene.SceneOptions` (the model is built from it); must
+            have ``cameras=True``. Its stereo config (and its noise) is used unless ``noise``
+            overrides the noise.
+        seed: seed of the noise RNG.
+        noise: overrides the config's noise model (``NO_NOISE`` for exact geometry).
+    """
+
+    def __init__(self, options=None, seed: int = 0, noise: CameraNoise | None = None):
+        import mujoco
+
+        from .scene import SceneOptions, build_model
+        self._mujoco = mujoco
+        self.options = options if options is not None else SceneOptions()
+        self.config = self.options.stereo_config
+        self.noise = noise if noise is not None else self.config.noise
+        self.geometry = StereoGeometry(self.config)
+        self.model = build_model(self.options)
+        self.data = mujoco.MjData(self.model)
+        self.rng = np.random.default_rng(seed)
+        robot = self.options.robot_description
+        m = self.model
+        self._arm_qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in robot.joint_names])
+        self._ball_qadr = np.array([m.jnt_qposadr[m.joint(f'ball{i}').id]
+                                    for i in range(self.options.n_balls)], dtype=int)
+        self._ball_geom = np.array([m.geom(f'ball{i}').id for i in range(self.options.n_balls)],
+                                   dtype=int)
+        self._ball_alpha = m.geom_rgba[self._ball_geom, 3].copy()
+        self._cam_ids = [m.camera(c.name).id for c in self.geometry.cameras]
+        self._intrinsic0 = m.cam_intrinsic[self._cam_ids].copy()
+        # MuJoCo's principal point (pixel units, offset from the image centre) that makes the
+        # rendered image match CameraInfo's cx = (W - 1) / 2; jitter is added to it
+        self._principal0 = self._intrinsic0[:, 2:4].copy()
+        self._renderer = mujoco.Renderer(m, self.config.height, self.config.width)
+        scn = self._renderer.scene
+        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,
+                     mujoco.mjtRndFlag.mjRND_SKYBOX, mujoco.mjtRndFlag.mjRND_FOG,
+                     mujoco.mjtRndFlag.mjRND_HAZE):
+            scn.flags[flag] = 0
+        self._rgb = np.empty((self.config.height, self.config.width, 3), np.uint8)
+
+    def close(self) -> None:
+        """Release the OpenGL context."""
+        if getattr(self, '_renderer', None) is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __enter__(self) -> 'StereoRenderer':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def set_state(self, q: np.ndarray, ball_positions: np.ndarray | None) -> None:
+        """Set the private MjData: arm joints ``q``, ball ``i`` at ``ball_positions[i]``.
+
+        Rows of ``ball_positions`` that are NaN, and balls beyond its length, are not rendered.
+        """
+        m, d = self.model, self.data
+        d.qpos[self._arm_qadr] = np.asarray(q, float)
+        alpha = np.zeros(len(self._ball_geom))
+        if ball_positions is not None:
+            bp = np.atleast_2d(np.asarray(ball_positions, float))
+            if bp.size == 0:
+                bp = bp.reshape(0, 3)
+            n = min(len(bp), len(self._ball_qadr))
+            for i in range(n):
+                if np.all(np.isfinite(bp[i])):
+                    a = self._ball_qadr[i]
+                    d.qpos[a:a + 3] = bp[i]
+                    d.qpos[a + 3:a + 7] = (1.0, 0.0, 0.0, 0.0)
+                    alpha[i] = self._ball_alpha[i]
+        m.geom_rgba[self._ball_geom, 3] = alpha
+        self._mujoco.mj_forward(m, d)
+
+    def render_camera(self, index: int, shift: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+        """Render camera ``index`` (0 left, 1 right) of the current state as mono8 (H, W).
+
+        ``shift`` moves the image content by (du, dv) px (used for the jitter noise).
+        """
+        m = self.model
+        cid = self._cam_ids[index]
+        m.cam_intrinsic[cid, 2:4] = self._principal0[index] + _shift_to_principal(shift)
+        self._renderer.update_scene(self.data, camera=cid)
+        self._renderer.render(out=self._rgb)
+        return np.ascontiguousarray(self._rgb[:, :, 0])
+
+    def render_pair(self, q: np.ndarray, ball_positions: np.ndarray | None,
+                    noise: bool = True) -> StereoFrame:
+        """Render both cameras for arm joints ``q`` and balls at ``ball_positions`` (N, 3).
+
+        Args:
+            q: arm joint positions (rad), in the robot's joint order.
+            ball_positions: ball centres (m, world); NaN rows are not rendered.
+            noise: apply the noise model (jitter, intensity noise, drops).
+        """
+        nz = self.noise if noise else NO_NOISE
+        if nz.drop_probability > 0 and self.rng.random() < nz.drop_probability:
+            return StereoFrame(None, None, True, np.zeros((2, 2)), nz.latency)
+        jitter = (self.rng.normal(0.0, nz.pixel_sigma, size=(2, 2)) if nz.pixel_sigma > 0
+                  else np.zeros((2, 2)))
+        self.set_state(q, ball_positions)
+        images = []
+        for k in range(2):
+            img = self.render_camera(k, tuple(jitter[k]))
+            if nz.intensity_sigma > 0:
+                noisy = img.astype(np.float32)
+                noisy += self.rng.normal(0.0, nz.intensity_sigma, img.shape).astype(np.float32)
+                img = np.clip(noisy, 0, 255).astype(np.uint8)
+            images.append(img)
+        return StereoFrame(images[0], images[1], False, jitter, nz.latency)
+
+
+def _shift_to_principal(shift: tuple[float, float]) -> np.ndarray:
+    """MuJoCo principal-point change (length units) that shifts the image by (du, dv) px."""
+    du, dv = shift
+    # measured: MuJoCo's principal offset moves the image content against both pixel axes
+    return -np.array([du, dv]) * _PIXEL_PITCH
+
+
+def fits_in_view(geometry: StereoGeometry, points_world: np.ndarray, margin_px: float = 0.0
+                 ) -> bool:
+    """True if every point projects into both images with ``margin_px`` to spare (and in front)."""
+    X = geometry.to_left_optical(points_world)
+    if np.any(X[:, 2] <= 0):
+        return False
+    w, h = geometry.config.width, geometry.config.height
+    for cam in ('left', 'right'):
+        uv = geometry.project(points_world, cam)
+        if (np.any(uv[:, 0] < margin_px) or np.any(uv[:, 0] > w - 1 - margin_px)
+                or np.any(uv[:, 1] < margin_px) or np.any(uv[:, 1] > h - 1 - margin_px)):
+            return False
+    return True
+
+
+def cylinder_points(radius: float, z_min: float, z_max: float, n: int = 72) -> np.ndarray:
+    """Points on the rims of a z-axis cylinder (for view checks of the juggling volume)."""
+    t = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+    rim = np.column_stack([radius * np.cos(t), radius * np.sin(t)])
+    return np.vstack([np.column_stack([rim, np.full(n, z)]) for z in (z_min, z_max)])
+
+
+__all__ = [
+    'CameraModel', 'CameraNoise', 'NO_NOISE', 'StereoConfig', 'StereoFrame', 'StereoGeometry',
+    'StereoRenderer', 'add_stereo_cameras', 'configure_black_visuals', 'cylinder_points',
+    'fits_in_view', 'look_at_rotation',
+]
