@@ -33,6 +33,7 @@ one-juggle (eq. 10) with eta = eta_bar is a fixed point iff (1 + alpha)(1 + kapp
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -95,7 +96,7 @@ class BallJointCoordinates:
 
 
 def _reachable_point(p: Array, geom: BuehglerGeometry) -> Array:
-    """Push a point inside the unreachable cylinder r < d2 (around joint 1) onto its wall.
+    """Move a point inside the unreachable cylinder r < d2 (around joint 1) radially onto its wall.
 
     Keeps the law defined (and continuous) for balls the arm cannot reach; such a ball is lost anyway.
     """
@@ -103,8 +104,8 @@ def _reachable_point(p: Array, geom: BuehglerGeometry) -> Array:
     r_min = geom.d2 * (1.0 + 1e-6) + 1e-9
     if r >= r_min:
         return p
-    scale = r_min / r if r > 0.0 else 0.0
-    return np.array([p[0] * scale if r > 0 else r_min, p[1] * scale, p[2]])
+    cx, cy = (p[0] / r, p[1] / r) if r > 0.0 else (1.0, 0.0)
+    return np.array([cx * r_min, cy * r_min, p[2]])
 
 
 def ball_joint_coordinates(w: Array, geom: BuehglerGeometry | None = None,
@@ -157,7 +158,7 @@ def mirror_law_position(w: Array, set_point: MirrorLawSetPoint, gains: MirrorLaw
 DERIVATIVE_STEP = 2e-3
 
 
-def flow_derivatives(func, w: Array, h: float = DERIVATIVE_STEP, gravity: float = GRAVITY) -> tuple[Array, Array, Array]:
+def flow_derivatives(func: Callable[[Array], Array], w: Array, h: float = DERIVATIVE_STEP, gravity: float = GRAVITY) -> tuple[Array, Array, Array]:
     """f(w), d/dt f and d^2/dt^2 f along the ballistic flow of eq. (2), by 5-point central differences.
 
     Why differences and not analytic derivatives: q involves phidot_b and rhodot_b, so qdd needs third

@@ -95,3 +95,10 @@ def test_period_doubling_in_kappa1() -> None:
     np.testing.assert_allclose(below, LAW.apex_height, atol=1e-3)
     assert abs(above[0] - above[1]) > 0.2                    # two distinct apex heights ...
     np.testing.assert_allclose(above[:2], above[2:], atol=1e-3)  # ... alternating: period two
+
+
+def test_law_stays_finite_for_unreachable_balls() -> None:
+    """A ball over joint 1 (inside the r < d2 cylinder) still gives a finite reference."""
+    for w in (np.array([0.0, 0.0, 0.4, 0.0, 0.0, -1.0]), np.array([0.05, -0.03, 0.3, 0.2, 0.1, 1.0])):
+        q, qd, qdd = LAW.reference(w)
+        assert np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(qdd))
