@@ -1,0 +1,311 @@
+"""Analyse a juggling run from its bag: impacts, drops, apexes, return map, observer error.
+
+Core module (no rclpy). Reads with ``rosbags.highlevel.AnyReader``, which registers our
+``juggler_msgs`` types from the ``ros2msg`` schemas stored in the MCAP, so a bag can be
+analysed where juggler_msgs is not installed. Times are the messages' ``header.stamp``
+(sim time), not receive times.
+
+Inputs: ``/sim/ball_truth`` (BallStateArray, ground truth), ``/sim/impacts`` (ImpactEvent),
+``/ball/states`` (BallStateArray, observer estimate; optional).
+
+Example::
+
+    run = analyze_bag('runs/run1', apex_set_point=(0.0, 0.0, 0.6))
+    print(run.to_json())
+    write_plots(run, 'runs/run1/plots')     # juggler_bringup.bag_plots
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import defaultdict
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+from rosbags.highlevel import AnyReader
+
+from .bag_metadata import METADATA_FILE, load_metadata
+
+__all__ = [
+    'APEX_SET_POINT_KEY',
+    'GRAVITY',
+    'Apex',
+    'BallAnalysis',
+    'Impact',
+    'ObserverError',
+    'RunAnalysis',
+    'analyze_bag',
+    'parse_set_point',
+]
+
+GRAVITY = 9.81
+APEX_SET_POINT_KEY = 'apex_set_point'
+"""custom_data key of the apex set point: ``"x,y,z"`` (m) or a JSON list."""
+STRIKERS = frozenset({'paddle', 'racket'})
+TRUTH_TOPIC, IMPACTS_TOPIC, STATES_TOPIC = '/sim/ball_truth', '/sim/impacts', '/ball/states'
+STATUS_LOST = 2
+
+
+@dataclass(frozen=True)
+class Impact:
+    """One contact of a ball (from /sim/impacts)."""
+
+    t: float
+    ball_id: int
+    body: str
+    position: tuple[float, float, float]
+    velocity_before: tuple[float, float, float]
+    velocity_after: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Apex:
+    """Highest point of one flight; ``after_body`` is what started the flight (None: spawn)."""
+
+    t: float
+    position: tuple[float, float, float]
+    after_body: str | None
+
+
+@dataclass
+class BallAnalysis:
+    """Per-ball results. Apex statistics use the flights started by the paddle/racket."""
+
+    ball_id: int
+    strikes: int = 0
+    drops: int = 0
+    wall_hits: int = 0
+    longest_run: int = 0
+    impacts: list[Impact] = field(default_factory=list)
+    apexes: list[Apex] = field(default_factory=list)
+    apex_height_mean: float | None = None
+    apex_height_std: float | None = None
+    apex_height_rms_error: float | None = None
+    apex_horizontal_mean: tuple[float, float] | None = None
+    apex_horizontal_rms_error: float | None = None
+    hit_points: list[tuple[float, float, float]] = field(default_factory=list)
+    return_map: list[tuple[float, float]] = field(default_factory=list)
+
+
+@dataclass
+class ObserverError:
+    """Observer track vs the truth ball it follows, truth interpolated at the estimate stamps."""
+
+    track_id: int
+    truth_id: int
+    samples: int
+    position_rms: float
+    velocity_rms: float
+    position_max: float
+
+
+@dataclass
+class RunAnalysis:
+    """Everything :func:`analyze_bag` found; ``series`` holds the arrays the plots need."""
+
+    bag: str
+    t_start: float
+    t_end: float
+    apex_set_point: tuple[float, float, float] | None
+    balls: dict[int, BallAnalysis]
+    observer: list[ObserverError]
+    series: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        out = asdict(self)
+        out.pop('series')
+        out['balls'] = {str(k): v for k, v in out['balls'].items()}
+        return out
+
+    def to_json(self, indent: int | None = 2) -> str:
+        return json.dumps(self.to_dict(), indent=indent)
+
+
+# -- reading ---------------------------------------------------------------------------------
+def _stamp(header: Any) -> float:
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def _xyz(v: Any) -> tuple[float, float, float]:
+    return (float(v.x), float(v.y), float(v.z))
+
+
+@dataclass
+class _Track:
+    t: list[float] = field(default_factory=list)
+    p: list[tuple[float, float, float]] = field(default_factory=list)
+    v: list[tuple[float, float, float]] = field(default_factory=list)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        order = np.argsort(np.asarray(self.t), kind='stable')
+        return (np.asarray(self.t)[order], np.asarray(self.p).reshape(-1, 3)[order],
+                np.asarray(self.v).reshape(-1, 3)[order])
+
+
+def _read(bag: Path) -> tuple[dict[int, _Track], list[Impact], dict[int, _Track], dict[str, str]]:
+    truth: dict[int, _Track] = defaultdict(_Track)
+    states: dict[int, _Track] = defaultdict(_Track)
+    impacts: list[Impact] = []
+    with AnyReader([bag]) as reader:
+        topics = {c.topic for c in reader.connections}
+        if TRUTH_TOPIC not in topics:
+            raise ValueError(f'{bag} has no {TRUTH_TOPIC}; analysis needs the simulator '
+                             f'ground truth (topics in the bag: {sorted(topics)})')
+        wanted = [c for c in reader.connections
+                  if c.topic in (TRUTH_TOPIC, IMPACTS_TOPIC, STATES_TOPIC)]
+        for conn, _, raw in reader.messages(connections=wanted):
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic == IMPACTS_TOPIC:
+                impacts.append(Impact(_stamp(msg.header), int(msg.ball_id), str(msg.body),
+                                      _xyz(msg.position), _xyz(msg.ball_velocity_before),
+                                      _xyz(msg.ball_velocity_after)))
+                continue
+            target = truth if conn.topic == TRUTH_TOPIC else states
+            t = _stamp(msg.header)
+            for ball in msg.balls:
+                if conn.topic == STATES_TOPIC and ball.status == STATUS_LOST:
+                    continue
+                track = target[int(ball.id)]
+                track.t.append(t)
+                track.p.append(_xyz(ball.position))
+                track.v.append(_xyz(ball.velocity))
+    impacts.sort(key=lambda i: i.t)
+    custom = load_metadata(bag).custom_data if (bag / METADATA_FILE).is_file() else {}
+    return truth, impacts, states, custom
+
+
+def parse_set_point(value: str | Sequence[float] | None) -> tuple[float, float, float] | None:
+    """``(x, y, z)`` from ``"x,y,z"``, a JSON list or a sequence; a lone number is a height."""
+    if value is None or value == '':
+        return None
+    if isinstance(value, str):
+        text = value.strip()
+        items = json.loads(text) if text.startswith('[') else text.split(',')
+    else:
+        items = list(value)
+    numbers = [float(x) for x in items]
+    if len(numbers) == 1:
+        return (math.nan, math.nan, numbers[0])
+    if len(numbers) != 3:
+        raise ValueError(f'apex set point {value!r}: expected x,y,z (or a single height)')
+    return (numbers[0], numbers[1], numbers[2])
+
+
+# -- per ball --------------------------------------------------------------------------------
+def _apexes(t: np.ndarray, p: np.ndarray, v: np.ndarray, impacts: list[Impact]) -> list[Apex]:
+    """Apex of each flight (between consecutive impacts) that rises and falls inside it."""
+    bounds = [(-math.inf, None)] + [(i.t, i.body) for i in impacts] + [(math.inf, None)]
+    apexes = []
+    for (t0, body), (t1, _) in zip(bounds[:-1], bounds[1:]):
+        inside = np.flatnonzero((t > t0) & (t < t1))
+        if inside.size < 3:
+            continue
+        k = inside[np.argmax(p[inside, 2])]
+        if k in (inside[0], inside[-1]):
+            continue  # still rising or already falling at the ends: no apex in this flight
+        # Ballistic refinement from the highest sample (exact for drag-free flight).
+        vz = v[k, 2]
+        dt = vz / GRAVITY
+        position = (p[k, 0] + v[k, 0] * dt, p[k, 1] + v[k, 1] * dt,
+                    p[k, 2] + vz * dt - 0.5 * GRAVITY * dt * dt)
+        apexes.append(Apex(float(t[k] + dt), tuple(float(x) for x in position), body))
+    return apexes
+
+
+def _longest_run(impacts: list[Impact]) -> int:
+    best = run = 0
+    for impact in impacts:
+        if impact.body in STRIKERS:
+            run += 1
+            best = max(best, run)
+        elif impact.body == 'floor':
+            run = 0
+    return best
+
+
+def _analyse_ball(ball_id: int, track: _Track | None, impacts: list[Impact],
+                  set_point: tuple[float, float, float] | None) -> BallAnalysis:
+    result = BallAnalysis(ball_id=ball_id, impacts=impacts)
+    result.strikes = sum(i.body in STRIKERS for i in impacts)
+    result.drops = sum(i.body == 'floor' for i in impacts)
+    result.wall_hits = sum(i.body == 'wall' for i in impacts)
+    result.longest_run = _longest_run(impacts)
+    result.hit_points = [i.position for i in impacts if i.body in STRIKERS]
+    if track is None or not track.t:
+        return result
+    result.apexes = _apexes(*track.arrays(), impacts)
+    struck = [a for a in result.apexes if a.after_body in STRIKERS]
+    if not struck:
+        return result
+    pos = np.array([a.position for a in struck])
+    result.apex_height_mean = float(pos[:, 2].mean())
+    result.apex_height_std = float(pos[:, 2].std())
+    result.apex_horizontal_mean = (float(pos[:, 0].mean()), float(pos[:, 1].mean()))
+    # Return map: consecutive flights, both started by the striker (a drop breaks the map).
+    result.return_map = [
+        (a.position[2], b.position[2]) for a, b in zip(result.apexes[:-1], result.apexes[1:])
+        if a.after_body in STRIKERS and b.after_body in STRIKERS]
+    if set_point is not None:
+        result.apex_height_rms_error = float(np.sqrt(np.mean((pos[:, 2] - set_point[2]) ** 2)))
+        if not math.isnan(set_point[0]):
+            d2 = (pos[:, 0] - set_point[0]) ** 2 + (pos[:, 1] - set_point[1]) ** 2
+            result.apex_horizontal_rms_error = float(np.sqrt(np.mean(d2)))
+    return result
+
+
+# -- observer --------------------------------------------------------------------------------
+def _interp(t_query: np.ndarray, t: np.ndarray, values: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.interp(t_query, t, values[:, j]) for j in range(3)])
+
+
+def _observer_errors(truth: dict[int, _Track], states: dict[int, _Track],
+                     series: dict[str, Any]) -> list[ObserverError]:
+    truth_arrays = {k: tr.arrays() for k, tr in truth.items() if tr.t}
+    errors = []
+    for track_id, track in sorted(states.items()):
+        te, pe, ve = track.arrays()
+        best: tuple[float, int, np.ndarray, np.ndarray, np.ndarray] | None = None
+        for truth_id, (tt, pt, vt) in truth_arrays.items():
+            mask = (te >= tt[0]) & (te <= tt[-1])
+            if mask.sum() == 0:
+                continue
+            dp = pe[mask] - _interp(te[mask], tt, pt)
+            dv = ve[mask] - _interp(te[mask], tt, vt)
+            score = float(np.mean(np.linalg.norm(dp, axis=1)))
+            if truth_id == track_id:
+                score *= 0.5  # prefer the same id when it is about as close
+            if best is None or score < best[0]:
+                best = (score, truth_id, te[mask], dp, dv)
+        if best is None:
+            continue
+        _, truth_id, ts, dp, dv = best
+        ep, ev = np.linalg.norm(dp, axis=1), np.linalg.norm(dv, axis=1)
+        series[f'observer_error/{track_id}'] = (ts, ep, ev)
+        errors.append(ObserverError(track_id, truth_id, int(ts.size),
+                                    float(np.sqrt(np.mean(ep ** 2))),
+                                    float(np.sqrt(np.mean(ev ** 2))), float(ep.max())))
+    return errors
+
+
+def analyze_bag(bag: str | Path,
+                apex_set_point: str | Sequence[float] | None = None) -> RunAnalysis:
+    """Analyse one bag. ``apex_set_point`` (x, y, z) defaults to custom_data's value."""
+    bag = Path(bag)
+    truth, impacts, states, custom = _read(bag)
+    set_point = parse_set_point(apex_set_point) if apex_set_point is not None else \
+        parse_set_point(custom.get(APEX_SET_POINT_KEY))
+    by_ball: dict[int, list[Impact]] = defaultdict(list)
+    for impact in impacts:
+        by_ball[impact.ball_id].append(impact)
+    series: dict[str, Any] = {}
+    balls = {}
+    for ball_id in sorted(set(truth) | set(by_ball)):
+        balls[ball_id] = _analyse_ball(ball_id, truth.get(ball_id), by_ball[ball_id], set_point)
+        if truth.get(ball_id) and truth[ball_id].t:
+            series[f'truth/{ball_id}'] = truth[ball_id].arrays()
+    times = [t for tr in truth.values() for t in (tr.t[0], tr.t[-1]) if tr.t]
+    return RunAnalysis(str(bag), min(times, default=0.0), max(times, default=0.0), set_point,
+                       balls, _observer_errors(truth, states, series), series)
