@@ -1,0 +1,165 @@
+"""torque_controller: tracks ``joint_reference`` with inverse dynamics + PD (section 2.4).
+
+Subscribes ``joint_states`` and ``joint_reference``, publishes ``joint_torque_cmd`` stamped
+with the joint-state time it is for. The dynamic model is the controller's own
+(``config/buehgler_arm.yaml``), never the simulator's internals.
+
+Lockstep: the command for t_k needs the joint state at t_k and the reference stamped t_k; the
+node waits for both. References cannot exist before ``reference_delay`` (the law runs one
+period ahead), so until then it holds the measured start position. ``reference_source: hold``
+holds ``hold_position`` for good (bring-up, the drop scenario).
+
+Real time: latest data wins; a reference older than ``reference_timeout`` is replaced by a
+hold of the current position (a safe stop); a joint state older than ``state_timeout``
+(checked by a steady-clock watchdog) stops publishing, so the driver's own command timeout
+zeroes the torque.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from juggler_interfaces import conversions as conv
+from juggler_interfaces import qos, topics
+from juggler_interfaces.diagnostics import NodeDiagnostics
+from juggler_interfaces.node_main import run_node
+from juggler_interfaces.stamps import sec_to_ns, to_ns
+from juggler_msgs.msg import JointReference, JointTorqueCommand
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from juggler_control.arm_dynamics import ArmDynamics
+from juggler_control.buehgler_kinematics import load_arm_datasheet
+from juggler_control.computed_torque import ComputedTorqueController, TrackingGains
+
+
+def _d(text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(description=text)
+
+
+class TorqueControllerNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__('torque_controller', **kwargs)
+        p = self.declare_parameter
+        self.lockstep = p('lockstep', True, _d('wait for joint state and reference')).value
+        datasheet = p('datasheet', '', _d('arm datasheet YAML ("" = packaged Buehgler)')).value
+        self.pd_only = p('pd_only', False, _d('PD + gravity only, no inverse dynamics')).value
+        defaults = TrackingGains()
+        kp = p('kp', list(defaults.kp), _d('position gains, 1/s^2 (per joint)')).value
+        kd = p('kd', list(defaults.kd), _d('velocity gains, 1/s (per joint)')).value
+        self.source = p('reference_source', 'topic', _d('"topic" or "hold"')).value
+        self.hold = np.asarray(p('hold_position', [0.0], _d('held joint positions, rad')).value)
+        self.reference_delay_ns = sec_to_ns(p(
+            'reference_delay', 0.002, _d('law lead: no reference exists before this, s')).value)
+        self.reference_timeout_ns = sec_to_ns(p(
+            'reference_timeout', 0.05, _d('real time: older reference -> hold, s')).value)
+        self.state_timeout = p('state_timeout', 0.05,
+                               _d('real time: no joint state for this long -> stop, s')).value
+        if self.source not in ('topic', 'hold'):
+            raise ValueError(f'reference_source must be "topic" or "hold", got {self.source!r}')
+
+        sheet = load_arm_datasheet(datasheet or None)
+        self.joint_names = list(sheet.joints.names)
+        self.controller = ComputedTorqueController(
+            ArmDynamics(sheet), sheet.joints, TrackingGains(kp=tuple(kp), kd=tuple(kd)))
+        if self.source == 'hold' and self.hold.size != len(self.joint_names):
+            raise ValueError(f'hold_position needs {len(self.joint_names)} values, '
+                             f'got {self.hold.size}')
+
+        self.diag = NodeDiagnostics(self)
+        self.cmd_pub = self.create_publisher(JointTorqueCommand, topics.JOINT_TORQUE_CMD,
+                                             qos.COMMAND)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, qos.SENSOR)
+        self.create_subscription(JointReference, topics.JOINT_REFERENCE, self._on_reference,
+                                 qos.COMMAND)
+        self.references: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.pending: tuple[int, np.ndarray, np.ndarray] | None = None
+        self.start_q: np.ndarray | None = None
+        self._last_state_wall = time.monotonic()
+        if not self.lockstep:
+            self.create_timer(self.state_timeout, self._watchdog,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.stopped = False
+
+    # --- inputs -------------------------------------------------------------------------
+    def _on_state(self, msg: JointState) -> None:
+        try:
+            q, qd = conv.joint_state_from_msg(msg, self.joint_names)
+        except ValueError as exc:
+            self.diag.reject('bad_joint_state', str(exc))
+            return
+        stamp = to_ns(msg.header.stamp)
+        self._last_state_wall = time.monotonic()
+        self.stopped = False
+        if self.start_q is None:
+            self.start_q = q.copy()
+        self.pending = (stamp, q, qd)
+        self._try_command()
+
+    def _on_reference(self, msg: JointReference) -> None:
+        try:
+            ref = conv.reference_from_msg(msg, self.joint_names)
+        except ValueError as exc:
+            self.diag.reject('bad_reference', str(exc))
+            return
+        self.references[to_ns(msg.header.stamp)] = ref
+        self._try_command()
+
+    # --- the control law ----------------------------------------------------------------
+    def _hold(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        zero = np.zeros_like(q)
+        return q, zero, zero
+
+    def _reference_for(self, stamp: int, q: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The reference to track at ``stamp``, or None when lockstep must wait for it."""
+        if self.source == 'hold':
+            return self._hold(self.hold)
+        if stamp < self.reference_delay_ns:
+            return self._hold(self.start_q)
+        if self.lockstep:
+            return self.references.get(stamp)
+        if not self.references:
+            self.diag.count('no_reference_hold')
+            return self._hold(q)
+        newest = max(self.references)
+        if stamp - newest > self.reference_timeout_ns:
+            self.diag.count('stale_reference_hold')
+            return self._hold(q)
+        return self.references[newest]
+
+    def _try_command(self) -> None:
+        if self.pending is None or self.stopped:
+            return
+        stamp, q, qd = self.pending
+        ref = self._reference_for(stamp, q)
+        if ref is None:
+            return
+        self.pending = None
+        tau = self.controller.torque(q, qd, *ref, pd_only=self.pd_only)
+        self.cmd_pub.publish(conv.torque_command(stamp, self.joint_names, tau))
+        self.diag.count('commands')
+        # References at or before this stamp are consumed.
+        for old in [s for s in self.references if s < stamp]:
+            del self.references[old]
+
+    def _watchdog(self) -> None:
+        if time.monotonic() - self._last_state_wall > self.state_timeout and not self.stopped:
+            self.stopped = True
+            self.diag.count('stale_joint_state_stop')
+            self.get_logger().warn('no joint state for %.3f s: stopped commanding (safe stop)'
+                                   % self.state_timeout, throttle_duration_sec=5.0)
+
+
+NODE_CLASS = TorqueControllerNode
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(TorqueControllerNode, args)
+
+
+if __name__ == '__main__':
+    main()
