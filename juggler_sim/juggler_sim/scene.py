@@ -87,9 +87,9 @@ class RobotDescription:
         ball_start: default spawn position of ball 0 (m, world); ball i is offset by
             ``ball_spacing * i`` along x.
         ball_spacing: spawn offset between consecutive default ball positions (m).
-        surface_categories: geom name -> impact category for the geoms that are not ``'arm'``
-            (``'paddle'``, ``'floor'``, later ``'wall'``). Balls are ``'ball'``, every other geom
-            ``'arm'``.
+        surface_categories: (geom name, impact category) pairs for the geoms that are not
+            ``'arm'`` (``'paddle'``, ``'floor'``, later ``'wall'``). Balls are ``'ball'``, every
+            other geom ``'arm'``. (A tuple, so that descriptions stay hashable.)
         stereo: default stereo rig looking at this robot's juggling volume.
     """
 
@@ -103,7 +103,7 @@ class RobotDescription:
     home_q: tuple[float, ...]
     ball_start: tuple[float, float, float]
     ball_spacing: float
-    surface_categories: dict[str, str]
+    surface_categories: tuple[tuple[str, str], ...]
     stereo: StereoConfig
 
 
@@ -119,7 +119,7 @@ BUEHGLER = RobotDescription(
     home_q=(0.0, -math.pi / 2, 0.0),
     ball_start=(-0.45, 0.12, 0.60),
     ball_spacing=0.1,
-    surface_categories={'paddle': 'paddle', 'floor': 'floor'},
+    surface_categories=(('paddle', 'paddle'), ('floor', 'floor')),
     # juggling volume: cylinder r <= 0.66 m about the z axis, z in [dg - 0.1, dg + 1.0]
     stereo=StereoConfig(),
 )

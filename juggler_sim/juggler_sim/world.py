@@ -175,12 +175,13 @@ class SimWorld:
             conaffinity=int(m.geom_conaffinity[geoms[0]]) if n else 3,
             of_geom=of_geom)
         self._categories = []
+        surfaces = dict(self.robot.surface_categories)
         for g in range(m.ngeom):
             name = m.geom(g).name
             if of_geom[g] >= 0:
                 self._categories.append('ball')
             else:
-                self._categories.append(self.robot.surface_categories.get(name, 'arm'))
+                self._categories.append(surfaces.get(name, 'arm'))
         self._geom_names = [m.geom(g).name for g in range(m.ngeom)]
         self._jacp = np.zeros((3, m.nv))
         self._pyramidal = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL

@@ -1,9 +1,7 @@
-"""Shared helpers for the juggler_sim core tests."""
+"""Shared helpers for the juggler_sim core tests (not a conftest: `from conftest import` would
+clash with the other packages' conftest modules when the whole repo is collected)."""
 
 import numpy as np
-import pytest
-
-from juggler_sim.scene import SceneOptions
 from juggler_sim.world import SimWorld
 
 # PD gains of the test-only joint servo (N m / rad, N m s / rad)
@@ -24,12 +22,3 @@ def paddle_frame(world: SimWorld):
     site = world.model.site('gripper').id
     R = d.site_xmat[site].reshape(3, 3)
     return d.site_xpos[site].copy(), R[:, 0].copy(), R[:, 2].copy()
-
-
-@pytest.fixture
-def world_factory():
-    def make(**kw):
-        seed = kw.pop('seed', 0)
-        world_kw = {k: kw.pop(k) for k in ('spawn_balls', 'ball_start_jitter') if k in kw}
-        return SimWorld(SceneOptions(**kw), seed=seed, **world_kw)
-    return make

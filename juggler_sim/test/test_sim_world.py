@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from conftest import paddle_frame, servo_torque
+from sim_helpers import paddle_frame, servo_torque
 from juggler_sim.scene import BALL_RADIUS, SceneOptions
 from juggler_sim.world import SimWorld
 
