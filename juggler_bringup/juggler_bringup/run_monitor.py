@@ -69,6 +69,9 @@ class MonitorThread:
             pass
 
     def close(self) -> None:
+        # Shut the context down first: spin() then returns on its own thread, which we join
+        # before anything is destroyed (destroying under a spinning executor aborts).
+        rclpy.shutdown(context=self._context)
+        self._thread.join(timeout=2.0)
         self._executor.shutdown(timeout_sec=1.0)
         self.node.destroy_node()
-        rclpy.shutdown(context=self._context)

@@ -1,0 +1,262 @@
+"""juggler_sim: the MuJoCo "hardware" node (physics, joint states, torques, ground truth).
+
+Publishes ``/clock``, ``joint_states``, ``sim/ball_truth`` and ``sim/impacts``; applies
+``joint_torque_cmd``; serves ``sim/spawn_ball``, ``sim/perturb_ball``, ``sim/reset_balls``.
+Images come from the ``stereo_camera`` node, which renders this node's published state.
+
+Lockstep (default): tick k publishes the state at t_k = k / control_rate and the simulator
+advances past t_k only when the torque command stamped t_k has arrived (docs/architecture.md).
+Real time: a steady-clock timer steps at control_rate with the newest command; a command older
+than ``command_timeout`` (sim time) gives zero torque.
+
+A command with the wrong length, unknown joint names, NaN or inf is rejected: logged, counted
+on /diagnostics, and the arm gets the *dynamic braking* torque -safe_damping * qd for that
+period (what a direct-drive amplifier does when it shorts the windings: it stops the arm
+without holding it up).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from juggler_interfaces import conversions as conv
+from juggler_interfaces import qos, topics
+from juggler_interfaces.diagnostics import NodeDiagnostics
+from juggler_interfaces.node_main import run_node
+from juggler_interfaces.stamps import from_ns, to_ns
+from juggler_msgs.msg import BallStateArray, ImpactEvent, JointTorqueCommand
+from juggler_msgs.srv import PerturbBall, ResetBalls, SpawnBall
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock as RosClock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from juggler_sim.scene import SceneOptions, get_robot
+from juggler_sim.world import ImpactEvent as Impact, SimWorld
+
+
+def _describe(text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(description=text)
+
+
+class SimNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__('juggler_sim', **kwargs)
+        p = self.declare_parameter
+        self.lockstep = p('lockstep', True, _describe('wait for each torque command')).value
+        control_rate = p('control_rate', 500.0, _describe('joint state / command rate, Hz')).value
+        physics_rate = p('physics_rate', 1000.0, _describe('physics steps per second, Hz')).value
+        robot = p('robot', 'buehgler', _describe('robot model: buehgler or wall_arm')).value
+        alpha = p('restitution', 0.8, _describe('ball-paddle coefficient of restitution')).value
+        n_balls = p('ball_count', 1, _describe('ball slots in the scene')).value
+        seed = p('seed', 0, _describe('random seed (physics is deterministic given it)')).value
+        start = list(get_robot(robot).ball_start)
+        self.initial_balls = np.asarray(p(
+            'initial_balls', start + [0.0, 0.0, 0.0],
+            _describe('initial balls, 6 numbers each: x y z (m) vx vy vz (m/s), world frame')
+        ).value, dtype=float)
+        self.initial_q = p('initial_joint_positions', [0.0],
+                           _describe('initial joint positions, rad ([0.0]: robot default)')).value
+        self.safe_damping = p('safe_damping', 2.0,
+                              _describe('dynamic braking on a rejected command, N m s/rad')).value
+        self.command_timeout = p('command_timeout', 0.02,
+                                 _describe('real time: older command -> zero torque, s')).value
+        self.wait_for = list(p('wait_for_subscribers', ['joint_states:1'],
+                               _describe('lockstep start: TOPIC:COUNT subscribers to await')
+                               ).value)
+        self.startup_delay = p('startup_delay', 1.0,
+                               _describe('lockstep start: extra wall seconds after matching')).value
+
+        if self.initial_balls.size % 6:
+            raise ValueError(f'initial_balls needs 6 numbers per ball, got '
+                             f'{self.initial_balls.size}')
+        if control_rate <= 0 or physics_rate % control_rate:
+            raise ValueError(f'physics_rate ({physics_rate}) must be a positive multiple of '
+                             f'control_rate ({control_rate})')
+        self.steps_per_tick = int(round(physics_rate / control_rate))
+        self.tick_ns = int(round(1e9 / control_rate))
+        self.world = SimWorld(SceneOptions(robot=robot, n_balls=int(n_balls), alpha=float(alpha),
+                                           timestep=1.0 / physics_rate, cameras=False),
+                              seed=int(seed))
+        self.joint_names = list(self.world.joint_names)
+        self._reset_scene()
+
+        self.diag = NodeDiagnostics(self)
+        self.clock_pub = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK)
+        self.joint_pub = self.create_publisher(JointState, topics.JOINT_STATES, qos.SENSOR)
+        self.truth_pub = self.create_publisher(BallStateArray, topics.SIM_BALL_TRUTH, qos.SENSOR)
+        self.impact_pub = self.create_publisher(ImpactEvent, topics.SIM_IMPACTS, qos.EVENTS)
+        self.create_subscription(JointTorqueCommand, topics.JOINT_TORQUE_CMD, self._on_command,
+                                 qos.COMMAND)
+        self.create_service(SpawnBall, topics.SIM_SPAWN_BALL, self._spawn)
+        self.create_service(PerturbBall, topics.SIM_PERTURB_BALL, self._perturb)
+        self.create_service(ResetBalls, topics.SIM_RESET_BALLS, self._reset)
+
+        self.k = 0                        # index of the tick whose command we await
+        self.latest_cmd: tuple[int, np.ndarray] | None = None
+        self._waiting_since = time.monotonic()
+        self._steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        if self.lockstep:
+            self._start_timer = self.create_timer(0.05, self._try_start, clock=self._steady)
+            self.create_timer(2.0, self._stall_watchdog, clock=self._steady)
+        else:
+            self._publish_tick()
+            self.create_timer(1.0 / control_rate, self._realtime_tick, clock=self._steady)
+        self.get_logger().info(
+            f'{robot} at {control_rate:g} Hz control / {physics_rate:g} Hz physics, '
+            f'{"lockstep" if self.lockstep else "real time"}, '
+            f'{self.initial_balls.size // 6} ball(s), restitution {alpha}')
+
+    # --- scene --------------------------------------------------------------------------
+    def _park_all(self) -> None:
+        for i in range(self.world.n_balls):
+            self.world.park_ball(i)
+
+    def _reset_scene(self) -> None:
+        """Arm at its initial pose at rest, the initial balls in play, the other slots parked."""
+        self._park_all()
+        if len(self.initial_q) == len(self.joint_names):
+            self.world.set_arm_state(np.asarray(self.initial_q, float))
+        balls = self.initial_balls.reshape(-1, 6)
+        if len(balls) > self.world.n_balls:
+            raise ValueError(f'initial_balls lists {len(balls)} balls but ball_count is '
+                             f'{self.world.n_balls}')
+        for i, ball in enumerate(balls):
+            self.world.spawn_ball(i, ball[:3], ball[3:])
+
+    @property
+    def now_ns(self) -> int:
+        return self.k * self.tick_ns
+
+    # --- lockstep -----------------------------------------------------------------------
+    def _try_start(self) -> None:
+        for item in self.wait_for:
+            topic, _, count = item.rpartition(':')
+            if self.count_subscribers(topic) < int(count):
+                return
+        if not hasattr(self, '_matched_at'):
+            self._matched_at = time.monotonic()
+        if time.monotonic() - self._matched_at < self.startup_delay:
+            return
+        self._start_timer.cancel()
+        self.get_logger().info('all subscribers matched: starting lockstep')
+        self._publish_tick()
+
+    def _stall_watchdog(self) -> None:
+        waited = time.monotonic() - self._waiting_since
+        if self._start_timer.is_canceled() and waited > 5.0:
+            self.get_logger().warn(
+                f'lockstep: waiting {waited:.0f} s for {topics.JOINT_TORQUE_CMD} stamped '
+                f'{self.now_ns * 1e-9:.3f} s', throttle_duration_sec=10.0)
+
+    def _on_command(self, msg: JointTorqueCommand) -> None:
+        stamp = to_ns(msg.header.stamp)
+        self.diag.count('commands')
+        try:
+            tau = conv.efforts_from_msg(msg, self.joint_names)
+        except ValueError as exc:
+            self.diag.reject('bad_command', f'{exc}; applying dynamic braking')
+            tau = None
+        if not self.lockstep:
+            if tau is not None:
+                self.latest_cmd = (stamp, tau)
+            else:
+                self.latest_cmd = (stamp, self._braking())
+            return
+        if stamp < self.now_ns:
+            self.diag.reject('late_command', f'command stamped {stamp * 1e-9:.4f} s arrived '
+                             f'after that tick; expected {self.now_ns * 1e-9:.4f} s')
+            return
+        if stamp > self.now_ns:
+            self.diag.reject('future_command', f'command stamped {stamp * 1e-9:.4f} s but the '
+                             f'simulator is at {self.now_ns * 1e-9:.4f} s')
+            return
+        self._advance(tau if tau is not None else self._braking())
+
+    def _braking(self) -> np.ndarray:
+        return -self.safe_damping * self.world.joint_state().qd
+
+    def _advance(self, tau: np.ndarray) -> None:
+        impacts = self.world.step(tau, self.steps_per_tick)
+        self.k += 1
+        self._waiting_since = time.monotonic()
+        self._publish_impacts(impacts)
+        self._publish_tick()
+
+    # --- real time ----------------------------------------------------------------------
+    def _realtime_tick(self) -> None:
+        tau = np.zeros(len(self.joint_names))
+        if self.latest_cmd is not None:
+            stamp, cmd = self.latest_cmd
+            if (self.now_ns - stamp) * 1e-9 <= self.command_timeout:
+                tau = cmd
+            else:
+                self.diag.count('stale_command_zero_torque')
+        self._advance(tau)
+
+    # --- publishing ---------------------------------------------------------------------
+    def _publish_tick(self) -> None:
+        t = self.now_ns
+        self.clock_pub.publish(Clock(clock=from_ns(t)))
+        js = self.world.joint_state()
+        self.joint_pub.publish(conv.joint_state(t, self.joint_names, js.q, js.qd, js.tau))
+        truth = self.world.ball_states()
+        balls = [conv.Ball(i, truth.positions[i], truth.velocities[i])
+                 for i in np.flatnonzero(truth.active)]
+        self.truth_pub.publish(conv.ball_state_array(t, balls))
+
+    def _publish_impacts(self, impacts: list[Impact]) -> None:
+        for e in impacts:
+            self.impact_pub.publish(ImpactEvent(
+                header=conv.header(int(round(e.time * 1e9))), ball_id=int(e.ball_id),
+                body=e.body, position=conv.point(e.point),
+                ball_velocity_before=conv.vector3(e.ball_velocity_before),
+                ball_velocity_after=conv.vector3(e.ball_velocity_after),
+                body_velocity=conv.vector3(e.body_velocity), normal=conv.vector3(e.normal)))
+            self.diag.count(f'impacts/{e.body}')
+
+    # --- services -----------------------------------------------------------------------
+    def _spawn(self, req: SpawnBall.Request, res: SpawnBall.Response) -> SpawnBall.Response:
+        try:
+            ball_id = req.id
+            if ball_id < 0:
+                free = np.flatnonzero(~self.world.ball_states().active)
+                if free.size == 0:
+                    raise ValueError(f'all {self.world.n_balls} ball slots are in play '
+                                     f'(raise ball_count)')
+                ball_id = int(free[0])
+            self.world.spawn_ball(ball_id, conv.xyz(req.position), conv.xyz(req.velocity))
+            res.id, res.success, res.message = ball_id, True, f'ball {ball_id} spawned'
+        except ValueError as exc:
+            res.success, res.message = False, str(exc)
+        return res
+
+    def _perturb(self, req: PerturbBall.Request, res: PerturbBall.Response
+                 ) -> PerturbBall.Response:
+        try:
+            self.world.perturb_ball(req.id, conv.xyz(req.delta_velocity))
+            res.success, res.message = True, f'ball {req.id} kicked by {conv.xyz(req.delta_velocity)} m/s'
+        except ValueError as exc:
+            res.success, res.message = False, str(exc)
+        return res
+
+    def _reset(self, req: ResetBalls.Request, res: ResetBalls.Response) -> ResetBalls.Response:
+        if req.respawn:
+            self._reset_scene()
+        else:
+            self._park_all()
+        res.success, res.message = True, 'balls reset'
+        return res
+
+
+NODE_CLASS = SimNode
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(SimNode, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,167 @@
+"""stereo_camera: the simulated stereo cameras (on hardware, the camera driver takes its place).
+
+Renders both cameras from the simulator's published state (``joint_states`` and
+``sim/ball_truth``) with its own copy of the model, so physics and rendering run on different
+cores. Publishes ``stereo/{left,right}/image_raw`` (mono8) and ``stereo/{left,right}/camera_info``,
+all four stamped with the exposure time.
+
+Frame n is exposed at the first state stamp >= n / camera_rate and published once the state
+stream reaches exposure + latency (sim time), so the result does not depend on CPU load. A
+dropped frame is published as its two camera_info messages and two *empty* images (0 x 0, no
+data) with the exposure stamp: a triggered camera knows it fired, and the stereo processor turns
+that into an empty measurement array marked ``frame_dropped``, which keeps the lockstep observer
+from waiting for a frame that will never come (docs/architecture.md). A hardware driver in real
+time simply publishes nothing for a lost frame; nothing waits there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from juggler_interfaces import conversions as conv
+from juggler_interfaces import qos, topics
+from juggler_interfaces.diagnostics import NodeDiagnostics
+from juggler_interfaces.node_main import run_node
+from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
+from juggler_msgs.msg import BallStateArray
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image, JointState
+
+from juggler_sim.scene import SceneOptions, get_robot
+from juggler_sim.stereo_rig import CameraModel, CameraNoise, StereoConfig, StereoRenderer
+
+
+def _d(text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(description=text)
+
+
+def camera_info_msg(camera: CameraModel, stamp_ns: int) -> CameraInfo:
+    fields = camera.camera_info()
+    msg = CameraInfo(width=fields['width'], height=fields['height'],
+                     distortion_model=fields['distortion_model'])
+    msg.header.stamp = from_ns(stamp_ns)
+    msg.header.frame_id = fields['frame_id']
+    msg.d, msg.k, msg.r, msg.p = fields['d'], fields['k'], fields['r'], fields['p']
+    return msg
+
+
+def image_msg(image: np.ndarray, frame_id: str, stamp_ns: int) -> Image:
+    msg = Image(height=image.shape[0], width=image.shape[1], encoding='mono8', is_bigendian=0,
+                step=image.shape[1])
+    msg.header.stamp = from_ns(stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.data = image.tobytes()
+    return msg
+
+
+class StereoCameraNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__('stereo_camera', **kwargs)
+        p = self.declare_parameter
+        robot = get_robot(p('robot', 'buehgler', _d('robot model: buehgler or wall_arm')).value)
+        default = robot.stereo
+        self.rate = p('camera_rate', 60.0, _d('frames per second, Hz')).value
+        n_balls = p('ball_count', 1, _d('ball slots in the scene (as the simulator)')).value
+        seed = p('seed', 0, _d('noise seed')).value
+        config = StereoConfig(
+            width=p('width', default.width, _d('image width, px')).value,
+            height=p('height', default.height, _d('image height, px')).value,
+            fx=p('fx', default.fx, _d('focal length, px')).value,
+            baseline=p('baseline', default.baseline, _d('stereo baseline, m')).value,
+            position=tuple(p('position', list(default.position),
+                             _d('midpoint of the optical centres, world, m')).value),
+            target=tuple(p('target', list(default.target),
+                           _d('point the cameras look at, world, m')).value),
+            noise=CameraNoise(
+                pixel_sigma=p('pixel_sigma', default.noise.pixel_sigma,
+                              _d('image jitter per axis, px')).value,
+                intensity_sigma=p('intensity_sigma', default.noise.intensity_sigma,
+                                  _d('grey-level noise, 0-255 units')).value,
+                latency=p('latency', default.noise.latency,
+                          _d('exposure to delivery, s')).value,
+                drop_probability=p('drop_probability', default.noise.drop_probability,
+                                   _d('probability a frame is lost')).value))
+        self.latency_ns = sec_to_ns(config.noise.latency)
+        self.renderer = StereoRenderer(SceneOptions(robot=robot, n_balls=int(n_balls),
+                                                    stereo=config), seed=int(seed))
+        self.joint_names = list(robot.joint_names)
+        self.cameras = self.renderer.geometry.cameras
+
+        self.diag = NodeDiagnostics(self)
+        self.info_pubs = [self.create_publisher(CameraInfo, t, qos.SENSOR)
+                          for t in (topics.LEFT_CAMERA_INFO, topics.RIGHT_CAMERA_INFO)]
+        self.image_pubs = [self.create_publisher(Image, t, qos.SENSOR)
+                           for t in (topics.LEFT_IMAGE, topics.RIGHT_IMAGE)]
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joints, qos.SENSOR)
+        self.create_subscription(BallStateArray, topics.SIM_BALL_TRUTH, self._on_truth,
+                                 qos.SENSOR)
+        self.joints: dict[int, np.ndarray] = {}
+        self.truth: dict[int, BallStateArray] = {}
+        self.next_frame = 0                  # index n of the next frame to expose
+        self.outbox: list[tuple[int, list]] = []   # (release stamp, messages) in order
+        left, right = self.cameras
+        self.get_logger().info(
+            f'{config.width}x{config.height} at {self.rate:g} Hz, fx {config.fx:g} px, '
+            f'baseline {config.baseline:g} m; left optical frame at {left.position.round(4)} '
+            f'(xyzw {left.quaternion_xyzw().round(6)}) in world')
+
+    def _on_joints(self, msg: JointState) -> None:
+        try:
+            q, _ = conv.joint_state_from_msg(msg, self.joint_names)
+        except ValueError as exc:
+            self.diag.reject('bad_joint_state', str(exc))
+            return
+        self.joints[to_ns(msg.header.stamp)] = q
+        self._advance()
+
+    def _on_truth(self, msg: BallStateArray) -> None:
+        self.truth[to_ns(msg.header.stamp)] = msg
+        self._advance()
+
+    def _advance(self) -> None:
+        """Expose every frame whose state has arrived; release frames whose latency passed."""
+        for stamp in sorted(set(self.joints) & set(self.truth)):
+            q, truth = self.joints.pop(stamp), self.truth.pop(stamp)
+            if stamp >= sec_to_ns(self.next_frame / self.rate):
+                self.next_frame += 1
+                self.outbox.append((stamp + self.latency_ns, self._expose(stamp, q, truth)))
+            while self.outbox and self.outbox[0][0] <= stamp:
+                for pub, msg in self.outbox.pop(0)[1]:
+                    pub.publish(msg)
+        # States that never find their partner (a lost message) must not pile up.
+        for buffer in (self.joints, self.truth):
+            for old in sorted(buffer)[:-50]:
+                del buffer[old]
+
+    def _expose(self, stamp: int, q: np.ndarray, truth: BallStateArray) -> list:
+        positions = np.full((self.renderer.options.n_balls, 3), np.nan)
+        for ball in truth.balls:
+            if 0 <= ball.id < len(positions):
+                positions[ball.id] = conv.xyz(ball.position)
+        frame = self.renderer.render_pair(q, positions)
+        out = [(pub, camera_info_msg(cam, stamp)) for pub, cam in zip(self.info_pubs,
+                                                                          self.cameras)]
+        if frame.dropped:
+            self.diag.count('frames_dropped')
+            images = (np.zeros((0, 0), np.uint8),) * 2
+        else:
+            self.diag.count('frames')
+            images = (frame.left, frame.right)
+        out += [(pub, image_msg(img, cam.frame_id, stamp))
+                for pub, img, cam in zip(self.image_pubs, images, self.cameras)]
+        return out
+
+    def destroy_node(self) -> None:
+        self.renderer.close()
+        super().destroy_node()
+
+
+NODE_CLASS = StereoCameraNode
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(StereoCameraNode, args)
+
+
+if __name__ == '__main__':
+    main()
