@@ -27,33 +27,15 @@ Robot MJCF conventions a robot file must follow
 
 from __future__ import annotations
 
-import ctypes.util
 import math
-import os
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-
-def _select_gl_backend() -> None:
-    """Pick MuJoCo's headless GL backend before ``import mujoco``: EGL, else OSMesa.
-
-    A value already set in ``MUJOCO_GL`` is respected.
-    """
-    if 'MUJOCO_GL' in os.environ:
-        return
-    if ctypes.util.find_library('EGL') is None and ctypes.util.find_library('OSMesa') is not None:
-        os.environ['MUJOCO_GL'] = 'osmesa'
-        os.environ.setdefault('PYOPENGL_PLATFORM', 'osmesa')
-    else:
-        os.environ['MUJOCO_GL'] = 'egl'
-
-
-_select_gl_backend()
+# stereo_rig picks the headless GL backend (MUJOCO_GL) before anything imports mujoco
+from .stereo_rig import StereoConfig, add_stereo_cameras, configure_black_visuals  # isort: skip
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
-
-from .stereo_rig import StereoConfig, add_stereo_cameras, configure_black_visuals  # noqa: E402
 
 MODELS_DIR = Path(__file__).resolve().parent / 'models'
 

@@ -36,10 +36,29 @@ All random draws come from one ``numpy.random.Generator`` seeded at construction
 
 from __future__ import annotations
 
+import ctypes.util
 import math
+import os
 from dataclasses import dataclass, field
 
-import numpy as np
+
+def select_gl_backend() -> str:
+    """Pick MuJoCo's headless GL backend: EGL, else OSMesa; a ``MUJOCO_GL`` already set wins.
+
+    Must run before the first ``import mujoco`` (it runs when this module is imported, and
+    :mod:`juggler_sim.scene` and :mod:`juggler_sim.world` import this module first).
+    """
+    if 'MUJOCO_GL' not in os.environ:
+        if ctypes.util.find_library('EGL') is None and ctypes.util.find_library('OSMesa'):
+            os.environ['MUJOCO_GL'] = 'osmesa'
+        else:
+            os.environ['MUJOCO_GL'] = 'egl'
+    return os.environ['MUJOCO_GL']
+
+
+select_gl_backend()
+
+import numpy as np  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -259,9 +278,9 @@ class StereoRenderer:
     """
 
     def __init__(self, options=None, seed: int = 0, noise: CameraNoise | None = None):
-        import mujoco
+        from .scene import SceneOptions, build_model  # (import cycle: scene imports this module)
 
-        from .scene import SceneOptions, build_model
+        import mujoco
         self._mujoco = mujoco
         self.options = options if options is not None else SceneOptions()
         self.config = self.options.stereo_config
@@ -395,5 +414,5 @@ def cylinder_points(radius: float, z_min: float, z_max: float, n: int = 72) -> n
 __all__ = [
     'CameraModel', 'CameraNoise', 'NO_NOISE', 'StereoConfig', 'StereoFrame', 'StereoGeometry',
     'StereoRenderer', 'add_stereo_cameras', 'configure_black_visuals', 'cylinder_points',
-    'fits_in_view', 'look_at_rotation',
+    'fits_in_view', 'look_at_rotation', 'select_gl_backend',
 ]
