@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+from juggler_bringup.dds_profile import ensure_fastdds_profile
 from juggler_bringup.executables import executable_path
 from juggler_bringup.scenario import NodeSpec, Scenario
 
@@ -31,6 +32,7 @@ def isolated_ros_env(domain_id: int | None = None) -> dict[str, str]:
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     env.setdefault('AMENT_PREFIX_PATH', sys.prefix)
     env['PYTHONUNBUFFERED'] = '1'
+    ensure_fastdds_profile(env)   # shared-memory segments big enough for stereo images
     return env
 
 
