@@ -122,9 +122,12 @@ def replay(bag_dir: str | Path, rate: float = 1.0, clock: bool = False,
     """
     node = Player(bag_dir, topics=topics, clock=clock)
     try:
-        if wait_for_subscribers > 0 and not node.wait_for_subscribers(wait_for_subscribers):
-            node.get_logger().warning(
-                f'not every topic had a subscriber after {wait_for_subscribers} s; playing')
+        if wait_for_subscribers > 0:
+            if node.wait_for_subscribers(wait_for_subscribers):
+                time.sleep(0.3)  # the subscriber side of the match may complete a little later
+            else:
+                node.get_logger().warning(
+                    f'not every topic had a subscriber after {wait_for_subscribers} s; playing')
         stats = node.play(rate=rate, clock_rate=clock_rate, stop_event=stop_event)
         time.sleep(linger)
         return stats

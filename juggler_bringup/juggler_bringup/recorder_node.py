@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -114,8 +115,11 @@ class Recorder(Node):
         self.received: dict[str, int] = {}
         self._subs: dict[str, Any] = {}
         self._warned: set[str] = set()
+        # Steady clock: under use_sim_time a ROS-time timer would wait for /clock, which may
+        # only start once the recorder has subscribed.
         self._timer = self.create_timer(
-            float(self.get_parameter('discovery_period').value), self.discover)
+            float(self.get_parameter('discovery_period').value), self.discover,
+            clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.discover()
         self.get_logger().info(
             f'recording {"all topics" if self.record_all else sorted(self.wanted)} '

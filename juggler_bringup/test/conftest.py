@@ -14,11 +14,10 @@ HERE = Path(__file__).resolve().parent
 PACKAGE_ROOT = HERE.parent
 
 
-@pytest.fixture
-def ros_env(tmp_path: Path) -> dict[str, str]:
+def make_ros_env(tmp_path: Path) -> dict[str, str]:
     """Environment for node subprocesses: own domain id, localhost discovery, our modules."""
     env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(random.Random(os.getpid() ^ hash(tmp_path)).randint(1, 100))
+    env['ROS_DOMAIN_ID'] = str(random.Random(f'{os.getpid()} {tmp_path}').randint(1, 100))
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['PYTHONPATH'] = os.pathsep.join(
         [str(PACKAGE_ROOT)] + ([env['PYTHONPATH']] if env.get('PYTHONPATH') else []))
@@ -27,6 +26,12 @@ def ros_env(tmp_path: Path) -> dict[str, str]:
     env.pop('FASTRTPS_DEFAULT_PROFILES_FILE', None)
     ensure_fastdds_profile(env)
     return env
+
+
+@pytest.fixture
+def ros_env(tmp_path: Path) -> dict[str, str]:
+    """:func:`make_ros_env` for one test."""
+    return make_ros_env(tmp_path)
 
 
 def start(env: dict[str, str], *args: str, log: Path) -> subprocess.Popen:
