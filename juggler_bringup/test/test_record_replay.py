@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import HERE, make_ros_env, start
+from bringup_helpers import HERE, make_ros_env, start
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
