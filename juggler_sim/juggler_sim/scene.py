@@ -3,7 +3,7 @@
 The robot-specific facts (model file, joint/actuator names, the striking geom, home pose, where a
 ball starts, the default stereo rig) live in one :class:`RobotDescription`; everything else here is
 robot-agnostic, so a second arm (the 6-DOF wall-juggling arm, ``models/wall_arm.xml``) plugs in by
-adding one description to :data:`ROBOTS`.
+adding one description to :data:`ROBOTS` (:data:`WALL_ARM`).
 
 Contact model (measured in ``test/test_restitution.py``)
 --------------------------------------------------------
@@ -12,15 +12,15 @@ obtained with a *direct* ``solref = (-k, -b)`` with stiffness ``k = 0`` and damp
 ``b = (1 + e) / h`` (``h`` = timestep), and a flat impedance ``solimp = (0.995, 0.995, 0.001)``:
 MuJoCo's reference acceleration ``aref = -b v_n`` then reverses the normal relative velocity to
 ``-e v_n`` within the single step in which the contact appears, and a separating contact is
-force-free. The striking geom (paddle) and the floor get ``priority 2``, arm geoms ``priority 1``,
-balls ``0``: the higher-priority geom's parameters decide each ball contact. Ball-ball contacts
-(equal priority) use the balls' own parameters.
+force-free. The striking geom (paddle, racket), the wall (if any) and the floor get ``priority 2``,
+arm geoms ``priority 1``, balls ``0``: the higher-priority geom's parameters decide each ball
+contact. Ball-ball contacts (equal priority) use the balls' own parameters.
 
 Robot MJCF conventions a robot file must follow
 -----------------------------------------------
 * world frame = robot base frame, z up; a floor geom; physics timestep set in ``<option>``;
-* geoms that balls can hit: ``contype=2 conaffinity=0`` and ``priority >= 1`` (the striking geom
-  and the floor ``priority 2``);
+* geoms that balls can hit: ``contype=2 conaffinity=0`` and ``priority >= 1`` (the striking geom,
+  the wall and the floor ``priority 2``);
 * torque actuators (``motor``, gear 1) with ``ctrlrange`` = torque limits, one per joint;
 * everything matte black with no emission (only the balls may be bright for the cameras).
 """
@@ -73,6 +73,7 @@ class RobotDescription:
             ``'arm'`` (``'paddle'``, ``'floor'``, later ``'wall'``). Balls are ``'ball'``, every
             other geom ``'arm'``. (A tuple, so that descriptions stay hashable.)
         stereo: default stereo rig looking at this robot's juggling volume.
+        wall_geom: the wall geom (wall juggling), or ``None``; gets the wall restitution.
     """
 
     name: str
@@ -87,6 +88,7 @@ class RobotDescription:
     ball_spacing: float
     surface_categories: tuple[tuple[str, str], ...]
     stereo: StereoConfig
+    wall_geom: str | None = None
 
 
 BUEHGLER = RobotDescription(
@@ -106,8 +108,30 @@ BUEHGLER = RobotDescription(
     stereo=StereoConfig(),
 )
 
-#: robots known by name (the wall-juggling arm adds its description here)
-ROBOTS: dict[str, RobotDescription] = {'buehgler': BUEHGLER}
+WALL_ARM = RobotDescription(
+    name='wall_arm',
+    model_file=MODELS_DIR / 'wall_arm.xml',
+    # joint 4 is a fixed weld in the MJCF (locked at 0): five actuated joints
+    joint_names=('joint1', 'joint2', 'joint3', 'joint5', 'joint6'),
+    actuator_names=('joint1', 'joint2', 'joint3', 'joint5', 'joint6'),
+    striker_geom='racket',
+    striker_body='racket',
+    floor_geom='floor',
+    # racket level, its centre at (x_bd, y_bd, p_h - 0.0215) = (0.65, -0.25, 0.3285): a ball resting
+    # on it has its centre on the hitting plane p_h = 0.35 (Nakashima et al., sec. 5)
+    home_q=(-0.3672, 0.5323, 1.9394, -0.9008, 0.0),
+    ball_start=(0.65, -0.25, 0.70),
+    ball_spacing=0.1,
+    surface_categories=(('racket', 'racket'), ('wall', 'wall'), ('floor', 'floor')),
+    # side view from -y: sees x in [0.4, 0.9], y in [-0.5, 0], z in [0.2, 1.25] (the wall-juggling
+    # volume: racket workspace, flights up to the wall, apexes) with >= 38 px margin; both optical
+    # centres in front of the wall plane (x < 0.9)
+    stereo=StereoConfig(position=(0.45, -2.3, 0.9), target=(0.62, -0.25, 0.72)),
+    wall_geom='wall',
+)
+
+#: robots known by name
+ROBOTS: dict[str, RobotDescription] = {'buehgler': BUEHGLER, 'wall_arm': WALL_ARM}
 
 
 def get_robot(robot: str | RobotDescription) -> RobotDescription:
@@ -130,6 +154,8 @@ class SceneOptions:
         alpha: coefficient of restitution of the striker (paddle) contact, eq. (3).
         floor_restitution: coefficient of restitution of ball-floor contacts.
         ball_restitution: coefficient of restitution of ball-ball contacts.
+        wall_restitution: coefficient of restitution of ball-wall contacts (robots with a wall;
+            0.91 is Nakashima et al.'s e_w).
         timestep: physics step (s); ``None`` keeps the robot file's (1 ms for the Buehgler arm).
         stereo: stereo rig; ``None`` takes the robot's default.
         cameras: add the stereo cameras to the model.
@@ -140,6 +166,7 @@ class SceneOptions:
     alpha: float = 0.8
     floor_restitution: float = 0.7
     ball_restitution: float = 0.8
+    wall_restitution: float = 0.91
     timestep: float | None = None
     stereo: StereoConfig | None = None
     cameras: bool = True
@@ -189,6 +216,8 @@ def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
 
     _set_bounce(spec.geom(robot.striker_geom), options.alpha, h)
     _set_bounce(spec.geom(robot.floor_geom), options.floor_restitution, h)
+    if robot.wall_geom is not None:
+        _set_bounce(spec.geom(robot.wall_geom), options.wall_restitution, h)
 
     # white and self-luminous: the cameras see white balls on black whatever the lighting
     spec.add_material(name='ball_white', rgba=[1, 1, 1, 1], emission=1.0,
@@ -234,5 +263,5 @@ def scene_xml(options: SceneOptions = SceneOptions()) -> str:
 __all__ = [
     'BALL_INERTIA', 'BALL_MASS', 'BALL_RADIUS', 'BOUNCE_SOLIMP', 'BUEHGLER', 'MODELS_DIR', 'ROBOTS',
     'RobotDescription', 'SceneOptions', 'ball_name', 'bounce_solref', 'build_model', 'build_spec',
-    'get_robot', 'park_position', 'scene_xml',
+    'get_robot', 'park_position', 'scene_xml', 'WALL_ARM',
 ]

@@ -1,0 +1,123 @@
+"""The wall arm's MJCF agrees with the controller's datasheet (juggler_control/config/wall_arm.yaml):
+inertials, limits, damping, torque limits, the racket pose of eq. (2) vs wall_arm_kinematics at random
+configurations, and the dynamics of eq. (1) (MuJoCo's mass matrix and bias vs SerialChainDynamics)."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from juggler_control.serial_chain import SerialChain, tool_frame
+from juggler_control.task_space_control import wall_arm_dynamics
+from juggler_control.wall_arm_kinematics import default_wall_arm, racket_frame
+from juggler_sim.scene import WALL_ARM, SceneOptions, build_model, get_robot
+from juggler_sim.world import SimWorld
+
+ARM = default_wall_arm()
+LINK_BODIES = {'joint1': 'link1', 'joint2': 'link2', 'joint3': 'link3', 'joint4': 'link4',
+               'joint5': 'link5', 'joint6': 'link6'}
+
+
+@pytest.fixture(scope='module')
+def model():
+    return build_model(SceneOptions(robot='wall_arm', n_balls=1, cameras=False))
+
+
+def random_configs(n=50, seed=1):
+    return np.random.default_rng(seed).uniform(ARM.position_min, ARM.position_max, size=(n, 5))
+
+
+def arm_index(model):
+    qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in ARM.names])
+    dof = np.array([model.jnt_dofadr[model.joint(n).id] for n in ARM.names])
+    return qadr, dof
+
+
+def test_registered_with_five_actuated_joints_j4_welded(model):
+    assert get_robot('wall_arm') is WALL_ARM
+    assert WALL_ARM.joint_names == ARM.names == ('joint1', 'joint2', 'joint3', 'joint5', 'joint6')
+    assert model.nu == 5 and model.nq == 5 + 7
+    with pytest.raises(KeyError):
+        model.joint('joint4')                     # J4 is a fixed weld, not a joint
+    assert model.body('link4').jntnum[0] == 0
+    categories = dict(WALL_ARM.surface_categories)
+    assert categories == {'racket': 'racket', 'wall': 'wall', 'floor': 'floor'}
+
+
+def test_inertials_limits_damping_torques_match_datasheet(model):
+    import yaml
+    from juggler_control.wall_arm_kinematics import _datasheet_path
+    raw = yaml.safe_load(_datasheet_path().read_text())
+    for joint, body in list(LINK_BODIES.items()) + [('racket', 'racket')]:
+        link, b = raw['links'][joint], model.body(body)
+        assert b.mass[0] == link['mass'], body
+        assert np.array_equal(b.ipos, link['com']), body
+        assert np.array_equal(b.inertia, link['inertia']), body
+        assert np.allclose(b.iquat, [1, 0, 0, 0]), body
+    for i, name in enumerate(ARM.names):
+        j = model.joint(name)
+        assert j.type == mujoco.mjtJoint.mjJNT_HINGE and j.limited
+        assert np.array_equal(j.range, [ARM.position_min[i], ARM.position_max[i]])
+        assert model.dof_damping[j.dofadr[0]] == ARM.damping[i]
+        assert model.dof_armature[j.dofadr[0]] == 0.0
+        a = model.actuator(name)
+        assert a.trntype == mujoco.mjtTrn.mjTRN_JOINT and a.trnid[0] == j.id and a.gear[0] == 1.0
+        assert a.ctrllimited and np.array_equal(a.ctrlrange, [-ARM.torque_max[i], ARM.torque_max[i]])
+    for spec in raw['joints']:
+        assert np.array_equal(model.body(LINK_BODIES[spec['name']]).pos, spec['offset'])
+        if spec['name'] in ARM.names:
+            assert np.array_equal(model.joint(spec['name']).axis, spec['axis'])
+    assert model.opt.timestep == 0.001 and np.array_equal(model.opt.gravity, [0, 0, -9.81])
+
+
+def test_racket_plate_and_wall_geometry(model):
+    g = model.geom('racket')
+    assert model.body(int(g.bodyid[0])).name == 'racket'
+    assert np.allclose(2 * g.size, [ARM.racket_side, ARM.racket_side, ARM.racket_thickness], atol=1e-15)
+    assert np.array_equal(g.pos, [0, 0, 0]) and np.allclose(g.quat, [1, 0, 0, 0])
+    assert model.site('racket_surface').pos[2] == pytest.approx(ARM.racket_thickness / 2, abs=1e-15)
+    w = model.geom('wall')
+    assert w.type == mujoco.mjtGeom.mjGEOM_PLANE and w.pos[0] == ARM.wall_distance
+    d = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, d)
+    assert np.allclose(d.geom_xmat[w.id].reshape(3, 3)[:, 2], [-1, 0, 0], atol=1e-15)   # faces the arm
+
+
+def test_racket_pose_matches_eq2_kinematics(model):
+    qadr, _ = arm_index(model)
+    centre, flange = model.site('racket_center').id, model.site('flange').id
+    d = mujoco.MjData(model)
+    for q in random_configs():
+        d.qpos[qadr] = q
+        mujoco.mj_kinematics(model, d)
+        r, p = racket_frame(q, ARM)
+        assert np.max(np.abs(d.site_xpos[centre] - p)) < 1e-9
+        assert np.max(np.abs(d.site_xmat[centre].reshape(3, 3) - r)) < 1e-9
+        chain_flange = tool_frame(SerialChain(ARM.chain.joints), q)   # the chain without the tool
+        assert np.max(np.abs(d.site_xpos[flange] - chain_flange[1])) < 1e-9
+        assert np.max(np.abs(d.site_xmat[flange].reshape(3, 3) - chain_flange[0])) < 1e-9
+
+
+def test_mass_matrix_bias_and_damping_match_serial_chain_dynamics(model):
+    qadr, dof = arm_index(model)
+    dyn = wall_arm_dynamics(ARM)
+    d = mujoco.MjData(model)
+    rng = np.random.default_rng(3)
+    for q in random_configs(20, seed=2):
+        qd = rng.normal(size=5) * 2.0
+        d.qpos[qadr], d.qvel[dof] = q, qd
+        mujoco.mj_forward(model, d)
+        full = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, d, full)   # MuJoCo 4 signature (m, d, dst)
+        np.testing.assert_allclose(dyn.mass_matrix(q), full[np.ix_(dof, dof)], atol=1e-10)
+        np.testing.assert_allclose(dyn.rnea(q, qd, np.zeros(5)), d.qfrc_bias[dof], atol=1e-9)
+        np.testing.assert_allclose(-ARM.damping * qd, d.qfrc_passive[dof], atol=1e-12)
+
+
+def test_world_starts_in_the_home_pose_with_the_racket_level_under_the_ball():
+    from juggler_control.wall_arm_kinematics import racket_pose
+    world = SimWorld(SceneOptions(robot='wall_arm'))
+    x = racket_pose(world.joint_state().q, ARM)
+    assert x[:3] == pytest.approx([0.65, -0.25, 0.35 - 0.0215], abs=2e-4)
+    assert np.max(np.abs(x[3:])) < 1e-3
+    ball = world.ball_states().positions[0]
+    assert ball[:2] == pytest.approx(x[:2], abs=2e-4) and ball[2] > 0.6
