@@ -64,17 +64,3 @@ def rclpy_node(ros_domain: dict[str, str]) -> Iterator[rclpy.node.Node]:
     yield node
     node.destroy_node()
     rclpy.shutdown(context=context)
-
-
-def spin_until(node: rclpy.node.Node, done: Callable[[], bool], timeout: float) -> bool:
-    """Spin ``node`` until ``done()`` or ``timeout`` wall seconds; returns ``done()``."""
-    from rclpy.executors import SingleThreadedExecutor
-    executor = SingleThreadedExecutor(context=node.context)
-    executor.add_node(node)
-    deadline = time.monotonic() + timeout
-    try:
-        while not done() and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-    finally:
-        executor.remove_node(node)
-    return done()

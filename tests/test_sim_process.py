@@ -13,7 +13,7 @@ from juggler_interfaces.stamps import to_ns
 from juggler_msgs.msg import BallStateArray, JointTorqueCommand
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from conftest import spin_until
+from graph_helpers import spin_until
 
 pytestmark = pytest.mark.integration
 

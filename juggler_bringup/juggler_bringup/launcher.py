@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from juggler_bringup.dds_profile import ensure_fastdds_profile
+from juggler_interfaces.dds_profile import ensure_fastdds_profile
 from juggler_bringup.executables import executable_path
 from juggler_bringup.scenario import NodeSpec, Scenario
 

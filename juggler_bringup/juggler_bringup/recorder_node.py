@@ -39,7 +39,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from .bag_metadata import QosProfile
 from .bag_writer import BagWriter
-from .dds_profile import ensure_fastdds_profile
+from juggler_interfaces.dds_profile import ensure_fastdds_profile
 from .ros_bag_support import bag_qos_from_rclpy, message_class, subscription_qos
 
 __all__ = ['Recorder', 'RecorderStats', 'main', 'record']

@@ -21,7 +21,7 @@ def make_ros_env(tmp_path: Path) -> dict[str, str]:
     env['PYTHONPATH'] = os.pathsep.join(
         [str(PACKAGE_ROOT)] + ([env['PYTHONPATH']] if env.get('PYTHONPATH') else []))
     env['PYTHONUNBUFFERED'] = '1'
-    from juggler_bringup.dds_profile import ensure_fastdds_profile
+    from juggler_interfaces.dds_profile import ensure_fastdds_profile
     env.pop('FASTRTPS_DEFAULT_PROFILES_FILE', None)
     ensure_fastdds_profile(env)
     return env

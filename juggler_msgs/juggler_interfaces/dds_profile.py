@@ -6,7 +6,8 @@ at the transport; with reliable keep-last QoS the repair often comes after the s
 the writer's history, and it is lost for good. Measured with ``test/load_publisher.py``: 7 of
 2500 control-rate messages and 25 of 313 camera_info lost per 5 s without this profile, none
 with it. Every process that publishes images (simulator, camera node, player) needs it, so
-the launcher should set ``FASTRTPS_DEFAULT_PROFILES_FILE`` for the whole graph.
+every node's ``main()`` (:func:`juggler_interfaces.node_main.run_node`) and the launcher set
+``FASTRTPS_DEFAULT_PROFILES_FILE`` unless the user already did.
 """
 
 from __future__ import annotations
