@@ -3,6 +3,11 @@
     juggler run SCENARIO [--duration S] [--seed N] [--record BAG_DIR] [--param NODE.NAME=VALUE]
                          [--realtime] [--composed]
     juggler node PACKAGE EXECUTABLE [--ros-args ...]
+    juggler record BAG_DIR [TOPICS... | --all]
+    juggler replay BAG_DIR [--rate R] [--clock] [--topics ...]
+    juggler analyze BAG_DIR [--json] [--plots DIR] [--set-point X,Y,Z]
+    juggler repair BAG_DIR
+    juggler bench
 """
 
 from __future__ import annotations
@@ -44,7 +49,7 @@ def _run(args: argparse.Namespace) -> int:
     try:
         with graph:
             if args.record:
-                graph.add('recorder', recorder_command(Path(args.record)))
+                graph.add('recorder', recorder_command(Path(args.record), run_custom_data(sc)))
             dead = launcher.watch(
                 graph, done=lambda: monitor.node.sim_time >= args.duration,
                 progress=monitor.node.progress)
@@ -68,9 +73,96 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def recorder_command(bag_dir: Path) -> list[str]:
+def run_custom_data(sc: scenarios.Scenario) -> dict[str, str]:
+    """What the bag should remember about the run: scenario, seed and the apex set point."""
+    data = {'scenario': sc.name, 'seed': str(sc.parameter('juggler_sim', 'seed', 0))}
+    law = next((n.name for n in sc.nodes if n.executable in ('mirror_law',)), None)
+    if law is not None:
+        x, y = sc.parameter(law, 'apex_position', [0.0, 0.45])
+        data['apex_set_point'] = f'{x},{y},{sc.parameter(law, "apex_height", 0.6)}'
+    return data
+
+
+def recorder_command(bag_dir: Path, custom_data: dict[str, str]) -> list[str]:
+    custom = '[' + ', '.join(f"'{k}={v}'" for k, v in custom_data.items()) + ']'
     return [str(executable_path('juggler_bringup', 'recorder')), '--ros-args',
-            '-p', f'bag_dir:={bag_dir}', '-p', 'all:=true', '-p', 'use_sim_time:=true']
+            '-p', f'bag_dir:={bag_dir}', '-p', 'all:=true', '-p', 'use_sim_time:=true',
+            '-p', f'custom_data:={custom}']
+
+
+def _record(args: argparse.Namespace) -> int:
+    os.environ.update({k: v for k, v in launcher.isolated_ros_env(args.domain_id).items()
+                       if k.startswith(('ROS_', 'FASTRTPS'))} if args.domain_id else {})
+    params = ['-p', f'bag_dir:={args.bag_dir}', '-p', f'all:={str(not args.topics).lower()}',
+              '-p', f'use_sim_time:={str(args.use_sim_time).lower()}']
+    if args.topics:
+        params += ['-p', 'topics:=[' + ', '.join(f"'{t}'" for t in args.topics) + ']']
+    exe = executable_path('juggler_bringup', 'recorder')
+    os.execv(str(exe), [str(exe), '--ros-args', *params])
+    return 0  # not reached
+
+
+def _replay(args: argparse.Namespace) -> int:
+    exe = executable_path('juggler_bringup', 'player')
+    argv = [str(exe), args.bag_dir, '--rate', str(args.rate)]
+    if args.clock:
+        argv.append('--clock')
+    if args.topics:
+        argv += ['--topics', *args.topics]
+    os.execv(str(exe), argv)
+    return 0  # not reached
+
+
+def format_summary(run) -> str:
+    """A person's summary of a RunAnalysis."""
+    lines = [f'bag {run.bag}: {run.t_end - run.t_start:.2f} s of sim time']
+    if run.apex_set_point is not None:
+        x, y, z = run.apex_set_point
+        lines.append(f'apex set point: ({x:.3f}, {y:.3f}) m, height {z:.3f} m')
+    for ball_id, b in sorted(run.balls.items()):
+        lines.append(f'ball {ball_id}: {b.strikes} strikes, {b.wall_hits} wall hits, '
+                     f'{b.drops} drops, longest run without a drop {b.longest_run}')
+        if b.apex_height_mean is not None:
+            text = (f'  apex height {b.apex_height_mean:.4f} m mean, {b.apex_height_std:.4f} m '
+                    f'std over {len(b.apexes)} flights')
+            if b.apex_height_rms_error is not None:
+                text += f', RMS error to set point {b.apex_height_rms_error * 100:.2f} cm'
+            lines.append(text)
+            heights = ', '.join(f'{a.position[2]:.3f}' for a in b.apexes[:12])
+            more = ', ...' if len(b.apexes) > 12 else ''
+            lines.append(f'  apex heights (m): {heights}{more}')
+        if b.apex_horizontal_rms_error is not None:
+            lines.append(f'  apex horizontal RMS error {b.apex_horizontal_rms_error * 100:.2f} cm')
+    for o in run.observer:
+        lines.append(f'observer track {o.track_id} vs ball {o.truth_id}: position RMS '
+                     f'{o.position_rms * 1000:.2f} mm, velocity RMS {o.velocity_rms * 100:.2f} '
+                     f'cm/s over {o.samples} states')
+    return '\n'.join(lines)
+
+
+def _analyze(args: argparse.Namespace) -> int:
+    from juggler_bringup.bag_analysis import analyze_bag
+    run = analyze_bag(args.bag_dir, apex_set_point=args.set_point)
+    if args.json:
+        print(run.to_json())
+    else:
+        print(format_summary(run))
+    if args.plots:
+        from juggler_bringup.bag_plots import write_plots
+        for path in write_plots(run, args.plots):
+            print(f'wrote {path}')
+    return 0
+
+
+def _repair(args: argparse.Namespace) -> int:
+    from juggler_bringup.bag_repair import repair_bag
+    print(repair_bag(args.bag_dir))
+    return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from juggler_sim import bench
+    return bench.main() or 0
 
 
 def _node(args: argparse.Namespace, rest: list[str]) -> int:
@@ -103,6 +195,30 @@ def build_parser() -> argparse.ArgumentParser:
     node = sub.add_parser('node', help='start one node as `ros2 run` would')
     node.add_argument('package')
     node.add_argument('executable')
+
+    record = sub.add_parser('record', help='record topics to a rosbag2 MCAP bag')
+    record.add_argument('bag_dir')
+    record.add_argument('topics', nargs='*', help='topics (default: all)')
+    record.add_argument('--all', action='store_true', help='every topic (the default)')
+    record.add_argument('--use-sim-time', action='store_true', help='stamp with /clock')
+    record.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID to record from')
+
+    replay = sub.add_parser('replay', help='republish a bag with its original timing')
+    replay.add_argument('bag_dir')
+    replay.add_argument('--rate', type=float, default=1.0)
+    replay.add_argument('--clock', action='store_true', help='publish /clock from bag time')
+    replay.add_argument('--topics', nargs='+')
+
+    analyze = sub.add_parser('analyze', help='impacts, apexes, observer error of a run')
+    analyze.add_argument('bag_dir')
+    analyze.add_argument('--json', action='store_true', help='machine-readable output')
+    analyze.add_argument('--plots', metavar='DIR', help='write PNG plots here')
+    analyze.add_argument('--set-point', help='apex set point X,Y,Z (default: from the bag)')
+
+    repair = sub.add_parser('repair', help='rebuild a bag cut short by a crash')
+    repair.add_argument('bag_dir')
+
+    sub.add_parser('bench', help='physics and rendering speed')
     return parser
 
 
@@ -114,8 +230,10 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv[:3])
         return _node(args, argv[3:])
     args = parser.parse_args(argv)
-    if args.command == 'run':
-        return _run(args)
+    handlers = {'run': _run, 'record': _record, 'replay': _replay, 'analyze': _analyze,
+                'repair': _repair, 'bench': _bench}
+    if args.command in handlers:
+        return handlers[args.command](args)
     parser.error(f'unknown command {args.command}')
     return 2
 
