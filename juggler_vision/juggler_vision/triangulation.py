@@ -1,0 +1,145 @@
+"""Stereo triangulation of a ball centroid pair, with its covariance (Rizzi & Koditschek sec. 2.3).
+
+The paper's "triangulator" turns the two cameras' blob centroids into the ball position b_j that
+eq. (2) observes (b_j = C w_j). Here:
+
+* linear DLT: each image gives two rows u P^3 - P^1, v P^3 - P^2 of A with A [X; 1] = 0; the
+  solution is the right singular vector of the smallest singular value. Works for any pair of
+  3x4 projections, rectified or not;
+* one Gauss-Newton step on the reprojection error, which turns the DLT point into the
+  maximum-likelihood point under isotropic pixel noise (for rectified rigs the two nearly agree);
+* covariance: first-order propagation of isotropic pixel noise sigma through the projection,
+  Sigma_X = sigma^2 (J^T J)^-1 with J = d(u_l, v_l, u_r, v_r)/dX (4x3).
+
+Projection matrices are ROS CameraInfo P (rectified: both have the same left 3x3 and the right
+P[0,3] = -fx * baseline). They map points in the left rectified camera frame to pixels; pass the
+camera pose to `StereoRig` to triangulate straight into the world frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def validate_projection(p: np.ndarray, name: str = 'P') -> np.ndarray:
+    """Return P as a float (3, 4) array, or raise ValueError saying what was expected."""
+    arr = np.asarray(p, dtype=float)
+    if arr.shape == (12,):
+        arr = arr.reshape(3, 4)  # CameraInfo.p is a flat row-major float64[12]
+    if arr.shape != (3, 4):
+        raise ValueError(f'{name}: expected a 3x4 projection matrix (or 12 values), got shape {arr.shape}')
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f'{name}: expected finite values, got {arr.tolist()}')
+    if abs(np.linalg.det(arr[:, :3])) < 1e-12:
+        raise ValueError(
+            f'{name}: expected a non-singular left 3x3 (fx, fy != 0), got {arr.tolist()}; '
+            'an all-zero P means the camera is not calibrated'
+        )
+    return arr
+
+
+def validate_transform(t: np.ndarray, name: str = 'T') -> np.ndarray:
+    arr = np.asarray(t, dtype=float)
+    if arr.shape != (4, 4) or not np.all(np.isfinite(arr)):
+        raise ValueError(f'{name}: expected a finite 4x4 homogeneous transform, got shape {arr.shape}')
+    if not np.allclose(arr[3], [0.0, 0.0, 0.0, 1.0]) or not np.allclose(
+        arr[:3, :3] @ arr[:3, :3].T, np.eye(3), atol=1e-6
+    ):
+        raise ValueError(f'{name}: expected a rigid transform (rotation + translation, last row 0 0 0 1)')
+    return arr
+
+
+def project(p: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Pixel (u, v) of the 3-D point x under the 3x4 projection p (pinhole)."""
+    h = p[:, :3] @ x + p[:, 3]
+    return h[:2] / h[2]
+
+
+def projection_jacobian(p: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """d(u, v)/dx, 2x3: (P^i - u P^3) / (P^3 [x; 1]) for rows i = 1, 2."""
+    h = p[:, :3] @ x + p[:, 3]
+    u, v = h[0] / h[2], h[1] / h[2]
+    return np.stack([p[0, :3] - u * p[2, :3], p[1, :3] - v * p[2, :3]]) / h[2]
+
+
+def triangulate_dlt(p_left: np.ndarray, p_right: np.ndarray, uv_left, uv_right) -> np.ndarray:
+    """Linear (DLT/SVD) triangulation; raises ValueError for a point at infinity."""
+    ul, vl = uv_left
+    ur, vr = uv_right
+    a = np.stack(
+        [
+            ul * p_left[2] - p_left[0],
+            vl * p_left[2] - p_left[1],
+            ur * p_right[2] - p_right[0],
+            vr * p_right[2] - p_right[1],
+        ]
+    )
+    # Row scaling does not change the solution but keeps the SVD well conditioned.
+    a /= np.linalg.norm(a, axis=1, keepdims=True)
+    xh = np.linalg.svd(a)[2][-1]
+    if abs(xh[3]) < 1e-12 * np.linalg.norm(xh[:3]):
+        raise ValueError(f'rays are parallel (zero disparity): left {uv_left}, right {uv_right}')
+    return xh[:3] / xh[3]
+
+
+@dataclass(frozen=True)
+class StereoPoint:
+    position: np.ndarray  # (3,) metres, in the rig's output frame
+    covariance: np.ndarray  # (3, 3) m^2
+    reprojection_error: float  # RMS over the 4 image coordinates, px
+
+
+class StereoRig:
+    """A calibrated stereo pair: projection, triangulation and rectified-pair geometry.
+
+    p_left, p_right: CameraInfo P of each camera (3x4 or 12 values), left rectified camera frame.
+    camera_to_world: optional 4x4 pose of the left rectified camera frame in the world; with it
+        every position in and out of this class is in the world frame.
+    """
+
+    def __init__(
+        self,
+        p_left: np.ndarray,
+        p_right: np.ndarray,
+        camera_to_world: np.ndarray | None = None,
+    ) -> None:
+        pl = validate_projection(p_left, 'P_left')
+        pr = validate_projection(p_right, 'P_right')
+        # Rectified pair: same intrinsics and rows; the baseline sits in P_right[0, 3].
+        self.rectified = bool(np.allclose(pl[:, :3], pr[:, :3]) and np.allclose(pl[1:, 3], pr[1:, 3]))
+        self.fx_baseline = float(pl[0, 3] - pr[0, 3]) if self.rectified else float('nan')
+        self.fx = float(pl[0, 0])
+        if camera_to_world is not None:
+            world_to_camera = np.linalg.inv(validate_transform(camera_to_world, 'camera_to_world'))
+            pl, pr = pl @ world_to_camera, pr @ world_to_camera
+        self.p_left, self.p_right = pl, pr
+
+    def project(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x = np.asarray(x, dtype=float)
+        return project(self.p_left, x), project(self.p_right, x)
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """d(u_l, v_l, u_r, v_r)/dx, 4x3."""
+        return np.vstack([projection_jacobian(self.p_left, x), projection_jacobian(self.p_right, x)])
+
+    def disparity_range(self, depth_min: float, depth_max: float) -> tuple[float, float]:
+        """Disparity u_l - u_r (px) of points at depths [depth_min, depth_max]: d = fx B / Z."""
+        if not self.rectified:
+            raise ValueError('disparity_range needs a rectified pair (same left 3x3 and rows)')
+        return self.fx_baseline / depth_max, self.fx_baseline / depth_min
+
+    def triangulate(self, uv_left, uv_right, sigma_px: float = 0.5, refine: bool = True) -> StereoPoint:
+        """3-D point, its covariance for pixel noise sigma_px per coordinate, reprojection error."""
+        x = triangulate_dlt(self.p_left, self.p_right, uv_left, uv_right)
+        z = np.array([uv_left[0], uv_left[1], uv_right[0], uv_right[1]], dtype=float)
+        j = self.jacobian(x)
+        if refine:
+            # One Gauss-Newton step on the reprojection error: DLT -> maximum likelihood point.
+            r = z - np.concatenate(self.project(x))
+            x = x + np.linalg.lstsq(j, r, rcond=None)[0]
+            j = self.jacobian(x)
+        r = z - np.concatenate(self.project(x))
+        cov = sigma_px**2 * np.linalg.inv(j.T @ j)
+        return StereoPoint(x, cov, float(np.sqrt(np.mean(r * r))))
