@@ -52,7 +52,7 @@ class BlobConfig:
 
     threshold: int = 128
     min_area: float = 17.0  # = from_geometry() defaults
-    max_area: float = 925.0
+    max_area: float = 924.0
     max_aspect: float = 1.5
     min_fill: float = 0.55
     max_fill: float = 0.95

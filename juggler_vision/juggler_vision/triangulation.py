@@ -78,9 +78,10 @@ def triangulate_dlt(p_left: np.ndarray, p_right: np.ndarray, uv_left, uv_right) 
     )
     # Row scaling does not change the solution but keeps the SVD well conditioned.
     a /= np.linalg.norm(a, axis=1, keepdims=True)
-    xh = np.linalg.svd(a)[2][-1]
-    if abs(xh[3]) < 1e-12 * np.linalg.norm(xh[:3]):
-        raise ValueError(f'rays are parallel (zero disparity): left {uv_left}, right {uv_right}')
+    _, sv, vt = np.linalg.svd(a)
+    xh = vt[-1]
+    if sv[2] < 1e-9 * sv[0] or abs(xh[3]) < 1e-12 * np.linalg.norm(xh[:3]):
+        raise ValueError(f'rays are parallel or the views coincide (zero disparity): left {uv_left}, right {uv_right}')
     return xh[:3] / xh[3]
 
 

@@ -1,0 +1,224 @@
+"""Pair ball blobs between the left and right images, and keep identities through crossings.
+
+Rectified stereo (CameraInfo P with equal rows): a ball's two images lie on the same row, so
+|v_l - v_r| is small, and its disparity u_l - u_r = fx B / Z is positive and bounded by the
+working depths. With several balls more than one pairing can satisfy that (two balls on one
+row), and in one image two balls can pass each other. The prior resolves both: each track's
+3-D prediction (from the observer, eq. 2) projected into both images gives a predicted
+(u_l, v_l, u_r, v_r); tracks take the pairs nearest their prediction, each blob used once.
+Blobs no track claims are paired among themselves by the epipolar cost and reported with id -1.
+
+`StereoBallDetector` runs one stereo frame: windowed detection around every prior (the cheap
+path), full-frame detection when a window misses, when there is no prior, and every
+`full_frame_every` frames (to acquire new balls).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .blob_detection import Blob, BlobConfig, Detections, detect_full_frame, detect_in_window
+from .track_association import assign
+from .triangulation import StereoRig
+
+BALL_RADIUS = 0.02  # m, ping-pong ball (docs/architecture.md)
+
+
+@dataclass(frozen=True)
+class StereoConfig:
+    """max_dv_px: epipolar tolerance |v_l - v_r| (rectification residual + centroid noise).
+    depth_range: working depths (m) -> accepted disparity range fx B / Z.
+    sigma_px: centroid noise per coordinate (px), propagated into the 3-D covariance.
+    max_reprojection_px: a pair whose triangulation reprojects worse than this is rejected
+        (the check that replaces the row test for a non-rectified rig).
+    prior_gate_px: largest distance (px, over the four coordinates) of a pair from a track's
+        predicted pixels for the track to claim it.
+    full_frame_every: run the full-frame search at least every this many frames (acquisition).
+    area_ratio_range: accepted blob area / expected area pi (fx R / Z)^2 at the triangulated depth.
+        Two balls overlapping in one image pass the shape checks at some overlaps but have about
+        twice the area; a partly hidden ball has less.
+    """
+
+    max_dv_px: float = 2.0
+    depth_range: tuple[float, float] = (0.5, 5.0)
+    sigma_px: float = 0.5
+    max_reprojection_px: float = 2.0
+    prior_gate_px: float = 25.0
+    full_frame_every: int = 10
+    area_ratio_range: tuple[float, float] = (0.4, 1.6)
+
+
+@dataclass(frozen=True)
+class StereoMeasurement:
+    id: int  # track id of the prior that claimed the pair, -1 if none
+    position: np.ndarray  # (3,) m, rig output frame (world when the rig has a pose)
+    covariance: np.ndarray  # (3, 3) m^2
+    left: Blob
+    right: Blob
+    reprojection_error: float  # px RMS
+
+
+@dataclass
+class StereoFrame:
+    measurements: list[StereoMeasurement] = field(default_factory=list)
+    rejected: list[str] = field(default_factory=list)  # one reason per rejected blob or pair
+    full_frame: bool = False  # the full-frame path ran this frame
+
+
+def _epipolar_cost(rig: StereoRig, bl: Blob, br: Blob, cfg: StereoConfig, d_range) -> float:
+    """dv^2 for an admissible pair, inf otherwise."""
+    if not rig.rectified:
+        return 0.0  # checked after triangulation by the reprojection error
+    dv = bl.v - br.v
+    d = bl.u - br.u
+    if abs(dv) > cfg.max_dv_px or not d_range[0] <= d <= d_range[1]:
+        return math.inf
+    return dv * dv
+
+
+def _claim(costs: np.ndarray, pairs: list[tuple[int, int]], miss: float) -> list[int]:
+    """Tracks choose pairs (index into pairs or -1), no blob used twice, minimum total cost."""
+    n = costs.shape[0]
+    best_total, best = math.inf, [-1] * n
+    choice, used_l, used_r = [-1] * n, set(), set()
+
+    def search(k: int, total: float) -> None:
+        nonlocal best_total, best
+        if total >= best_total:
+            return
+        if k == n:
+            best_total, best = total, choice.copy()
+            return
+        for p, (i, j) in enumerate(pairs):
+            c = costs[k, p]
+            if math.isfinite(c) and i not in used_l and j not in used_r:
+                used_l.add(i), used_r.add(j)
+                choice[k] = p
+                search(k + 1, total + c)
+                used_l.discard(i), used_r.discard(j)
+        choice[k] = -1
+        search(k + 1, total + miss)
+
+    search(0, 0.0)
+    return best
+
+
+def pair_blobs(
+    rig: StereoRig,
+    left: list[Blob],
+    right: list[Blob],
+    cfg: StereoConfig = StereoConfig(),
+    priors: list[tuple[int, np.ndarray]] = (),
+) -> StereoFrame:
+    """Stereo measurements from the blobs of one frame, ids from the priors (id, 3-D position)."""
+    out = StereoFrame()
+    d_range = rig.disparity_range(cfg.depth_range[0], cfg.depth_range[1]) if rig.rectified else None
+    epi = np.array([[_epipolar_cost(rig, bl, br, cfg, d_range) for br in right] for bl in left]).reshape(
+        len(left), len(right)
+    )
+    pairs = [(i, j) for i in range(len(left)) for j in range(len(right)) if math.isfinite(epi[i, j])]
+    claimed: list[tuple[int, int, int]] = []  # (track id, i, j)
+    if priors and pairs:
+        gate2 = cfg.prior_gate_px**2
+        costs = np.full((len(priors), len(pairs)), np.inf)
+        for k, (_, x) in enumerate(priors):
+            uvl, uvr = rig.project(np.asarray(x, dtype=float))
+            for p, (i, j) in enumerate(pairs):
+                d2 = (left[i].u - uvl[0]) ** 2 + (left[i].v - uvl[1]) ** 2
+                d2 += (right[j].u - uvr[0]) ** 2 + (right[j].v - uvr[1]) ** 2
+                if d2 <= gate2:
+                    costs[k, p] = d2
+        for (tid, _), p in zip(priors, _claim(costs, pairs, 2.0 * gate2)):
+            if p >= 0:
+                claimed.append((tid, *pairs[p]))
+    used_l = {i for _, i, _ in claimed}
+    used_r = {j for _, _, j in claimed}
+    rest_l = [i for i in range(len(left)) if i not in used_l]
+    rest_r = [j for j in range(len(right)) if j not in used_r]
+    sub = epi[np.ix_(rest_l, rest_r)] if rest_l and rest_r else np.zeros((len(rest_l), 0))
+    for a, b in enumerate(assign(sub, miss_cost=4.0 * cfg.max_dv_px**2 + 1.0)):
+        if b >= 0:
+            claimed.append((-1, rest_l[a], rest_r[b]))
+        else:
+            bl = left[rest_l[a]]
+            out.rejected.append(f'left blob ({bl.u:.1f}, {bl.v:.1f}): no right blob on its row within the disparity range')
+    paired_r = {j for _, _, j in claimed}
+    for j in rest_r:
+        if j not in paired_r:
+            out.rejected.append(f'right blob ({right[j].u:.1f}, {right[j].v:.1f}): no left partner')
+    for tid, i, j in claimed:
+        try:
+            sp = rig.triangulate((left[i].u, left[i].v), (right[j].u, right[j].v), cfg.sigma_px)
+        except ValueError as err:
+            out.rejected.append(f'pair ({i}, {j}): {err}')
+            continue
+        if sp.reprojection_error > cfg.max_reprojection_px:
+            out.rejected.append(f'pair ({i}, {j}): reprojection {sp.reprojection_error:.2f} px > {cfg.max_reprojection_px}')
+            continue
+        # Third homogeneous coordinate of K [R | t] X: the depth in the left camera (K[2] = 0 0 1).
+        depth = float(rig.p_left[2, :3] @ sp.position + rig.p_left[2, 3])
+        expected = math.pi * (rig.fx * BALL_RADIUS / depth) ** 2 if depth > 0 else math.nan
+        ratios = (left[i].area / expected, right[j].area / expected)
+        lo, hi = cfg.area_ratio_range
+        if not all(lo <= q <= hi for q in ratios):
+            out.rejected.append(
+                f'pair ({i}, {j}): areas {left[i].area:.0f}, {right[j].area:.0f} px vs {expected:.0f} expected '
+                f'at depth {depth:.2f} m (merged or partly hidden blob)'
+            )
+            continue
+        out.measurements.append(StereoMeasurement(tid, sp.position, sp.covariance, left[i], right[j], sp.reprojection_error))
+    return out
+
+
+def _dedupe(blobs: list[Blob]) -> list[Blob]:
+    seen, out = set(), []
+    for b in blobs:
+        if b.bbox not in seen:
+            seen.add(b.bbox)
+            out.append(b)
+    return out
+
+
+class StereoBallDetector:
+    """One stereo frame -> ball measurements: window path around priors, full frame otherwise."""
+
+    def __init__(self, rig: StereoRig, blob_cfg: BlobConfig = BlobConfig(), cfg: StereoConfig = StereoConfig()) -> None:
+        self.rig, self.blob_cfg, self.cfg = rig, blob_cfg, cfg
+        self._frames_since_full = math.inf
+
+    def _windows(self, image: np.ndarray, pmat: np.ndarray, priors) -> tuple[list[Blob], list[str], bool]:
+        blobs, rejected, all_found = [], [], True
+        for _, x in priors:
+            h = pmat[:, :3] @ np.asarray(x, dtype=float) + pmat[:, 3]
+            if h[2] <= 0:
+                all_found = False
+                continue
+            det: Detections = detect_in_window(image, (h[0] / h[2], h[1] / h[2]), self.blob_cfg, self.rig.fx * BALL_RADIUS / h[2])
+            all_found &= bool(det.blobs)
+            blobs += det.blobs
+            rejected += [f'{r.reason} at ({r.u:.1f}, {r.v:.1f})' for r in det.rejected]
+        return _dedupe(blobs), rejected, all_found
+
+    def process(self, left: np.ndarray, right: np.ndarray, priors: list[tuple[int, np.ndarray]] = ()) -> StereoFrame:
+        """priors: (track id, predicted 3-D position at this frame's exposure time)."""
+        rej: list[str] = []
+        full = not priors or self._frames_since_full + 1 >= self.cfg.full_frame_every
+        if not full:
+            bl, rl, ok_l = self._windows(left, self.rig.p_left, priors)
+            br, rr, ok_r = self._windows(right, self.rig.p_right, priors)
+            rej = rl + rr
+            full = not (ok_l and ok_r)  # a window missed: the ball moved (impact) or is new
+        if full:
+            dl, dr = detect_full_frame(left, self.blob_cfg), detect_full_frame(right, self.blob_cfg)
+            bl, br = dl.blobs, dr.blobs
+            rej = [f'{r.reason} at ({r.u:.1f}, {r.v:.1f})' for r in dl.rejected + dr.rejected]
+            self._frames_since_full = 0
+        else:
+            self._frames_since_full += 1
+        frame = pair_blobs(self.rig, bl, br, self.cfg, priors)
+        frame.rejected = rej + frame.rejected
+        frame.full_frame = full
+        return frame
