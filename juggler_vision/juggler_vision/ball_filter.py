@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .triangulation import inv3 as _inv3
+
 GRAVITY = 9.81  # gamma of eq. (1), m/s^2, along -z (REP-103)
 ACCEL = np.array([0.0, 0.0, -GRAVITY])
 LOG_2PI = math.log(2.0 * math.pi)
@@ -156,21 +158,6 @@ class UpdateResult:
     impact_suspected: bool = False  # this measurement opened (or continued) an impact re-fit
     impact: ImpactEstimate | None = None  # current best impact estimate while re-fitting
     impact_committed: bool = False  # the re-fit ended with this measurement
-
-
-def _inv3(m: np.ndarray) -> tuple[np.ndarray, float]:
-    """Inverse and determinant of a 3x3 matrix by cofactors (numpy's LAPACK call costs ~8 us)."""
-    (a, b, c), (d, e, f), (g, h, i) = m.tolist()
-    c00, c01, c02 = e * i - f * h, f * g - d * i, d * h - e * g
-    det = a * c00 + b * c01 + c * c02
-    inv = np.array(
-        [
-            [c00, c * h - b * i, b * f - c * e],
-            [c01, a * i - c * g, c * d - a * f],
-            [c02, b * g - a * h, a * e - b * d],
-        ]
-    )
-    return inv / det, det
 
 
 def _kf_step(

@@ -51,6 +51,21 @@ def validate_transform(t: np.ndarray, name: str = 'T') -> np.ndarray:
     return arr
 
 
+def inv3(m: np.ndarray) -> tuple[np.ndarray, float]:
+    """Inverse and determinant of a 3x3 matrix by cofactors (numpy's LAPACK call costs ~8 us)."""
+    (a, b, c), (d, e, f), (g, h, i) = m.tolist()
+    c00, c01, c02 = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * c00 + b * c01 + c * c02
+    inv = np.array(
+        [
+            [c00, c * h - b * i, b * f - c * e],
+            [c01, a * i - c * g, c * d - a * f],
+            [c02, b * g - a * h, a * e - b * d],
+        ]
+    )
+    return inv / det, det
+
+
 def project(p: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Pixel (u, v) of the 3-D point x under the 3x4 projection p (pinhole)."""
     h = p[:, :3] @ x + p[:, 3]
@@ -116,14 +131,23 @@ class StereoRig:
             world_to_camera = np.linalg.inv(validate_transform(camera_to_world, 'camera_to_world'))
             pl, pr = pl @ world_to_camera, pr @ world_to_camera
         self.p_left, self.p_right = pl, pr
+        # Both cameras' rows stacked once, so projection and Jacobian are a few vector ops.
+        self._uv_rows = np.vstack([pl[:2], pr[:2]])  # (4, 4): rows giving u_l, v_l, u_r, v_r numerators
+        self._w_rows = np.vstack([pl[2], pl[2], pr[2], pr[2]])  # (4, 4): matching denominators
+
+    def _project_all(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(u_l, v_l, u_r, v_r) and their denominators (depths) for the 3-D point x."""
+        w = self._w_rows[:, :3] @ x + self._w_rows[:, 3]
+        return (self._uv_rows[:, :3] @ x + self._uv_rows[:, 3]) / w, w
 
     def project(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         x = np.asarray(x, dtype=float)
         return project(self.p_left, x), project(self.p_right, x)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """d(u_l, v_l, u_r, v_r)/dx, 4x3."""
-        return np.vstack([projection_jacobian(self.p_left, x), projection_jacobian(self.p_right, x)])
+        """d(u_l, v_l, u_r, v_r)/dx, 4x3: rows (P^i - u P^3) / (P^3 [x; 1])."""
+        uv, w = self._project_all(np.asarray(x, dtype=float))
+        return (self._uv_rows[:, :3] - uv[:, None] * self._w_rows[:, :3]) / w[:, None]
 
     def disparity_range(self, depth_min: float, depth_max: float) -> tuple[float, float]:
         """Disparity u_l - u_r (px) of points at depths [depth_min, depth_max]: d = fx B / Z."""
@@ -136,11 +160,11 @@ class StereoRig:
         x = triangulate_dlt(self.p_left, self.p_right, uv_left, uv_right)
         z = np.array([uv_left[0], uv_left[1], uv_right[0], uv_right[1]], dtype=float)
         j = self.jacobian(x)
+        jtj_inv = inv3(j.T @ j)[0]
         if refine:
             # One Gauss-Newton step on the reprojection error: DLT -> maximum likelihood point.
-            r = z - np.concatenate(self.project(x))
-            x = x + np.linalg.lstsq(j, r, rcond=None)[0]
+            x = x + jtj_inv @ (j.T @ (z - self._project_all(x)[0]))
             j = self.jacobian(x)
-        r = z - np.concatenate(self.project(x))
-        cov = sigma_px**2 * np.linalg.inv(j.T @ j)
-        return StereoPoint(x, cov, float(np.sqrt(np.mean(r * r))))
+            jtj_inv = inv3(j.T @ j)[0]
+        r = z - self._project_all(x)[0]
+        return StereoPoint(x, sigma_px**2 * jtj_inv, float(np.sqrt(np.mean(r * r))))

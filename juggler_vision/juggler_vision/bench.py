@@ -1,0 +1,76 @@
+"""Cost of the camera processing and the observer, medians over repeats (`python -m juggler_vision.bench`).
+
+Stereo pair (640x480 mono8, one ball, synthetic rig at 2 m): window path and full-frame path of
+blob detection + pairing + triangulation. Observer: `BallTracker.update` per frame (plain
+Kalman updates and, separately, the frames of an impact re-fit) and `states_at` per call.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from .ball_observer import BallTracker
+from .stereo_matching import StereoBallDetector
+from .synthetic import bouncing_ball, make_rig, noisy_measurements, render_stereo
+
+
+def _median_us(fn, repeats: int) -> float:
+    fn()  # warm-up (imports, caches)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e6 * float(np.median(times))
+
+
+def bench(repeats: int = 200, balls: int = 1) -> dict[str, float]:
+    rig = make_rig()[0]
+    xs = [np.array([0.1 - 0.2 * k, 0.05, 0.8 - 0.1 * k]) for k in range(balls)]
+    left, right = render_stereo(rig, xs)
+    priors = [(k, x) for k, x in enumerate(xs)]
+    det = StereoBallDetector(rig)
+    out = {
+        'stereo_full_frame_us': _median_us(lambda: det.process(left, right), repeats),
+    }
+
+    def window():
+        det._frames_since_full = 0  # keep it on the window path for the measurement
+        det.process(left, right, priors)
+
+    out['stereo_window_us'] = _median_us(window, repeats)
+
+    # Observer: a 60 Hz juggle, timing every update, split into plain and re-fit frames.
+    times = np.arange(0.0, 6.0, 1.0 / 60.0)
+    truth = bouncing_ball(np.array([0.0, 0.0, 0.8]), np.array([0.05, -0.03, 0.0]), times)
+    meas = noisy_measurements(rig, truth.position, 0.5, np.random.default_rng(0))
+    tracker = BallTracker()
+    plain, refit = [], []
+    for k, t in enumerate(times):
+        t0 = time.perf_counter()
+        tracker.update(t, [meas[k]])
+        dt = time.perf_counter() - t0
+        tracks = tracker._tracks
+        (refit if tracks and tracks[0].filt.refitting else plain).append(dt)
+    out['observer_update_us'] = 1e6 * float(np.median(plain))
+    out['observer_update_refit_us'] = 1e6 * float(np.median(refit)) if refit else float('nan')
+    out['observer_update_mean_us'] = 1e6 * float(np.mean(plain + refit))
+    t_last = times[-1]
+    out['observer_states_at_us'] = _median_us(lambda: tracker.states_at(t_last + 0.01), repeats)
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--repeats', type=int, default=200)
+    ap.add_argument('--balls', type=int, default=1)
+    args = ap.parse_args(argv)
+    for name, us in bench(args.repeats, args.balls).items():
+        print(f'{name:28s} {us:10.1f} us')
+
+
+if __name__ == '__main__':
+    main()
