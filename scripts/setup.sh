@@ -15,6 +15,11 @@ stamps="$venv/.juggler-stamps"
 
 say() { printf '[setup] %s\n' "$*"; }
 
+# One set-up at a time (two `make test` in parallel would race on the build folder).
+mkdir -p "$root/build"
+exec 9>"$root/build/.setup.lock"
+flock 9
+
 hash_of() { cat "$@" | sha256sum | cut -d' ' -f1; }
 
 # Stamp helpers: a step is done when its stamp file holds the hash of its inputs.

@@ -161,8 +161,11 @@ def _repair(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
+    from juggler_bringup import graph_bench
     from juggler_sim import bench
-    return bench.main() or 0
+    bench.main(['--repeats', str(args.repeats)])
+    extra = ['--graph', args.graph, '--graph-seconds', str(args.graph_seconds)] if args.graph else []
+    return graph_bench.main(['--repeats', str(args.repeats), *extra])
 
 
 def _node(args: argparse.Namespace, rest: list[str]) -> int:
@@ -218,7 +221,10 @@ def build_parser() -> argparse.ArgumentParser:
     repair = sub.add_parser('repair', help='rebuild a bag cut short by a crash')
     repair.add_argument('bag_dir')
 
-    sub.add_parser('bench', help='physics and rendering speed')
+    bench = sub.add_parser('bench', help='physics, rendering, sim node and graph speed')
+    bench.add_argument('--repeats', type=int, default=3)
+    bench.add_argument('--graph', default='', help='also time this scenario, e.g. one_ball')
+    bench.add_argument('--graph-seconds', type=float, default=10.0)
     return parser
 
 
