@@ -24,6 +24,7 @@ setup(
         'console_scripts': [
             'mirror_law = juggler_control.mirror_law_node:main',
             'torque_controller = juggler_control.torque_controller_node:main',
+            'wall_law = juggler_control.wall_law_node:main',
         ],
     },
 )

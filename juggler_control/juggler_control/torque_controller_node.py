@@ -2,7 +2,14 @@
 
 Subscribes ``joint_states`` and ``joint_reference``, publishes ``joint_torque_cmd`` stamped
 with the joint-state time it is for. The dynamic model is the controller's own
-(``config/buehgler_arm.yaml``), never the simulator's internals.
+(``config/buehgler_arm.yaml``, ``config/wall_arm.yaml``), never the simulator's internals.
+
+``robot``: ``buehgler`` (3 joints) or ``wall_arm`` (joint1 joint2 joint3 joint5 joint6; J4 is
+locked). ``control_space``: ``joint`` (computed torque on the joint reference, both arms) or
+``task`` (wall arm only, Nakashima et al. eq. 8: the joint reference becomes a racket-pose
+reference by forward kinematics, x_d = h(q_ref), xd_d = J_R qd_ref, xdd_d = J_R qdd_ref +
+Jdot_R qd_ref, tracked by the linearising compensator with PD on the racket pose). Torques clip
+at the datasheet limits in every mode.
 
 Lockstep: the command for t_k needs the joint state at t_k and the reference stamped t_k; the
 node waits for both. References cannot exist before ``reference_delay`` (the law runs one
@@ -33,7 +40,12 @@ from sensor_msgs.msg import JointState
 
 from juggler_control.arm_dynamics import ArmDynamics
 from juggler_control.buehgler_kinematics import load_arm_datasheet
-from juggler_control.computed_torque import ComputedTorqueController, TrackingGains
+from juggler_control.computed_torque import (DEFAULT_NATURAL_FREQUENCY, ComputedTorqueController,
+                                             TrackingGains)
+from juggler_control.racket_reference import JointReference as JointRef, pose_reference
+from juggler_control.serial_computed_torque import SerialComputedTorque
+from juggler_control.task_space_control import TaskSpaceController, TaskSpaceGains, wall_arm_dynamics
+from juggler_control.wall_arm_kinematics import load_wall_arm
 
 
 def _d(text: str) -> ParameterDescriptor:
@@ -45,11 +57,10 @@ class TorqueControllerNode(Node):
         super().__init__('torque_controller', **kwargs)
         p = self.declare_parameter
         self.lockstep = p('lockstep', True, _d('wait for joint state and reference')).value
-        datasheet = p('datasheet', '', _d('arm datasheet YAML ("" = packaged Buehgler)')).value
+        datasheet = p('datasheet', '', _d('arm datasheet YAML ("" = packaged, per robot)')).value
         self.pd_only = p('pd_only', False, _d('PD + gravity only, no inverse dynamics')).value
-        defaults = TrackingGains()
-        kp = p('kp', list(defaults.kp), _d('position gains, 1/s^2 (per joint)')).value
-        kd = p('kd', list(defaults.kd), _d('velocity gains, 1/s (per joint)')).value
+        robot = p('robot', 'buehgler', _d('"buehgler" or "wall_arm"')).value
+        space = p('control_space', 'joint', _d('"joint" or "task" (racket pose, wall_arm)')).value
         self.source = p('reference_source', 'topic', _d('"topic" or "hold"')).value
         self.hold = np.asarray(p('hold_position', [0.0], _d('held joint positions, rad')).value)
         self.reference_delay_ns = sec_to_ns(p(
@@ -61,10 +72,21 @@ class TorqueControllerNode(Node):
         if self.source not in ('topic', 'hold'):
             raise ValueError(f'reference_source must be "topic" or "hold", got {self.source!r}')
 
-        sheet = load_arm_datasheet(datasheet or None)
-        self.joint_names = list(sheet.joints.names)
-        self.controller = ComputedTorqueController(
-            ArmDynamics(sheet), sheet.joints, TrackingGains(kp=tuple(kp), kd=tuple(kd)))
+        if robot == 'wall_arm':
+            self._make_wall_arm_controller(datasheet, space)
+        elif robot == 'buehgler' and space == 'joint':
+            defaults = TrackingGains()
+            kp = p('kp', list(defaults.kp), _d('position gains, 1/s^2 (per joint)')).value
+            kd = p('kd', list(defaults.kd), _d('velocity gains, 1/s (per joint)')).value
+            sheet = load_arm_datasheet(datasheet or None)
+            self.joint_names = list(sheet.joints.names)
+            self.controller = ComputedTorqueController(
+                ArmDynamics(sheet), sheet.joints, TrackingGains(kp=tuple(kp), kd=tuple(kd)))
+            self._torque = lambda q, qd, ref: self.controller.torque(q, qd, *ref,
+                                                                     pd_only=self.pd_only)
+        else:
+            raise ValueError(f'robot must be "buehgler" (control_space "joint") or "wall_arm" '
+                             f'("joint" or "task"), got robot {robot!r}, control_space {space!r}')
         if self.source == 'hold' and self.hold.size != len(self.joint_names):
             raise ValueError(f'hold_position needs {len(self.joint_names)} values, '
                              f'got {self.hold.size}')
@@ -83,6 +105,32 @@ class TorqueControllerNode(Node):
             self.create_timer(self.state_timeout, self._watchdog,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.stopped = False
+
+    def _make_wall_arm_controller(self, datasheet: str, space: str) -> None:
+        """The wall arm: eq. (8) on the racket pose ('task') or computed torque ('joint')."""
+        p = self.declare_parameter
+        arm = load_wall_arm(datasheet or None)
+        self.joint_names = list(arm.names)
+        if space == 'task':
+            defaults = TaskSpaceGains()
+            kp = p('kp', list(defaults.kp), _d('racket pose gains [x y z thRx thRy], 1/s^2')).value
+            kd = p('kd', list(defaults.kd), _d('racket pose gains [x y z thRx thRy], 1/s')).value
+            self.controller = TaskSpaceController(arm, TaskSpaceGains(np.asarray(kp, float),
+                                                                      np.asarray(kd, float)))
+
+            def torque(q: np.ndarray, qd: np.ndarray, ref: tuple) -> np.ndarray:
+                pose = pose_reference(JointRef(*ref), arm)
+                return self.controller.torque(q, qd, pose.x, pose.xd, pose.xdd)
+            self._torque = torque
+        elif space == 'joint':
+            w = DEFAULT_NATURAL_FREQUENCY
+            kp = p('kp', [w * w] * 5, _d('position gains, 1/s^2 (per joint)')).value
+            kd = p('kd', [2.0 * w] * 5, _d('velocity gains, 1/s (per joint)')).value
+            self.controller = SerialComputedTorque(wall_arm_dynamics(arm), arm.position_min,
+                                                   arm.position_max, arm.torque_max, kp, kd)
+            self._torque = lambda q, qd, ref: self.controller.torque(q, qd, *ref)
+        else:
+            raise ValueError(f'control_space must be "joint" or "task", got {space!r}')
 
     # --- inputs -------------------------------------------------------------------------
     def _on_state(self, msg: JointState) -> None:
@@ -139,7 +187,7 @@ class TorqueControllerNode(Node):
         if ref is None:
             return
         self.pending = None
-        tau = self.controller.torque(q, qd, *ref, pd_only=self.pd_only)
+        tau = self._torque(q, qd, ref)
         self.cmd_pub.publish(conv.torque_command(stamp, self.joint_names, tau))
         self.diag.count('commands')
         # References at or before this stamp are consumed.

@@ -1,0 +1,64 @@
+"""Racket-pose references <-> joint references of the wall arm (Nakashima et al., eqs. 2-3). No ROS.
+
+The topic contract carries joint references (q, qd, qdd). The wall law thinks in racket poses
+x_R = [p_R; theta_Rx; theta_Ry] (eq. 2) and the task-space controller (eq. 8) tracks racket poses, so
+the two conversions live here, once:
+
+    pose -> joint (the law):       q = h^-1(x_d) (IK, warm-started),  qd = J_R^-1 xd_d,
+                                   qdd = J_R^-1 (xdd_d - Jdot_R qd)                       (eq. 3 and its
+    joint -> pose (the controller): x_d = h(q),  xd_d = J_R qd,  xdd_d = J_R qdd + Jdot_R qd   derivative)
+
+The round trip is the identity (a test checks it to 1e-9).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from juggler_control.wall_arm_kinematics import (WallArm, default_wall_arm, inverse_kinematics, racket_jacobian,
+                                                 racket_jacobian_dot_qd, racket_pose)
+
+Array = np.ndarray
+
+
+@dataclass(frozen=True)
+class PoseReference:
+    """Racket pose x_R (eq. 3: [p_R (m); theta_Rx, theta_Ry (rad)]) with its first two derivatives."""
+
+    x: Array
+    xd: Array
+    xdd: Array
+
+
+@dataclass(frozen=True)
+class JointReference:
+    """Joint positions (rad), rates (rad/s), accelerations (rad/s^2) of the five active joints."""
+
+    q: Array
+    qd: Array
+    qdd: Array
+
+
+def joint_reference(pose: PoseReference, q_seed: Array, arm: WallArm | None = None,
+                    ik_tol: float = 1e-10) -> JointReference:
+    """Eq. (3) inverted: IK from ``q_seed`` (raises ValueError if it fails), then
+    qd = J_R^-1 xd, qdd = J_R^-1 (xdd - Jdot_R qd)."""
+    a = default_wall_arm() if arm is None else arm
+    q = inverse_kinematics(pose.x, q_seed, a, tol=ik_tol)
+    j = racket_jacobian(q, a)
+    qd = np.linalg.solve(j, np.asarray(pose.xd, float))
+    qdd = np.linalg.solve(j, np.asarray(pose.xdd, float) - racket_jacobian_dot_qd(q, qd, a))
+    return JointReference(q, qd, qdd)
+
+
+def pose_reference(ref: JointReference, arm: WallArm | None = None) -> PoseReference:
+    """Eq. (2)-(3) forward: x_d = h(q), xd_d = J_R qd, xdd_d = J_R qdd + Jdot_R qd."""
+    a = default_wall_arm() if arm is None else arm
+    j = racket_jacobian(ref.q, a)
+    return PoseReference(racket_pose(ref.q, a), j @ ref.qd,
+                         j @ ref.qdd + racket_jacobian_dot_qd(ref.q, ref.qd, a))
+
+
+__all__ = ['JointReference', 'PoseReference', 'joint_reference', 'pose_reference']
