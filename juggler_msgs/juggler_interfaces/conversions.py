@@ -6,6 +6,7 @@ wrong and what was expected, so a node can log it, count it and keep running.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -163,3 +164,20 @@ def measurements_from_msg(msg: BallMeasurementArray) -> list[Measurement]:
                                (m.left_u, m.left_v), (m.right_u, m.right_v),
                                m.left_area, m.right_area, m.id))
     return out
+
+
+def pose_matrix(pose: Sequence[float]) -> np.ndarray:
+    """4x4 homogeneous transform from [x, y, z, qx, qy, qz, qw] (ROS quaternion order)."""
+    if len(pose) != 7:
+        raise ValueError(f'a pose needs 7 numbers [x, y, z, qx, qy, qz, qw], got {len(pose)}')
+    x, y, z, qx, qy, qz, qw = (float(v) for v in pose)
+    n = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    if not math.isfinite(n) or n < 1e-9:
+        raise ValueError(f'pose quaternion must be finite and non-zero, got {list(pose[3:])}')
+    qx, qy, qz, qw = qx / n, qy / n, qz / n, qw / n
+    t = np.eye(4)
+    t[:3, :3] = [[1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
+                 [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
+                 [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)]]
+    t[:3, 3] = (x, y, z)
+    return t

@@ -1,0 +1,47 @@
+description: one ball dropped above the paddle and juggled by the mirror law (Rizzi & Koditschek 1992)
+nodes:
+  - {package: juggler_sim, executable: sim, name: juggler_sim}
+  - {package: juggler_sim, executable: stereo_camera, name: stereo_camera}
+  - {package: juggler_vision, executable: stereo_processor, name: stereo_processor}
+  - {package: juggler_vision, executable: ball_observer, name: ball_observer}
+  - {package: juggler_control, executable: mirror_law, name: mirror_law}
+  - {package: juggler_control, executable: torque_controller, name: torque_controller}
+parameters:
+  /**:
+    ros__parameters:
+      use_sim_time: true
+      lockstep: true
+      # the law's lead over the ball state = one control period (docs/architecture.md)
+      reference_delay: 0.002
+  juggler_sim:
+    ros__parameters:
+      control_rate: 500.0
+      physics_rate: 1000.0
+      seed: 0
+      restitution: 0.8
+      ball_count: 1
+      # x y z (m), vx vy vz (m/s): the ball centre 0.55 m above the paddle at the apex position
+      initial_balls: [0.0, 0.45, 0.62, 0.0, 0.0, 0.0]
+      # start level under the apex position (q1 turns the paddle under it)
+      initial_joint_positions: [-1.3009, -1.5708, 0.0]
+      # every subscriber of the lockstep chain must be matched before t = 0
+      wait_for_subscribers: ['joint_states:2', 'sim/ball_truth:1', '/clock:1']
+      startup_delay: 1.0
+  stereo_camera:
+    ros__parameters:
+      camera_rate: 60.0
+      seed: 0
+      pixel_sigma: 0.5
+  stereo_processor:
+    ros__parameters:
+      pixel_sigma: 0.5
+  ball_observer:
+    ros__parameters:
+      vision_delay: 0.02
+  mirror_law:
+    ros__parameters:
+      apex_height: 0.62
+      apex_position: [0.0, 0.45]
+  torque_controller:
+    ros__parameters:
+      reference_source: topic

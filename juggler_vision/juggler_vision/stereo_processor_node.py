@@ -1,0 +1,135 @@
+"""stereo_processor: stereo images -> triangulated ball measurements (section 2.3).
+
+Subscribes ``stereo/{left,right}/image_raw`` and ``stereo/{left,right}/camera_info`` (never
+simulator ground truth), pairs the four by identical stamp, thresholds, takes first-order moments
+in a window around each tracked ball's predicted pixel position (full-frame search to acquire),
+triangulates through the two P matrices and publishes one ``ball/measurements`` array per frame,
+stamped with the exposure time, empty when nothing is seen.
+
+One node for the pair rather than one per camera: a measurement needs both images of a frame,
+so splitting would only add a hop and a second pairing step; the CYCLOPS split was forced by
+Transputer compute, and one process here handles a pair in ~0.3 ms (window path).
+
+Priors for the windows come from the observer's ``ball/states`` predicted to the exposure time.
+They only choose where to look: a blob cut by the window border falls back to the full frame,
+so the measurement does not depend on when the prior arrived (lockstep stays deterministic).
+
+``camera_pose`` is the extrinsic calibration: the pose of the left optical frame in the world,
+[x, y, z, qx, qy, qz, qw] (the default is the simulator's default rig).
+
+Bad input (wrong encoding or size, zero or missing P, an image whose camera_info never came) is
+logged, counted on /diagnostics and skipped; an empty (0 x 0) image is a dropped frame and gives
+an empty array with ``frame_dropped`` set.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from juggler_interfaces import conversions as conv
+from juggler_interfaces import qos, topics
+from juggler_interfaces.diagnostics import NodeDiagnostics
+from juggler_interfaces.node_main import run_node
+from juggler_interfaces.stamps import to_ns
+from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image
+
+from juggler_vision.blob_detection import BlobConfig
+from juggler_vision.frame_pairing import FrameAssembler, StereoInputs, validate_frame
+from juggler_vision.stereo_matching import StereoBallDetector, StereoConfig
+from juggler_vision.ball_filter import flight_transition
+from juggler_vision.triangulation import StereoRig
+
+#: pose of the simulator's default left camera (juggler_sim.stereo_rig.StereoConfig)
+DEFAULT_CAMERA_POSE = [2.819, -0.4, 1.526, 0.57922593, 0.57922593, -0.4055827, -0.4055827]
+
+
+def _d(text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(description=text)
+
+
+class StereoProcessorNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__('stereo_processor', **kwargs)
+        p = self.declare_parameter
+        pose = p('camera_pose', DEFAULT_CAMERA_POSE,
+                 _d('left optical frame in world: x y z (m) qx qy qz qw')).value
+        self.sigma_px = p('pixel_sigma', 0.5, _d('centroid noise per coordinate, px')).value
+        threshold = p('threshold', 128, _d('mono8 grey level of a ball pixel')).value
+        distance = p('distance_range', [1.0, 5.0], _d('ball distances from the cameras, m')).value
+        self.camera_to_world = conv.pose_matrix(pose)
+        self.blob_cfg = BlobConfig.from_geometry(distance_m=tuple(distance),
+                                                 threshold=int(threshold))
+        self.stereo_cfg = StereoConfig(sigma_px=float(self.sigma_px))
+        self.detector: StereoBallDetector | None = None
+        self._rig_key: tuple | None = None
+        self.priors: BallStateArray | None = None
+
+        self.diag = NodeDiagnostics(self)
+        self.assembler = FrameAssembler(self._on_frame, self.diag.reject)
+        self.pub = self.create_publisher(BallMeasurementArray, topics.BALL_MEASUREMENTS,
+                                         qos.SENSOR)
+        for side, image_topic, info_topic in (('left', topics.LEFT_IMAGE, topics.LEFT_CAMERA_INFO),
+                                              ('right', topics.RIGHT_IMAGE,
+                                               topics.RIGHT_CAMERA_INFO)):
+            self.create_subscription(Image, image_topic,
+                                     lambda m, s=side: self.assembler.add(s, 'image', m),
+                                     qos.SENSOR)
+            self.create_subscription(CameraInfo, info_topic,
+                                     lambda m, s=side: self.assembler.add(s, 'info', m),
+                                     qos.SENSOR)
+        self.create_subscription(BallStateArray, topics.BALL_STATES, self._on_states,
+                                 qos.SENSOR)
+
+    def _on_states(self, msg: BallStateArray) -> None:
+        self.priors = msg
+
+    def _rig(self, frame: StereoInputs) -> StereoBallDetector:
+        key = (tuple(frame.left_info.p), tuple(frame.right_info.p))
+        if key != self._rig_key:
+            rig = StereoRig(np.array(key[0]), np.array(key[1]), self.camera_to_world)
+            self.detector = StereoBallDetector(rig, self.blob_cfg, self.stereo_cfg)
+            self._rig_key = key
+        return self.detector
+
+    def _priors_at(self, stamp_ns: int) -> list[tuple[int, np.ndarray]]:
+        if self.priors is None:
+            return []
+        a, c = flight_transition((stamp_ns - to_ns(self.priors.header.stamp)) * 1e-9)
+        return [(b.id, (a @ np.concatenate([conv.xyz(b.position), conv.xyz(b.velocity)]) + c)[:3])
+                for b in self.priors.balls if b.status != BallState.STATUS_LOST]
+
+    def _on_frame(self, frame: StereoInputs) -> None:
+        """A complete frame (both images and both camera_info with one stamp), in stamp order."""
+        stamp = frame.stamp_ns
+        if frame.dropped:
+            self.diag.count('frames_dropped')
+            self.pub.publish(conv.measurement_array(stamp, [], frame_dropped=True))
+            return
+        try:
+            left, right = validate_frame(frame)
+            detector = self._rig(frame)
+        except ValueError as exc:
+            self.diag.reject('bad_frame', str(exc))
+            self.pub.publish(conv.measurement_array(stamp, [], frame_dropped=True))
+            return
+        result = detector.process(left, right, self._priors_at(stamp))
+        self.diag.count('frames')
+        self.diag.count('full_frame_searches', int(result.full_frame))
+        self.diag.count('rejected_blobs', len(result.rejected))
+        measurements = [conv.Measurement(m.position, m.covariance, (m.left.u, m.left.v),
+                                         (m.right.u, m.right.v), m.left.area, m.right.area,
+                                         m.id) for m in result.measurements]
+        self.pub.publish(conv.measurement_array(stamp, measurements))
+
+
+NODE_CLASS = StereoProcessorNode
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(StereoProcessorNode, args)
+
+
+if __name__ == '__main__':
+    main()
