@@ -1,0 +1,66 @@
+description: wall juggling of one ball by the 6-DOF arm with J4 locked (Nakashima, Kobayashi & Hayakawa), vision in the loop
+nodes:
+  - {package: juggler_sim, executable: sim, name: juggler_sim}
+  - {package: juggler_sim, executable: stereo_camera, name: stereo_camera}
+  - {package: juggler_vision, executable: stereo_processor, name: stereo_processor}
+  - {package: juggler_vision, executable: ball_observer, name: ball_observer}
+  - {package: juggler_control, executable: wall_law, name: wall_law}
+  - {package: juggler_control, executable: torque_controller, name: torque_controller}
+parameters:
+  /**:
+    ros__parameters:
+      use_sim_time: true
+      lockstep: true
+      # the law's lead over the ball state = one control period (docs/architecture.md)
+      reference_delay: 0.002
+  juggler_sim:
+    ros__parameters:
+      robot: wall_arm
+      control_rate: 500.0
+      physics_rate: 1000.0
+      seed: 0
+      # ball-racket e (sec. 5); the ball-wall e_w = 0.91 is the wall_arm scene's default
+      restitution: 0.84
+      ball_count: 1
+      # x y z (m), vx vy vz (m/s): released at rest above the racket at (x_bd, y_bd) (sec. 5)
+      initial_balls: [0.65, -0.25, 0.70, 0.0, 0.0, 0.0]
+      # racket level, its face on the hitting plane p_h = 0.35 under the ball (WALL_ARM.home_q)
+      initial_joint_positions: [-0.3672, 0.5323, 1.9394, -0.9008, 0.0]
+      # every subscriber of the lockstep chain must be matched before t = 0
+      wait_for_subscribers: ['joint_states:2', 'sim/ball_truth:1', '/clock:1']
+      startup_delay: 1.0
+  stereo_camera:
+    ros__parameters:
+      robot: wall_arm
+      camera_rate: 120.0
+      seed: 0
+      pixel_sigma: 0.5
+  stereo_processor:
+    ros__parameters:
+      pixel_sigma: 0.5
+      # the wall_arm rig's left optical frame in world: x y z (m) qx qy qz qw (juggler_sim WALL_ARM.stereo)
+      camera_pose: [0.05136832, -2.26694274, 0.9, -0.73665186, 0.03049177, -0.02794012, 0.6750064]
+      distance_range: [1.5, 3.5]
+  ball_observer:
+    ros__parameters:
+      # > one frame (8.3 ms at 120 Hz) + one control period (docs/architecture.md)
+      vision_delay: 0.01
+  wall_law:
+    ros__parameters:
+      # the paper's values (sec. 5), plus the height loop (apex_height; <= 0 turns it off)
+      x_bd: 0.65
+      y_bd: -0.25
+      p_h: 0.35
+      k_h: 0.2
+      restitution: 0.84
+      wall_restitution: 0.91
+      wall_distance: 0.9
+      ball_radius: 0.02
+      wall_start_apex: 0.75
+      apex_height: 0.80
+      ramp_time: 0.15
+  torque_controller:
+    ros__parameters:
+      robot: wall_arm
+      control_space: task
+      reference_source: topic
