@@ -264,6 +264,10 @@ class StereoFrame:
     latency: float
 
 
+#: geom group the renderer does not draw
+_HIDDEN_GROUP = 5
+
+
 class StereoRenderer:
     """Renders the stereo pair from joint positions and ball positions, with its own model copy.
 
@@ -303,6 +307,11 @@ class StereoRenderer:
         # rendered image match CameraInfo's cx = (W - 1) / 2; jitter is added to it
         self._principal0 = self._intrinsic0[:, 2:4].copy()
         self._renderer = mujoco.Renderer(m, self.config.height, self.config.width)
+        # The floor is black and lies below every ball the cameras must see, so it is left out
+        # of the render: as MuJoCo draws a plane as a grid, it cost ~3.5 of the ~5 ms per image.
+        self._vopt = mujoco.MjvOption()
+        m.geom_group[m.geom(robot.floor_geom).id] = _HIDDEN_GROUP
+        self._vopt.geomgroup[_HIDDEN_GROUP] = 0
         scn = self._renderer.scene
         for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,
                      mujoco.mjtRndFlag.mjRND_SKYBOX, mujoco.mjtRndFlag.mjRND_FOG,
@@ -352,7 +361,7 @@ class StereoRenderer:
         m = self.model
         cid = self._cam_ids[index]
         m.cam_intrinsic[cid, 2:4] = self._principal0[index] + _shift_to_principal(shift)
-        self._renderer.update_scene(self.data, camera=cid)
+        self._renderer.update_scene(self.data, camera=cid, scene_option=self._vopt)
         self._renderer.render(out=self._rgb)
         return np.ascontiguousarray(self._rgb[:, :, 0])
 
