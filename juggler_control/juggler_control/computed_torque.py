@@ -126,8 +126,9 @@ class ComputedTorqueController:
         if self.pd_only if pd_only is None else pd_only:
             tau = self.pd_kp * e + self.pd_kd * ed + self.model.gravity_torque(q)
         else:
-            acc = qdd_ref + self.kp * e + self.kd * ed
-            tau = self.model.mass_matrix(q) @ acc + self.model.bias(q, qd)
+            # M(q) acc + C qd + g + D qd in one recursive Newton-Euler pass (half the cost of
+            # building M and the bias separately).
+            tau = self.model.inverse_dynamics(q, qd, qdd_ref + self.kp * e + self.kd * ed)
         clipped = np.clip(tau, -self.tau_max, self.tau_max)
         return TorqueCommand(tau=clipped, tau_unclipped=tau, saturated=clipped != tau, reference_clamped=clamped)
 
