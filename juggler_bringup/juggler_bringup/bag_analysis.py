@@ -100,6 +100,17 @@ class ObserverError:
     position_rms: float
     velocity_rms: float
     position_max: float
+    #: RMS errors over the states predicted from frames of the current flight only: no impact
+    #: between the third frame before the last one used and the state time (the issue's
+    #: "in-flight" errors; around an impact the estimate necessarily lags the camera).
+    in_flight_samples: int = 0
+    in_flight_position_rms: float | None = None
+    in_flight_velocity_rms: float | None = None
+    #: after each striker/wall impact: RMS over impacts of the velocity error of the first state
+    #: that used k frames exposed after the impact, for k = 1, 2, ... (index k - 1).
+    post_impact_velocity_rms: list[float] = field(default_factory=list)
+    post_impact_velocity_max: list[float] = field(default_factory=list)
+    impacts_evaluated: int = 0
 
 
 @dataclass
@@ -126,7 +137,9 @@ class RunAnalysis:
 
 # -- reading ---------------------------------------------------------------------------------
 def _stamp(header: Any) -> float:
-    return header.stamp.sec + header.stamp.nanosec * 1e-9
+    """Seconds of a header's stamp (or of a BallState's last_measurement)."""
+    stamp = header.stamp if hasattr(header, 'stamp') else header.last_measurement
+    return stamp.sec + stamp.nanosec * 1e-9
 
 
 def _xyz(v: Any) -> tuple[float, float, float]:
@@ -138,11 +151,16 @@ class _Track:
     t: list[float] = field(default_factory=list)
     p: list[tuple[float, float, float]] = field(default_factory=list)
     v: list[tuple[float, float, float]] = field(default_factory=list)
+    last_measurement: list[float] = field(default_factory=list)   # observer states only
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         order = np.argsort(np.asarray(self.t), kind='stable')
         return (np.asarray(self.t)[order], np.asarray(self.p).reshape(-1, 3)[order],
                 np.asarray(self.v).reshape(-1, 3)[order])
+
+    def last_measurement_array(self) -> np.ndarray:
+        order = np.argsort(np.asarray(self.t), kind='stable')
+        return np.asarray(self.last_measurement)[order]
 
 
 def _read(bag: Path) -> tuple[dict[int, _Track], list[Impact], dict[int, _Track], dict[str, str]]:
@@ -172,6 +190,8 @@ def _read(bag: Path) -> tuple[dict[int, _Track], list[Impact], dict[int, _Track]
                 track.t.append(t)
                 track.p.append(_xyz(ball.position))
                 track.v.append(_xyz(ball.velocity))
+                if conn.topic == STATES_TOPIC:
+                    track.last_measurement.append(_stamp(ball))
     impacts.sort(key=lambda i: i.t)
     custom = load_metadata(bag).custom_data if (bag / METADATA_FILE).is_file() else {}
     return truth, impacts, states, custom
@@ -261,8 +281,43 @@ def _interp(t_query: np.ndarray, t: np.ndarray, values: np.ndarray) -> np.ndarra
     return np.column_stack([np.interp(t_query, t, values[:, j]) for j in range(3)])
 
 
+#: frames after an impact over which the post-impact velocity error is reported
+POST_IMPACT_FRAMES = 5
+
+
+def _accuracy(error: ObserverError, ts: np.ndarray, lm: np.ndarray, ep: np.ndarray,
+              ev: np.ndarray, impact_times: np.ndarray) -> None:
+    """Fill the in-flight and post-impact fields of ``error`` (see ObserverError)."""
+    frames = np.unique(lm[lm > 0])
+    if frames.size < 2:
+        return
+    period = float(np.median(np.diff(frames)))
+    # last impact at or before each state's time, and the frames it leaves since then
+    k = np.searchsorted(impact_times, ts, side='right') - 1
+    last_impact = np.where(k >= 0, impact_times[np.maximum(k, 0)], -np.inf)
+    in_flight = (lm > 0) & (last_impact < lm - 3 * period)
+    if in_flight.any():
+        error.in_flight_samples = int(in_flight.sum())
+        error.in_flight_position_rms = float(np.sqrt(np.mean(ep[in_flight] ** 2)))
+        error.in_flight_velocity_rms = float(np.sqrt(np.mean(ev[in_flight] ** 2)))
+    per_k: list[list[float]] = [[] for _ in range(POST_IMPACT_FRAMES)]
+    for t_imp in impact_times:
+        after = frames[frames > t_imp][:POST_IMPACT_FRAMES]
+        if after.size < POST_IMPACT_FRAMES or t_imp < ts[0]:
+            continue
+        for j, frame in enumerate(after):
+            first = np.flatnonzero(lm >= frame - 1e-9)
+            if first.size:
+                per_k[j].append(float(ev[first[0]]))
+    error.impacts_evaluated = len(per_k[0])
+    if per_k[0]:
+        error.post_impact_velocity_rms = [float(np.sqrt(np.mean(np.square(e)))) for e in per_k]
+        error.post_impact_velocity_max = [float(np.max(e)) for e in per_k]
+
+
 def _observer_errors(truth: dict[int, _Track], states: dict[int, _Track],
-                     series: dict[str, Any]) -> list[ObserverError]:
+                     series: dict[str, Any], impacts: list[Impact]
+                     ) -> list[ObserverError]:
     truth_arrays = {k: tr.arrays() for k, tr in truth.items() if tr.t}
     errors = []
     for track_id, track in sorted(states.items()):
@@ -284,9 +339,14 @@ def _observer_errors(truth: dict[int, _Track], states: dict[int, _Track],
         _, truth_id, ts, dp, dv = best
         ep, ev = np.linalg.norm(dp, axis=1), np.linalg.norm(dv, axis=1)
         series[f'observer_error/{track_id}'] = (ts, ep, ev)
-        errors.append(ObserverError(track_id, truth_id, int(ts.size),
-                                    float(np.sqrt(np.mean(ep ** 2))),
-                                    float(np.sqrt(np.mean(ev ** 2))), float(ep.max())))
+        error = ObserverError(track_id, truth_id, int(ts.size), float(np.sqrt(np.mean(ep ** 2))),
+                              float(np.sqrt(np.mean(ev ** 2))), float(ep.max()))
+        if track.last_measurement:
+            lm = track.last_measurement_array()[np.isin(te, ts)]
+            hits = np.array(sorted(i.t for i in impacts
+                                   if i.ball_id == truth_id and i.body in STRIKERS | {'wall'}))
+            _accuracy(error, ts, lm, ep, ev, hits)
+        errors.append(error)
     return errors
 
 
@@ -308,4 +368,4 @@ def analyze_bag(bag: str | Path,
             series[f'truth/{ball_id}'] = truth[ball_id].arrays()
     times = [t for tr in truth.values() for t in (tr.t[0], tr.t[-1]) if tr.t]
     return RunAnalysis(str(bag), min(times, default=0.0), max(times, default=0.0), set_point,
-                       balls, _observer_errors(truth, states, series), series)
+                       balls, _observer_errors(truth, states, series, impacts), series)

@@ -137,6 +137,16 @@ def format_summary(run) -> str:
         lines.append(f'observer track {o.track_id} vs ball {o.truth_id}: position RMS '
                      f'{o.position_rms * 1000:.2f} mm, velocity RMS {o.velocity_rms * 100:.2f} '
                      f'cm/s over {o.samples} states')
+        if o.in_flight_position_rms is not None:
+            lines.append(f'  in flight: position RMS {o.in_flight_position_rms * 1000:.2f} mm, '
+                         f'velocity RMS {o.in_flight_velocity_rms * 100:.2f} cm/s '
+                         f'({o.in_flight_samples} states)')
+        if o.post_impact_velocity_rms:
+            rms = ', '.join(f'{v * 100:.1f}' for v in o.post_impact_velocity_rms)
+            worst = ', '.join(f'{v * 100:.1f}' for v in o.post_impact_velocity_max)
+            lines.append(f'  after {o.impacts_evaluated} impacts, velocity error once 1..'
+                         f'{len(o.post_impact_velocity_rms)} frames are in: RMS {rms} cm/s; '
+                         f'max {worst} cm/s')
     return '\n'.join(lines)
 
 
