@@ -104,8 +104,10 @@ BUEHGLER = RobotDescription(
     ball_start=(-0.45, 0.12, 0.60),
     ball_spacing=0.1,
     surface_categories=(('paddle', 'paddle'), ('floor', 'floor')),
-    # juggling volume: cylinder r <= 0.66 m about the z axis, z in [dg - 0.1, dg + 1.0]
-    stereo=StereoConfig(),
+    # juggling volume: cylinder r <= 0.66 m about the z axis, z in [dg - 0.1, dg + 1.0].
+    # A 2 m off-axis baseline 3 m from the volume: depth noise ~4.5 mm per frame at 0.5 px
+    # (0.8 m on-axis gave ~11 mm), lateral ~2 mm; the volume stays in both views.
+    stereo=StereoConfig(baseline=2.0, off_axis=True),
 )
 
 WALL_ARM = RobotDescription(

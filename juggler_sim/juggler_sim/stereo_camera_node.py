@@ -72,6 +72,8 @@ class StereoCameraNode(Node):
                              _d('midpoint of the optical centres, world, m')).value),
             target=tuple(p('target', list(default.target),
                            _d('point the cameras look at, world, m')).value),
+            off_axis=p('off_axis', default.off_axis,
+                       _d('shift the principal points so the target is centred in both')).value,
             noise=CameraNoise(
                 pixel_sigma=p('pixel_sigma', default.noise.pixel_sigma,
                               _d('image jitter per axis, px')).value,

@@ -93,6 +93,10 @@ class StereoConfig:
         name: camera prefix: cameras ``{name}_left``/``{name}_right``, optical frames
             ``{name}_left_optical``/``{name}_right_optical``.
         noise: noise model.
+        off_axis: shift the principal points (``cx`` of the left camera down, of the right one
+            up, by ``fx * baseline / 2 / distance to target``) so the target is at the centre of
+            both images, as in the rectified pair of a toed-in rig; it keeps the volume in view
+            with a baseline wide enough for millimetre depth. Rows stay identical (rectified).
     """
 
     width: int = 640
@@ -104,6 +108,7 @@ class StereoConfig:
     up: tuple[float, float, float] = (0.0, 0.0, 1.0)
     name: str = 'stereo'
     noise: CameraNoise = field(default_factory=CameraNoise)
+    off_axis: bool = False
 
 
 @dataclass(frozen=True)
@@ -157,15 +162,21 @@ class StereoGeometry:
         fx = float(config.fx)
         cx = (config.width - 1) / 2.0
         cy = (config.height - 1) / 2.0
-        K = np.array([[fx, 0.0, cx], [0.0, fx, cy], [0.0, 0.0, 1.0]])
+        # Off-axis (shifted principal point) so the target is at the centre of both images: the
+        # rectified image pair of a toed-in rig. It lets a wide baseline -- depth precision goes
+        # as 1 / baseline -- keep the whole volume in both views.
+        shift = fx * 0.5 * config.baseline / float(np.linalg.norm(
+            np.asarray(config.target, float) - c)) if config.off_axis else 0.0
+        K_left = np.array([[fx, 0.0, cx - shift], [0.0, fx, cy], [0.0, 0.0, 1.0]])
+        K_right = np.array([[fx, 0.0, cx + shift], [0.0, fx, cy], [0.0, 0.0, 1.0]])
         half = 0.5 * config.baseline * R[:, 0]
-        P_left = np.hstack([K, np.zeros((3, 1))])
-        P_right = P_left.copy()
+        P_left = np.hstack([K_left, np.zeros((3, 1))])
+        P_right = np.hstack([K_right, np.zeros((3, 1))])
         P_right[0, 3] = -fx * config.baseline
         self.left = CameraModel(f'{config.name}_left', f'{config.name}_left_optical',
-                                config.width, config.height, K, P_left, c - half, R)
+                                config.width, config.height, K_left, P_left, c - half, R)
         self.right = CameraModel(f'{config.name}_right', f'{config.name}_right_optical',
-                                 config.width, config.height, K.copy(), P_right, c + half, R.copy())
+                                 config.width, config.height, K_right, P_right, c + half, R.copy())
 
     @property
     def cameras(self) -> tuple[CameraModel, CameraModel]:
@@ -360,7 +371,10 @@ class StereoRenderer:
         """
         m = self.model
         cid = self._cam_ids[index]
-        m.cam_intrinsic[cid, 2:4] = self._principal0[index] + _shift_to_principal(shift)
+        cam = self.geometry.cameras[index]
+        off_axis = (cam.K[0, 2] - (cam.width - 1) / 2.0, cam.K[1, 2] - (cam.height - 1) / 2.0)
+        m.cam_intrinsic[cid, 2:4] = self._principal0[index] + _shift_to_principal(
+            (shift[0] + off_axis[0], shift[1] + off_axis[1]))
         self._renderer.update_scene(self.data, camera=cid, scene_option=self._vopt)
         self._renderer.render(out=self._rgb)
         return np.ascontiguousarray(self._rgb[:, :, 0])

@@ -45,8 +45,12 @@ def test_volume_is_in_view_of_both_cameras():
 def test_camera_info_convention():
     geom = StereoGeometry(BUEHGLER.stereo)
     cfg = BUEHGLER.stereo
-    for cam in geom.cameras:
-        assert np.array_equal(cam.K, [[cfg.fx, 0, 319.5], [0, cfg.fx, 239.5], [0, 0, 1]])
+    # off-axis rig: the principal points move apart so the target sits at both image centres
+    shift = cfg.fx * cfg.baseline / 2 / np.linalg.norm(np.subtract(cfg.target, cfg.position))
+    for cam, cx in zip(geom.cameras, (319.5 - shift, 319.5 + shift)):
+        assert np.allclose(cam.K, [[cfg.fx, 0, cx], [0, cfg.fx, 239.5], [0, 0, 1]], atol=1e-12)
+        assert geom.project(np.array([cfg.target]), 'left' if cam is geom.left else 'right') \
+            == pytest.approx(np.array([[319.5, 239.5]]))
         assert np.array_equal(cam.R_world_optical, geom.left.R_world_optical)  # rectified
         info = cam.camera_info()
         assert info['width'] == 640 and info['height'] == 480 and len(info['p']) == 12
@@ -68,8 +72,14 @@ def test_projection_lands_on_blob_centroid(renderer):
         for cam, img in (('left', frame.left), ('right', frame.right)):
             uv = geom.project(p[None], cam)[0]
             c, area = centroid(img, uv)
-            depth = geom.to_left_optical(p[None])[0, 2]
-            expected_area = np.pi * (geom.config.fx * BALL_RADIUS / depth) ** 2
+            x = geom.to_left_optical(p[None])[0]
+            depth = x[2]
+            # a sphere seen at angle theta off the optical axis images 1/cos(theta) larger
+            # (for a given depth): ray direction from the camera's own centre
+            if cam == 'right':
+                x = x - [geom.config.baseline, 0.0, 0.0]
+            cos_theta = depth / np.linalg.norm(x)
+            expected_area = np.pi * (geom.config.fx * BALL_RADIUS / depth) ** 2 / cos_theta
             assert area == pytest.approx(expected_area, rel=0.25), 'blob partly hidden?'
             worst = max(worst, float(np.linalg.norm(c - uv)))
     print(f'worst projection-centroid distance: {worst:.3f} px')

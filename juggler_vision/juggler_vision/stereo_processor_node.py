@@ -41,8 +41,8 @@ from juggler_vision.stereo_matching import StereoBallDetector, StereoConfig
 from juggler_vision.ball_filter import flight_transition
 from juggler_vision.triangulation import StereoRig
 
-#: pose of the simulator's default left camera (juggler_sim.stereo_rig.StereoConfig)
-DEFAULT_CAMERA_POSE = [2.819, -0.4, 1.526, 0.57922593, 0.57922593, -0.4055827, -0.4055827]
+#: pose of the simulator's default left camera for the Buehgler scene (juggler_sim.scene.BUEHGLER)
+DEFAULT_CAMERA_POSE = [2.819, -1.0, 1.526, 0.57922593, 0.57922593, -0.4055827, -0.4055827]
 
 
 def _d(text: str) -> ParameterDescriptor:
