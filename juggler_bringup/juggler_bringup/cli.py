@@ -173,7 +173,10 @@ def _repair(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from juggler_bringup import graph_bench
     from juggler_sim import bench
+    from juggler_vision import bench as vision_bench
     bench.main(['--repeats', str(args.repeats)])
+    print('camera processing and observer (medians, microseconds per call):')
+    vision_bench.main([])
     extra = ['--graph', args.graph, '--graph-seconds', str(args.graph_seconds)] if args.graph else []
     return graph_bench.main(['--repeats', str(args.repeats), *extra])
 
