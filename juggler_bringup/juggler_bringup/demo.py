@@ -14,14 +14,14 @@ from pathlib import Path
 
 from juggler_bringup import cli
 
-DEFAULT_SCENARIO = 'drop'
+DEFAULT_SCENARIO = 'one_ball'
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('scenario', nargs='?', default=DEFAULT_SCENARIO)
-    parser.add_argument('--duration', type=float, default=6.0, help='sim seconds')
+    parser.add_argument('--duration', type=float, default=20.0, help='sim seconds')
     parser.add_argument('--out', default='runs', help='folder for the run')
     args = parser.parse_args(argv)
     run_dir = Path(args.out) / f'demo-{time.strftime("%Y%m%d-%H%M%S")}'
