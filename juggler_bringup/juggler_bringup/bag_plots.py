@@ -4,6 +4,10 @@
 presentation of Rizzi & Koditschek's Figs. 3-5); ``return_map.png``: apex k+1 against apex k
 with the identity and the set point; ``observer_error.png``: observer position and velocity
 error against time. A plot without data is not written.
+
+Experiment figures (juggler_bringup.experiments): ``apex_trace_plot`` (apex height and horizontal
+error per flight), ``setpoint_runs_plot``, ``setpoint_change_plot``, ``bifurcation_plot`` (Fig. 4:
+apex heights against kappa1, the ideal-paddle core overlaid) and ``return_maps_plot``.
 """
 
 from __future__ import annotations
@@ -15,9 +19,16 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .bag_analysis import STRIKERS, RunAnalysis  # noqa: E402
+from typing import Mapping, Sequence  # noqa: E402
 
-__all__ = ['write_plots']
+import numpy as np  # noqa: E402
+
+from .bag_analysis import STRIKERS, Apex, RunAnalysis, apex_errors  # noqa: E402
+
+__all__ = ['apex_trace_plot', 'bifurcation_plot', 'return_maps_plot', 'setpoint_change_plot',
+           'setpoint_runs_plot', 'write_plots']
+
+XYZ = Sequence[float]
 
 _MARKERS = {'paddle': 'v', 'racket': 'v', 'floor': 'x', 'wall': 's'}
 
@@ -98,3 +109,132 @@ def write_plots(run: RunAnalysis, out_dir: str | Path) -> list[Path]:
         if plot(run, out / name):
             written.append(out / name)
     return written
+
+
+# -- experiment figures ------------------------------------------------------------------------
+def _save(fig, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _two_panels(title: str, x_label: str, width: float = 10.0):
+    fig, (ax_z, ax_h) = plt.subplots(2, 1, figsize=(width, 6), sharex=True)
+    ax_z.set(ylabel='apex height z [m]', title=title)
+    ax_h.set(xlabel=x_label, ylabel='apex horizontal error [cm]')
+    for ax in (ax_z, ax_h):
+        ax.grid(True, lw=0.3)
+    return fig, ax_z, ax_h
+
+
+def apex_trace_plot(traces: Mapping[str, Sequence[Apex]], set_point: XYZ, path: Path,
+                    title: str = 'Apexes', kicks: Sequence[float] = (),
+                    horizontal_tolerance: float | None = None) -> Path:
+    """Apex height and horizontal distance to the set point of each flight, against time."""
+    fig, ax_z, ax_h = _two_panels(title, 'time [s]')
+    for label, apexes in traces.items():
+        t = [a.t for a in apexes]
+        _, horizontal = apex_errors(apexes, set_point)
+        ax_z.plot(t, [a.position[2] for a in apexes], '.', ms=5, label=label)
+        ax_h.plot(t, horizontal * 100.0, '.', ms=5, label=label)
+    ax_z.axhline(set_point[2], color='k', ls='--', lw=0.8,
+                 label=f'set point {set_point[2]:.3f} m')
+    if horizontal_tolerance is not None:
+        ax_h.axhline(horizontal_tolerance * 100.0, color='r', ls='--', lw=0.8,
+                     label=f'{horizontal_tolerance * 100:.0f} cm')
+    for k, t_kick in enumerate(kicks):
+        for ax in (ax_z, ax_h):
+            ax.axvline(t_kick, color='tab:orange', lw=0.6, label='kick' if k == 0 and ax is ax_z
+                       else None)
+    ax_h.set_ylim(bottom=0.0)
+    ax_z.legend(fontsize='small', loc='lower right')
+    if horizontal_tolerance is not None:
+        ax_h.legend(fontsize='small', loc='upper right')
+    return _save(fig, path)
+
+
+def setpoint_runs_plot(runs: Mapping[str, tuple[XYZ, Sequence[Apex]]], skip: int,
+                       path: Path) -> Path:
+    """One run per set point: apex height and horizontal error per flight, set points dashed."""
+    fig, ax_z, ax_h = _two_panels('Apexes per set point (one run each, from a drop)',
+                                  'flight (paddle impact) number', width=9.0)
+    for label, (set_point, apexes) in runs.items():
+        n = np.arange(1, len(apexes) + 1)
+        _, horizontal = apex_errors(apexes, set_point)
+        line, = ax_z.plot(n, [a.position[2] for a in apexes], '.-', lw=0.6, ms=4, label=label)
+        ax_z.axhline(set_point[2], color=line.get_color(), ls='--', lw=0.8)
+        ax_h.plot(n, horizontal * 100.0, '.-', lw=0.6, ms=4, color=line.get_color())
+    for ax in (ax_z, ax_h):
+        ax.axvspan(0.5, skip + 0.5, color='0.92', zorder=0)
+    ax_h.text(skip + 0.7, 0.98, f'statistics after flight {skip}', transform=ax_h.get_xaxis_transform(),
+              va='top', fontsize='small')
+    ax_h.set_ylim(bottom=0.0)
+    ax_z.legend(fontsize='x-small', loc='upper left', bbox_to_anchor=(1.01, 1.0),
+                title='(x, y) m, h above z=0.07')
+    return _save(fig, path)
+
+
+def setpoint_change_plot(apexes: Sequence[Apex], t_change: float, old: XYZ, new: XYZ,
+                         path: Path) -> Path:
+    """Apex height and horizontal error to the set point in force, across a set-point change."""
+    fig, ax_z, ax_h = _two_panels('Set-point change while juggling', 'time [s]')
+    t = np.array([a.t for a in apexes])
+    before = [a for a in apexes if a.t < t_change]
+    after = [a for a in apexes if a.t >= t_change]
+    _, h_before = apex_errors(before, old)
+    _, h_after = apex_errors(after, new)
+    ax_z.plot(t, [a.position[2] for a in apexes], 'o', ms=3, label='apex (truth)')
+    t0, t1 = (t.min(), t.max()) if t.size else (0.0, t_change)
+    ax_z.step([t0, t_change, t1], [old[2], new[2], new[2]], 'k--', where='post', lw=0.8,
+              label='set point')
+    ax_h.plot([a.t for a in before] + [a.t for a in after],
+              np.concatenate([h_before, h_after]) * 100.0, 'o', ms=3)
+    for ax in (ax_z, ax_h):
+        ax.axvline(t_change, color='tab:red', lw=0.8)
+    ax_z.text(t_change, new[2], f'  ({old[0]:+.2f}, {old[1]:.2f}, {old[2]:.2f}) -> '
+              f'({new[0]:+.2f}, {new[1]:.2f}, {new[2]:.2f}) m', va='bottom', fontsize='small')
+    ax_h.set_ylim(bottom=0.0)
+    ax_h.set_ylabel('horizontal error to set point [cm]')
+    ax_z.legend(fontsize='small', loc='lower right')
+    return _save(fig, path)
+
+
+def bifurcation_plot(measured: Mapping[float, Sequence[float]],
+                     ideal: Mapping[float, Sequence[float]], set_height: float,
+                     path: Path) -> Path:
+    """Fig. 4: apex heights of the last flights against kappa1, graph vs ideal-paddle core."""
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for k, (value, heights) in enumerate(sorted(ideal.items())):
+        ax.plot([value] * len(heights), heights, '.', color='0.55', ms=4,
+                label='ideal-paddle core' if k == 0 else None)
+    for k, (value, heights) in enumerate(sorted(measured.items())):
+        ax.plot([value] * len(heights), heights, 'o', mfc='none', color='tab:blue', ms=6,
+                label='graph (MuJoCo, vision, torque loop)' if k == 0 else None)
+    ax.axhline(set_height, color='k', ls='--', lw=0.8, label=f'set point {set_height:.2f} m')
+    ax.set(xlabel='energy gain kappa1 [s^2/m^2]', ylabel='apex height z [m]',
+           title='Apex heights of the last flights vs kappa1 (period doubling, Fig. 4)')
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize='small')
+    return _save(fig, path)
+
+
+def return_maps_plot(maps: Mapping[str, Sequence[tuple[float, float]]], set_height: float,
+                     path: Path) -> Path:
+    """Apex return maps (apex k -> apex k+1) of a few runs, with the identity and the set point."""
+    fig, ax = plt.subplots(figsize=(6, 6))
+    values = [h for pairs in maps.values() for pair in pairs for h in pair] + [set_height]
+    lo, hi = min(values), max(values)
+    pad = 0.05 * (hi - lo) + 1e-3
+    ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], 'k:', lw=0.8, label='identity')
+    ax.plot(set_height, set_height, 'k*', ms=12, label='set point')
+    for label, pairs in maps.items():
+        if pairs:
+            ax.plot(*zip(*pairs), 'o-', lw=0.4, ms=4, label=label)
+    ax.set(xlabel='apex k [m]', ylabel='apex k+1 [m]', title='Apex return map',
+           xlim=(lo - pad, hi + pad), ylim=(lo - pad, hi + pad), aspect='equal')
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize='small')
+    return _save(fig, path)

@@ -8,6 +8,7 @@
     juggler analyze BAG_DIR [--json] [--plots DIR] [--set-point X,Y,Z]
     juggler repair BAG_DIR
     juggler bench
+    juggler experiment {juggle,setpoints,kicks,bifurcation,observer} [options]
 """
 
 from __future__ import annotations
@@ -238,6 +239,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument('--repeats', type=int, default=3)
     bench.add_argument('--graph', default='', help='also time this scenario, e.g. one_ball')
     bench.add_argument('--graph-seconds', type=float, default=10.0)
+
+    experiment = sub.add_parser('experiment', add_help=False,
+                                help='the issue\'s experiments through the graph (see '
+                                     'juggler experiment --help)')
+    experiment.add_argument('rest', nargs=argparse.REMAINDER)
     return parser
 
 
@@ -248,6 +254,10 @@ def main(argv: list[str] | None = None) -> int:
         # Everything after PACKAGE EXECUTABLE goes to the node untouched (--ros-args ...).
         args = parser.parse_args(argv[:3])
         return _node(args, argv[3:])
+    if argv[:1] == ['experiment']:
+        # Everything after ``experiment`` is the experiment's own command line.
+        from juggler_bringup import experiments
+        return experiments.main(argv[1:])
     args = parser.parse_args(argv)
     handlers = {'run': _run, 'record': _record, 'replay': _replay, 'analyze': _analyze,
                 'repair': _repair, 'bench': _bench}
