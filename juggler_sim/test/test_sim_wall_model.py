@@ -2,15 +2,18 @@
 inertials, limits, damping, torque limits, the racket pose of eq. (2) vs wall_arm_kinematics at random
 configurations, and the dynamics of eq. (1) (MuJoCo's mass matrix and bias vs SerialChainDynamics)."""
 
-import mujoco
-import numpy as np
-import pytest
+# juggler_sim first: it selects the headless GL backend (MUJOCO_GL) before mujoco is imported, which
+# later rendering tests in the same process need
+from juggler_sim.scene import WALL_ARM, SceneOptions, build_model, get_robot  # isort: skip
+from juggler_sim.world import SimWorld  # isort: skip
 
-from juggler_control.serial_chain import SerialChain, tool_frame
-from juggler_control.task_space_control import wall_arm_dynamics
-from juggler_control.wall_arm_kinematics import default_wall_arm, racket_frame
-from juggler_sim.scene import WALL_ARM, SceneOptions, build_model, get_robot
-from juggler_sim.world import SimWorld
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from juggler_control.serial_chain import SerialChain, tool_frame  # noqa: E402
+from juggler_control.task_space_control import wall_arm_dynamics  # noqa: E402
+from juggler_control.wall_arm_kinematics import default_wall_arm, racket_frame  # noqa: E402
 
 ARM = default_wall_arm()
 LINK_BODIES = {'joint1': 'link1', 'joint2': 'link2', 'joint3': 'link3', 'joint4': 'link4',
