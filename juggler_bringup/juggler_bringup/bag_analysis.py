@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
+from juggler_interfaces.ballistics import GRAVITY
 from rosbags.highlevel import AnyReader
 
 from .bag_metadata import METADATA_FILE, load_metadata
@@ -51,7 +52,6 @@ __all__ = [
     'struck_apexes',
 ]
 
-GRAVITY = 9.81
 APEX_SET_POINT_KEY = 'apex_set_point'
 """custom_data key of the apex set point: ``"x,y,z"`` (m) or a JSON list."""
 STRIKERS = frozenset({'paddle', 'racket'})

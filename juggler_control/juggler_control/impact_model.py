@@ -7,30 +7,16 @@ from __future__ import annotations
 
 import numpy as np
 
+# Gravity and the free-flight map of eqs. (1)-(2) are shared by every package (re-exported here).
+from juggler_interfaces.ballistics import GRAVITY, flight_matrices, predict_ball  # noqa: F401
+
 from juggler_control.buehgler_kinematics import BuehglerGeometry, hit_point_jacobian, paddle_normal
 
 Array = np.ndarray
 
-#: gamma of eq. (1), m/s^2: the one place the project's control code defines gravity.
-GRAVITY = 9.81
+
 #: The gravity acceleration vector a-double-dot of eq. (1).
 GRAVITY_VECTOR = np.array([0.0, 0.0, -GRAVITY])
-
-
-def flight_matrices(s: float, gravity: float = GRAVITY) -> tuple[Array, Array]:
-    """(A_s, a_s) of eq. (2): w(t + s) = A_s w(t) + a_s for free flight under eq. (1)."""
-    a = np.eye(6)
-    a[:3, 3:] = s * np.eye(3)
-    acc = np.array([0.0, 0.0, -gravity])
-    return a, np.concatenate([0.5 * s * s * acc, s * acc])
-
-
-def predict_ball(w: Array, dt: float, gravity: float = GRAVITY) -> Array:
-    """Ballistic prediction of eq. (2): the state dt seconds later (dt may be negative), exact."""
-    w = np.asarray(w, dtype=float)
-    b, v = w[:3], w[3:]
-    acc = np.array([0.0, 0.0, -gravity])
-    return np.concatenate([b + dt * v + 0.5 * dt * dt * acc, v + dt * acc])
 
 
 def impact_velocity(bdot: Array, v: Array, n: Array, alpha: float) -> Array:

@@ -30,27 +30,19 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
+from juggler_interfaces.ballistics import GRAVITY, flight_matrices as flight_transition
 
 from .triangulation import inv3 as _inv3
 
-GRAVITY = 9.81  # gamma of eq. (1), m/s^2, along -z (REP-103)
 ACCEL = np.array([0.0, 0.0, -GRAVITY])
 LOG_2PI = math.log(2.0 * math.pi)
 
 
-_EYE6 = np.eye(6)
 _I3 = np.eye(3)
 # process_noise = q (s^3/3 Q3 + s^2/2 Q2 + s Q1): constant patterns, so no np.block per call.
 _Q3 = np.kron(np.array([[1.0, 0.0], [0.0, 0.0]]), _I3)
 _Q2 = np.kron(np.array([[0.0, 1.0], [1.0, 0.0]]), _I3)
 _Q1 = np.kron(np.array([[0.0, 0.0], [0.0, 1.0]]), _I3)
-
-
-def flight_transition(s: float) -> tuple[np.ndarray, np.ndarray]:
-    """A_s and a_s of eq. (2) for a step of s seconds (s may be negative: back-propagation)."""
-    a = _EYE6.copy()
-    a[0, 3] = a[1, 4] = a[2, 5] = s
-    return a, np.array([0.0, 0.0, -0.5 * GRAVITY * s * s, 0.0, 0.0, -GRAVITY * s])
 
 
 def process_noise(s: float, q: float) -> np.ndarray:

@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
+from juggler_interfaces.ballistics import predict_ball
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.stamps import to_ns
@@ -38,7 +39,6 @@ from sensor_msgs.msg import CameraInfo, Image
 from juggler_vision.blob_detection import BlobConfig
 from juggler_vision.frame_pairing import FrameAssembler, StereoInputs, validate_frame
 from juggler_vision.stereo_matching import StereoBallDetector, StereoConfig
-from juggler_vision.ball_filter import flight_transition
 from juggler_vision.triangulation import StereoRig
 
 #: pose of the simulator's default left camera for the Buehgler scene (juggler_sim.scene.BUEHGLER)
@@ -96,8 +96,9 @@ class StereoProcessorNode(Node):
     def _priors_at(self, stamp_ns: int) -> list[tuple[int, np.ndarray]]:
         if self.priors is None:
             return []
-        a, c = flight_transition((stamp_ns - to_ns(self.priors.header.stamp)) * 1e-9)
-        return [(b.id, (a @ np.concatenate([conv.xyz(b.position), conv.xyz(b.velocity)]) + c)[:3])
+        dt = (stamp_ns - to_ns(self.priors.header.stamp)) * 1e-9
+        return [(b.id, predict_ball(np.concatenate([conv.xyz(b.position), conv.xyz(b.velocity)]),
+                                    dt)[:3])
                 for b in self.priors.balls if b.status != BallState.STATUS_LOST]
 
     def _on_frame(self, frame: StereoInputs) -> None:
