@@ -73,3 +73,26 @@ def test_lockstep_exchange_with_cameras(start_node, rclpy_node):
         assert (first.encoding, first.width, first.height) == ('mono8', 640, 480)
         pixels = np.frombuffer(first.data, np.uint8).reshape(480, 640)
         assert pixels.max() == 255 and (pixels > 128).sum() > 20   # the ball is in view
+
+
+def test_real_time_stale_command_gives_zero_torque(start_node, rclpy_node):
+    """Real time: the newest command is applied until it is command_timeout old, then zero."""
+    start_node('juggler_sim', 'sim', 'juggler_sim', {'lockstep': False, 'command_timeout': 0.02})
+    node = rclpy_node
+    cmd_pub = node.create_publisher(JointTorqueCommand, 'joint_torque_cmd', qos.COMMAND)
+    efforts: list[tuple[int, float]] = []
+    sent: list[int] = []
+
+    def on_state(msg: JointState) -> None:
+        stamp = to_ns(msg.header.stamp)
+        efforts.append((stamp, msg.effort[0]))
+        if not sent and stamp > 100_000_000:       # one command, then silence
+            sent.append(stamp)
+            cmd_pub.publish(conv.torque_command(stamp, msg.name, [5.0, 0.0, 0.0]))
+
+    node.create_subscription(JointState, 'joint_states', on_state, qos.SENSOR)
+    assert spin_until(node, lambda: bool(sent) and efforts[-1][0] > sent[0] + 300_000_000, 30)
+    applied = [(t, e) for t, e in efforts if t > sent[0]]
+    assert any(e == pytest.approx(5.0) for _, e in applied), 'the command was never applied'
+    late = [e for t, e in applied if t > sent[0] + 40_000_000]
+    assert late and all(e == 0.0 for e in late), 'a stale command kept its torque'
