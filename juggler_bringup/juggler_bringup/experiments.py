@@ -25,7 +25,9 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import random
 import shutil
+import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -61,6 +63,10 @@ SKIP_IMPACTS = 10
 
 class ExperimentError(RuntimeError):
     """A run that could not be carried out (a node died, a service did not answer)."""
+
+
+class RunStalled(ExperimentError):
+    """Lockstep made no progress (a message the chain waits for never came)."""
 
 
 # -- set points -----------------------------------------------------------------------------
@@ -196,6 +202,9 @@ class ProbeThread(MonitorThread):
 
     def __init__(self, respawn_on_drop: bool = False) -> None:
         super().__init__()
+        # rclpy.init took SIGINT over (it would only shut the context down): give Ctrl-C back
+        # to Python so the graph is stopped by the ``with`` blocks.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         self.probe = ExperimentProbe(self._context, respawn_on_drop)
         self._executor.add_node(self.probe)
         self._closed = False
@@ -209,13 +218,52 @@ class ProbeThread(MonitorThread):
 
 
 # -- one run of the graph -------------------------------------------------------------------
+#: Fast DDS ports of domain d: 7400 + 250 d + 0..249. Domains 215..232 lie above Linux's
+#: ephemeral ports (32768..60999) and above the 1..100 that ``isolated_ros_env`` and the tests
+#: pick by pid or at random, so runs here never meet theirs.
+DDS_PORT_BASE, DDS_PORTS_PER_DOMAIN = 7400, 250
+EXPERIMENT_DOMAINS = range(215, 233)
+
+
+def _bound_udp_ports() -> set[int]:
+    ports: set[int] = set()
+    for table in ('/proc/net/udp', '/proc/net/udp6'):
+        try:
+            lines = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        ports.update(int(line.split()[1].rsplit(':', 1)[1], 16) for line in lines)
+    return ports
+
+
+def free_domain_id() -> int:
+    """A domain of EXPERIMENT_DOMAINS that no participant on this host uses now.
+
+    Two runs in one domain drive each other's clocks and observers (seen here: a test's
+    synthetic ball states reached a juggling mirror law); a domain counts as used when a UDP
+    port of its range is bound.
+    """
+    used = {(p - DDS_PORT_BASE) // DDS_PORTS_PER_DOMAIN for p in _bound_udp_ports()
+            if p >= DDS_PORT_BASE}
+    free = [d for d in EXPERIMENT_DOMAINS if d not in used]
+    if not free:
+        raise ExperimentError(f'every ROS domain of {EXPERIMENT_DOMAINS} is in use on this host')
+    return random.Random(os.getpid() ^ time.time_ns()).choice(free)
+
+
 def seed_overrides(seed: int) -> list[str]:
     return [f'juggler_sim.seed={seed}', f'stereo_camera.seed={seed}']
 
 
-#: lockstep start waits for the recorder and the probe too (else the bag misses the drop)
+#: lockstep start waits for the recorder and the probe too (else the bag misses the drop) and
+#: for every hop of the vision chain (a start with an unmatched image topic stalled for minutes)
 START_OVERRIDE = ("juggler_sim.wait_for_subscribers=['joint_states:2', 'sim/ball_truth:3', "
-                  "'/clock:1', 'sim/impacts:3']")
+                  "'/clock:1', 'sim/impacts:3', 'stereo/left/image_raw:1', "
+                  "'stereo/right/image_raw:1', 'stereo/left/camera_info:1', "
+                  "'stereo/right/camera_info:1', 'ball/measurements:2', 'ball/states:2', "
+                  "'joint_reference:1']")
+#: wall seconds without sim progress after which a run counts as stalled
+STALL_S = 90.0
 
 
 def recording_command(bag: Path, sc: scenarios.Scenario) -> list[str]:
@@ -258,7 +306,7 @@ class GraphRun:
     def __enter__(self) -> 'GraphRun':
         shutil.rmtree(self.bag, ignore_errors=True)
         self.bag.parent.mkdir(parents=True, exist_ok=True)
-        env = launcher.isolated_ros_env()
+        env = launcher.isolated_ros_env(free_domain_id())
         os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
         self.monitor = ProbeThread(respawn_on_drop=self.respawn_on_drop)
         self.graph = launcher.GraphProcesses(self.scenario, self.log_dir, env)
@@ -294,10 +342,17 @@ class GraphRun:
         """Run until ``done()``; False if a time limit came first. A dead node raises."""
         deadline = time.monotonic() + max_wall if max_wall else math.inf
         limited = {'hit': False}
+        last = {'sim': -1.0, 'wall': time.monotonic()}
 
         def finished() -> bool:
             if done():
                 return True
+            now, sim = time.monotonic(), self.monitor.node.sim_time
+            if sim != last['sim']:
+                last['sim'], last['wall'] = sim, now
+            elif now - last['wall'] > STALL_S:
+                raise RunStalled(f'[{self.name}] no sim progress for {STALL_S:.0f} s wall at '
+                                 f'sim {sim:.3f} s; logs in {self.log_dir}')
             if (max_sim is not None and self.monitor.node.sim_time >= max_sim) or \
                     time.monotonic() >= deadline:
                 limited['hit'] = True
@@ -339,10 +394,22 @@ def juggle_run(name: str, set_point: SetPoint, out_dir: Path, seed: int, strikes
     overrides = [*seed_overrides(seed), *set_point.law_overrides(), *set_point.drop_overrides(),
                  *extra]
     limit = max_sim if max_sim is not None else 5.0 + 1.5 * strikes
-    with GraphRun(name, overrides, out_dir, respawn_on_drop=not stop_on_drop) as run:
-        run.until(lambda: run.probe.strikes >= strikes or (stop_on_drop and run.probe.drops > 0),
-                  max_sim=limit, max_wall=max_wall)
-        return run.finish(set_point)
+    for attempt in range(1, START_ATTEMPTS + 1):
+        try:
+            with GraphRun(name, overrides, out_dir, respawn_on_drop=not stop_on_drop) as run:
+                run.until(lambda: run.probe.strikes >= strikes
+                          or (stop_on_drop and run.probe.drops > 0),
+                          max_sim=limit, max_wall=max_wall)
+                return run.finish(set_point)
+        except RunStalled as exc:
+            if attempt == START_ATTEMPTS:
+                raise
+            print(f'{exc}; starting the run again ({attempt + 1}/{START_ATTEMPTS})', flush=True)
+    raise AssertionError('not reached')
+
+
+#: a stalled run (a DDS match that never came) is started again this often in all
+START_ATTEMPTS = 3
 
 
 # -- formatting -----------------------------------------------------------------------------
@@ -513,7 +580,7 @@ def ideal_sweep(values: Sequence[float], set_point: SetPoint, record: int) -> li
     from juggler_control.ideal_paddle_sim import apex_height_sweep
     from juggler_control.mirror_law import MirrorLaw
     law = MirrorLaw(apex_height=set_point.z, apex_position=(set_point.x, set_point.y))
-    return apex_height_sweep(law, 'kappa1', np.asarray(values, float), transient=40,
+    return apex_height_sweep(law, 'kappa1', np.asarray(values, float), transient=200,
                              record=record)
 
 
@@ -539,7 +606,7 @@ def exp_bifurcation(args: argparse.Namespace) -> int:
     print('  kappa1  flights  levels (graph)  apex levels m (graph)      levels (ideal core)')
     for value, ideal in zip(values, ideal_at):
         levels = distinct_levels(measured[value], args.level_gap)
-        core = distinct_levels(ideal, 1e-3)
+        core = distinct_levels(ideal, 2e-3)
         print(f'  {value:6.3f}  {len(measured[value]):7d}  {len(levels):14d}  '
               f'{", ".join(f"{h:.3f}" for h in levels):<25}  '
               f'{len(core) if len(ideal) else "ball lost"}'
@@ -661,7 +728,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt(f'signal {signum}')
+
+
 def main(argv: list[str] | None = None) -> int:
+    signal.signal(signal.SIGTERM, _interrupt)   # kill PID stops the graph like Ctrl-C
     parser = build_parser()
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.quick:
