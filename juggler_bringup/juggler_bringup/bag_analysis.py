@@ -304,10 +304,9 @@ def _accuracy(error: ObserverError, ts: np.ndarray, lm: np.ndarray, ep: np.ndarr
     period = float(np.median(np.diff(frames)))
     # last impact at or before each state's time, and the frames it leaves since then
     k = np.searchsorted(impact_times, ts, side='right') - 1
-    if impact_times.size == 0:   # no impact yet (a ball that fell past the paddle)
-        k = np.full(ts.shape, -1)
-    last_impact = np.where(k >= 0, impact_times[np.maximum(k, 0)] if impact_times.size else 0.0,
-                           -np.inf)
+    # (no impact at all: a ball that fell past the paddle; every k is then -1)
+    previous = impact_times[np.maximum(k, 0)] if impact_times.size else np.zeros(ts.shape)
+    last_impact = np.where(k >= 0, previous, -np.inf)
     in_flight = (lm > 0) & (last_impact < lm - 3 * period)
     if in_flight.any():
         error.in_flight_samples = int(in_flight.sum())

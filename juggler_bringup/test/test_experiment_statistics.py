@@ -101,3 +101,16 @@ def test_a_run_that_ends_in_the_window_is_incomplete() -> None:
     impacts, apexes = _kicked_run([0.0] * 10)
     outcome = kick_outcome(impacts[:15], apexes[:15], 10.2, SET_POINT, window=10)
     assert not outcome.complete and not outcome.recovered
+
+
+def test_observer_accuracy_of_a_ball_that_never_met_an_impact() -> None:
+    import numpy as np
+
+    from juggler_bringup.bag_analysis import ObserverError, _accuracy
+    error = ObserverError(0, 0, 0, 0.0, 0.0, 0.0)
+    ts = np.arange(0.0, 1.0, 0.002)
+    frames = np.floor((ts - 0.02) * 60.0) / 60.0
+    _accuracy(error, ts, np.where(frames > 0, frames, 0.0), np.full(ts.shape, 0.003),
+              np.full(ts.shape, 0.02), np.zeros(0))
+    assert error.in_flight_position_rms == pytest.approx(0.003)
+    assert error.impacts_evaluated == 0
