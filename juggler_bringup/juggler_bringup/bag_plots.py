@@ -180,7 +180,9 @@ def setpoint_runs_plot(runs: Mapping[str, tuple[XYZ, Sequence[Apex]]], skip: int
 def setpoint_change_plot(apexes: Sequence[Apex], t_change: float, old: XYZ, new: XYZ,
                          path: Path) -> Path:
     """Apex height and horizontal error to the set point in force, across a set-point change."""
-    fig, ax_z, ax_h = _two_panels('Set-point change while juggling', 'time [s]')
+    fig, ax_z, ax_h = _two_panels(
+        f'Set-point change while juggling: apex ({old[0]:+.2f}, {old[1]:.2f}, {old[2]:.2f}) -> '
+        f'({new[0]:+.2f}, {new[1]:.2f}, {new[2]:.2f}) m at {t_change:.1f} s', 'time [s]')
     t = np.array([a.t for a in apexes])
     before = [a for a in apexes if a.t < t_change]
     after = [a for a in apexes if a.t >= t_change]
@@ -194,8 +196,6 @@ def setpoint_change_plot(apexes: Sequence[Apex], t_change: float, old: XYZ, new:
               np.concatenate([h_before, h_after]) * 100.0, 'o', ms=3)
     for ax in (ax_z, ax_h):
         ax.axvline(t_change, color='tab:red', lw=0.8)
-    ax_z.text(t_change, new[2], f'  ({old[0]:+.2f}, {old[1]:.2f}, {old[2]:.2f}) -> '
-              f'({new[0]:+.2f}, {new[1]:.2f}, {new[2]:.2f}) m', va='bottom', fontsize='small')
     ax_h.set_ylim(bottom=0.0)
     ax_h.set_ylabel('horizontal error to set point [cm]')
     ax_z.legend(fontsize='small', loc='lower right')

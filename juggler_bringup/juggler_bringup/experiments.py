@@ -509,7 +509,7 @@ def setpoint_change(args: argparse.Namespace) -> int:
     ball = result.ball
     after = flights_after(ball.apexes, ball.impacts, t_change)
     height, horizontal = apex_errors(after, new.xyz)
-    tol_z, tol_xy = 0.02, 0.01
+    tol_z, tol_xy = 0.02, 0.02
     k_z, k_xy = settling_index(height, tol_z), settling_index(horizontal, tol_xy)
     print(f'\nset-point change at {t_change:.2f} s: apex ({old.x:+.2f}, {old.y:+.2f}, '
           f'{old.z:.2f}) -> ({new.x:+.2f}, {new.y:+.2f}, {new.z:.2f}) m; {len(after)} flights '
@@ -519,7 +519,7 @@ def setpoint_change(args: argparse.Namespace) -> int:
         print(f'  {k + 1:6d}  {dz * 100:15.2f}  {dxy * 100:19.2f}')
     print(f'  height within {tol_z * 100:.0f} cm from flight {_ordinal(k_z)}, horizontal within '
           f'{tol_xy * 100:.0f} cm from flight {_ordinal(k_xy)} after the change')
-    tail = apex_stats(after, new.xyz, skip=min(SKIP_IMPACTS, max(len(after) - 5, 0)))
+    tail = apex_stats(after, new.xyz, skip=max(len(after) - SKIP_IMPACTS, 0))
     print(f'  last {tail.flights} flights: height RMS error {_cm(tail.height_rms_error).strip()} '
           f'cm, horizontal RMS error {_cm(tail.horizontal_rms_error).strip()} cm')
     from juggler_bringup.bag_plots import setpoint_change_plot
