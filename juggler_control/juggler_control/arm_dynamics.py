@@ -19,6 +19,49 @@ from juggler_control.buehgler_kinematics import ArmDatasheet, cross3, default_da
 from juggler_control.impact_model import GRAVITY
 
 Array = np.ndarray
+_Vec = tuple[float, float, float]
+#: A rotation as its three columns (the frame's x, y, z axes in world coordinates).
+_Frame = tuple[_Vec, _Vec, _Vec]
+
+
+# Scalar 3-vector algebra for the RNEA (see ArmDynamics.rnea for why not numpy).
+def _add(a: _Vec, b: _Vec) -> _Vec:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def _add3(a: _Vec, b: _Vec, c: _Vec) -> _Vec:
+    return (a[0] + b[0] + c[0], a[1] + b[1] + c[1], a[2] + b[2] + c[2])
+
+
+def _sub(a: _Vec, b: _Vec) -> _Vec:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _scale(a: _Vec, k: float) -> _Vec:
+    return (a[0] * k, a[1] * k, a[2] * k)
+
+
+def _dot(a: _Vec, b: _Vec) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross(a: _Vec, b: _Vec) -> _Vec:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _rotate(frame: _Frame, v: _Vec) -> _Vec:
+    """R v for R given by its columns."""
+    x, y, z = frame
+    return (x[0] * v[0] + y[0] * v[1] + z[0] * v[2],
+            x[1] * v[0] + y[1] * v[1] + z[1] * v[2],
+            x[2] * v[0] + y[2] * v[1] + z[2] * v[2])
+
+
+def _inertia_times(frame: _Frame, principal: _Vec, v: _Vec) -> _Vec:
+    """(R diag(principal) R^T) v, without forming the world-frame inertia."""
+    x, y, z = frame
+    return _rotate(frame, (_dot(x, v) * principal[0], _dot(y, v) * principal[1],
+                           _dot(z, v) * principal[2]))
 
 
 def _rz(a: float) -> Array:
@@ -51,6 +94,9 @@ class ArmDynamics:
         self.coms = np.array([link.com for link in ds.links])          # in link frames
         self.inertias = np.array([np.diag(link.inertia) for link in ds.links])
         self.damping = np.array(ds.joints.damping)
+        # The same numbers as floats for the scalar RNEA: (mass, com in link frame, principal inertia).
+        self._links = tuple((float(link.mass), tuple(float(v) for v in link.com),
+                             tuple(float(v) for v in link.inertia)) for link in ds.links)
 
     # --- kinematics of the link frames ---------------------------------------------------------
     def link_kinematics(self, q: Array) -> LinkKinematics:
@@ -69,39 +115,55 @@ class ArmDynamics:
         Gravity enters as an upward acceleration of the base (the usual trick), so it needs no
         separate term. Forward pass: link velocities and accelerations; backward pass: the force and
         moment each link's joint transmits; tau_i = axis_i . moment_i.
+
+        Plain floats and tuples, not numpy: every quantity is a 3-vector, and numpy's ~1 us per
+        operation on tiny arrays made this ~110 us CPU per call; as scalar Python it is ~15 us, and
+        it sits on the torque loop's critical path (sim -> torque controller -> sim) every tick.
         """
-        q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
-        kin = self.link_kinematics(q)
-        omega = np.zeros(3)
-        omega_dot = np.zeros(3)
-        acc_origin = np.array([0.0, 0.0, self.gravity if gravity else 0.0])
-        prev_origin = np.zeros(3)
+        frames, origins, axes = self._frames(float(q[0]), float(q[1]), float(q[2]))
+        omega = omega_dot = prev_origin = (0.0, 0.0, 0.0)
+        acc_origin = (0.0, 0.0, self.gravity if gravity else 0.0)
         forces, moments, com_offsets = [], [], []
         for i in range(3):
+            mass, com, inertia = self._links[i]
             # Origin i is fixed in link i-1: carry its acceleration with link i-1's motion.
-            d = kin.origins[i] - prev_origin
-            acc_origin = acc_origin + cross3(omega_dot, d) + cross3(omega, cross3(omega, d))
-            z = kin.axes[i]
-            omega_dot = omega_dot + z * qdd[i] + cross3(omega, z * qd[i])
-            omega = omega + z * qd[i]
-            r = kin.rotations[i]
-            c = r @ self.coms[i]                                           # com offset from origin i
-            acc_com = acc_origin + cross3(omega_dot, c) + cross3(omega, cross3(omega, c))
-            inertia = r @ self.inertias[i] @ r.T
-            forces.append(self.masses[i] * acc_com)
-            moments.append(inertia @ omega_dot + cross3(omega, inertia @ omega))
+            d = _sub(origins[i], prev_origin)
+            acc_origin = _add3(acc_origin, _cross(omega_dot, d), _cross(omega, _cross(omega, d)))
+            z = axes[i]
+            zqd = _scale(z, float(qd[i]))
+            omega_dot = _add3(omega_dot, _scale(z, float(qdd[i])), _cross(omega, zqd))
+            omega = _add(omega, zqd)
+            frame = frames[i]
+            c = _rotate(frame, com)                                    # com offset from origin i
+            acc_com = _add3(acc_origin, _cross(omega_dot, c), _cross(omega, _cross(omega, c)))
+            forces.append(_scale(acc_com, mass))
+            moments.append(_add(_inertia_times(frame, inertia, omega_dot),
+                                _cross(omega, _inertia_times(frame, inertia, omega))))
             com_offsets.append(c)
-            prev_origin = kin.origins[i]
+            prev_origin = origins[i]
         tau = np.zeros(3)
-        f_next = np.zeros(3)
-        n_next = np.zeros(3)
+        f_next = n_next = (0.0, 0.0, 0.0)
         for i in (2, 1, 0):
-            lever_next = (kin.origins[i + 1] - kin.origins[i]) if i < 2 else np.zeros(3)
-            n_i = moments[i] + cross3(com_offsets[i], forces[i]) + n_next + cross3(lever_next, f_next)
-            f_next = forces[i] + f_next
+            n_i = _add3(moments[i], _cross(com_offsets[i], forces[i]), n_next)
+            if i < 2:
+                n_i = _add(n_i, _cross(_sub(origins[i + 1], origins[i]), f_next))
+            f_next = _add(forces[i], f_next)
             n_next = n_i
-            tau[i] = kin.axes[i] @ n_i
+            tau[i] = _dot(axes[i], n_i)
         return tau
+
+    def _frames(self, q1: float, q2: float, q3: float) -> tuple[tuple[_Frame, _Frame, _Frame],
+                                                                 tuple[_Vec, _Vec, _Vec],
+                                                                 tuple[_Vec, _Vec, _Vec]]:
+        """:meth:`link_kinematics` in floats: link frames as (x, y, z) axis triples, origins, axes."""
+        c1, s1 = math.cos(q1), math.sin(q1)
+        c2, s2 = math.cos(q2), math.sin(q2)
+        c3, s3 = math.cos(q3), math.sin(q3)
+        f1 = ((c1, s1, 0.0), (-s1, c1, 0.0), (0.0, 0.0, 1.0))              # Rz(q1)
+        x2, y2, z2 = (c1 * c2, s1 * c2, -s2), f1[1], (c1 * s2, s1 * s2, c2)    # Rz(q1) Ry(q2)
+        f3 = (_add(_scale(x2, c3), _scale(y2, s3)), _sub(_scale(y2, c3), _scale(x2, s3)), z2)
+        o = (-s1 * self.d2, c1 * self.d2, 0.0)
+        return (f1, (x2, y2, z2), f3), ((0.0, 0.0, 0.0), o, o), (f1[2], y2, z2)
 
     def inverse_dynamics(self, q: Array, qd: Array, qdd: Array) -> Array:
         """tau = M(q) qdd + C(q, qd) qd + g(q) + D qd (the joint torques that produce qdd)."""
