@@ -15,12 +15,17 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import time
 from pathlib import Path
 
 from juggler_bringup import launcher, scenario as scenarios
 from juggler_bringup.executables import ExecutableNotFound, executable_path
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -42,6 +47,8 @@ def _run(args: argparse.Namespace) -> int:
     print(f'  ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, logs in {log_dir}')
 
     from juggler_bringup.run_monitor import MonitorThread  # rclpy only when a run starts
+    # SIGTERM (a CI timeout, `kill`) stops the graph as Ctrl-C does.
+    signal.signal(signal.SIGTERM, _interrupt)
     monitor = MonitorThread()
     graph = launcher.GraphProcesses(sc, log_dir, env, composed=args.composed)
     dead: list[launcher.NodeProcess] = []

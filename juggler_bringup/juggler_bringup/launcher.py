@@ -8,6 +8,7 @@ Ctrl-C stops every process (SIGINT, then SIGTERM, then SIGKILL) so nothing is le
 
 from __future__ import annotations
 
+import ctypes
 import os
 import signal
 import subprocess
@@ -81,7 +82,7 @@ class GraphProcesses:
         # Own session: Ctrl-C in the terminal reaches the launcher only, which then stops the
         # nodes in order instead of all of them racing.
         proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=self.env,
-                                start_new_session=True)
+                                start_new_session=True, preexec_fn=_die_with_parent)
         log.close()
         self.processes.append(NodeProcess(name, command, proc, log_path))
 
@@ -106,6 +107,19 @@ class GraphProcesses:
             deadline = time.monotonic() + wait
             while time.monotonic() < deadline and any(p.process.poll() is None for p in alive):
                 time.sleep(0.05)
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: get SIGTERM when the launcher dies, even by SIGKILL.
+
+    Nodes run in their own sessions (so Ctrl-C reaches the launcher only); without this a
+    killed launcher would leave the whole graph running, still holding its DDS domain.
+    """
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+_PR_SET_PDEATHSIG = 1
 
 
 def node_command(node: NodeSpec, params_file: Path, extra_ros_args: list[str] | None = None
