@@ -11,7 +11,7 @@ from typing import Callable, Iterator
 
 import pytest
 import rclpy
-from juggler_bringup.launcher import isolated_ros_env, node_command
+from juggler_bringup.launcher import die_with_parent, isolated_ros_env, node_command
 from juggler_bringup.scenario import NodeSpec
 
 _domains = itertools.count((os.getpid() * 7) % 80 + 10)
@@ -40,7 +40,8 @@ def start_node(ros_domain: dict[str, str], tmp_path: Path
         params_file.write_text(yaml.safe_dump({name: {'ros__parameters': params or {}}}))
         log = open(tmp_path / f'{name}.log', 'wb')
         proc = subprocess.Popen(node_command(NodeSpec(package, executable, name), params_file),
-                                env=ros_domain, stdout=log, stderr=subprocess.STDOUT)
+                                env=ros_domain, stdout=log, stderr=subprocess.STDOUT,
+                                preexec_fn=die_with_parent)
         proc.log_path = tmp_path / f'{name}.log'  # type: ignore[attr-defined]
         procs.append(proc)
         return proc

@@ -82,7 +82,7 @@ class GraphProcesses:
         # Own session: Ctrl-C in the terminal reaches the launcher only, which then stops the
         # nodes in order instead of all of them racing.
         proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=self.env,
-                                start_new_session=True, preexec_fn=_die_with_parent)
+                                start_new_session=True, preexec_fn=die_with_parent)
         log.close()
         self.processes.append(NodeProcess(name, command, proc, log_path))
 
@@ -109,7 +109,7 @@ class GraphProcesses:
                 time.sleep(0.05)
 
 
-def _die_with_parent() -> None:
+def die_with_parent() -> None:
     """In the child before exec: get SIGTERM when the launcher dies, even by SIGKILL.
 
     Nodes run in their own sessions (so Ctrl-C reaches the launcher only); without this a
