@@ -42,11 +42,13 @@ __all__ = [
     'RunAnalysis',
     'analyze_bag',
     'apex_errors',
+    'apex_levels',
     'apex_stats',
     'count_drops',
     'distinct_levels',
     'flights_after',
     'kick_outcome',
+    'orbit_period',
     'parse_set_point',
     'settling_index',
     'struck_apexes',
@@ -472,6 +474,34 @@ def distinct_levels(heights: Sequence[float], tolerance: float = 0.01) -> list[f
         return []
     cuts = np.flatnonzero(np.diff(values) > tolerance) + 1
     return [float(group.mean()) for group in np.split(values, cuts)]
+
+
+def orbit_period(heights: Sequence[float], tolerance: float = 0.02,
+                 max_period: int = 4) -> int | None:
+    """Smallest p <= max_period for which apex k + p repeats apex k: RMS of h[k+p] - h[k] within
+    ``tolerance`` (m). None: no short period (chaos, or still in its transient).
+
+    Sturdier than counting levels near a period doubling, where noise is amplified and one
+    branch of the orbit spreads wider than the gap a level count would use.
+    """
+    h = np.asarray(heights, dtype=float)
+    for p in range(1, max_period + 1):
+        if h.size < 2 * p:
+            break
+        if _rms(h[p:] - h[:-p]) <= tolerance:
+            return p
+    return None
+
+
+def apex_levels(heights: Sequence[float], period_tolerance: float = 0.02,
+                level_gap: float = 0.01) -> tuple[int | None, list[float]]:
+    """(period, levels): a periodic orbit's levels are the means of its p phases (sorted);
+    without a short period, the gap clusters of :func:`distinct_levels`."""
+    period = orbit_period(heights, period_tolerance)
+    if period is None:
+        return None, distinct_levels(heights, level_gap)
+    h = np.asarray(heights, dtype=float)
+    return period, sorted(float(h[j::period].mean()) for j in range(period))
 
 
 @dataclass(frozen=True)

@@ -233,7 +233,8 @@ def return_maps_plot(maps: Mapping[str, Sequence[tuple[float, float]]], set_heig
     for label, pairs in maps.items():
         if pairs:
             ax.plot(*zip(*pairs), 'o-', lw=0.4, ms=4, label=label)
-    ax.set(xlabel='apex k [m]', ylabel='apex k+1 [m]', title='Apex return map',
+    ax.set(xlabel='apex k [m]', ylabel='apex k+1 [m]',
+           title='Apex return map (every flight from the drop on)',
            xlim=(lo - pad, hi + pad), ylim=(lo - pad, hi + pad), aspect='equal')
     ax.grid(True, lw=0.3)
     ax.legend(fontsize='small')

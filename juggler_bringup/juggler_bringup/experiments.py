@@ -47,7 +47,7 @@ from rclpy.parameter import Parameter
 from juggler_bringup import launcher, scenario as scenarios
 from juggler_bringup.bag_analysis import (
     STRIKERS, Apex, RunAnalysis, analyze_bag, apex_errors, apex_stats, count_drops,
-    distinct_levels, flights_after, kick_outcome, settling_index, struck_apexes)
+    apex_levels, flights_after, kick_outcome, orbit_period, settling_index, struck_apexes)
 from juggler_bringup.run_monitor import MonitorThread
 
 SCENARIO = 'one_ball'
@@ -389,8 +389,18 @@ def _ensure_closed(bag: Path) -> None:
 
 def juggle_run(name: str, set_point: SetPoint, out_dir: Path, seed: int, strikes: int,
                extra: Sequence[str] = (), max_sim: float | None = None,
-               stop_on_drop: bool = True, max_wall: float | None = None) -> RunResult:
-    """Drop at the set point and juggle until ``strikes`` paddle impacts (or a drop)."""
+               stop_on_drop: bool = True, max_wall: float | None = None,
+               reuse: bool = False) -> RunResult:
+    """Drop at the set point and juggle until ``strikes`` paddle impacts (or a drop).
+
+    ``reuse``: analyse the bag an earlier run of this name left instead of running again.
+    """
+    from juggler_bringup.bag_metadata import METADATA_FILE
+    bag = out_dir / 'bags' / name
+    if reuse and (bag / METADATA_FILE).is_file():
+        print(f'[{name}] reusing {bag}', flush=True)
+        analysis = analyze_bag(bag, apex_set_point=set_point.xyz)
+        return RunResult(name, bag, analysis.t_end, 0.0, analysis)
     overrides = [*seed_overrides(seed), *set_point.law_overrides(), *set_point.drop_overrides(),
                  *extra]
     limit = max_sim if max_sim is not None else 5.0 + 1.5 * strikes
@@ -475,7 +485,8 @@ def exp_setpoints(args: argparse.Namespace) -> int:
     results: dict[str, tuple[tuple[float, float, float], list[Apex]]] = {}
     lines = []
     for k, sp in enumerate(table):
-        result = juggle_run(f'setpoint_{k}', sp, args.out, args.seed, args.impacts)
+        result = juggle_run(f'setpoint_{k}', sp, args.out, args.seed, args.impacts,
+                            reuse=args.reuse)
         lines.append(_stats_line(result, sp))
         results[sp.label()] = (sp.xyz, struck_apexes(result.ball.apexes) if result.ball else [])
         print(STATS_HEADER + '\n' + lines[-1], flush=True)
@@ -591,7 +602,7 @@ def exp_bifurcation(args: argparse.Namespace) -> int:
     maps: dict[float, list[tuple[float, float]]] = {}
     for value in values:
         result = juggle_run(f'kappa1_{value:.3f}', sp, args.out, args.seed, args.impacts,
-                            extra=[f'mirror_law.kappa1={value}'])
+                            extra=[f'mirror_law.kappa1={value}'], reuse=args.reuse)
         apexes = struck_apexes(result.ball.apexes) if result.ball else []
         measured[value] = [a.position[2] for a in apexes[-args.last:]]
         maps[value] = result.ball.return_map if result.ball else []
@@ -602,18 +613,26 @@ def exp_bifurcation(args: argparse.Namespace) -> int:
     fine = np.linspace(min(values), max(values), 29)
     ideal_fine = ideal_sweep(fine, sp, 16)
     print(f'\nbifurcation over kappa1 (apex set point {sp.z} m): last {args.last} flights of '
-          f'{args.impacts} impacts; levels = clusters split at gaps > {args.level_gap * 100:.1f} cm')
-    print('  kappa1  flights  levels (graph)  apex levels m (graph)      levels (ideal core)')
+          f'{args.impacts} impacts; levels = clusters split at gaps > {args.level_gap * 100:.1f} '
+          f'cm (aperiodic) or the phase means of a period-p orbit; period = smallest p with RMS(apex k+p - apex k) <= {args.period_tol * 100:.0f} cm')
+    print('  kappa1  flights  period  lag-1/lag-2 RMS cm  levels  apex levels m (graph)'
+          '        ideal core: period, levels m')
     for value, ideal in zip(values, ideal_at):
-        levels = distinct_levels(measured[value], args.level_gap)
-        core = distinct_levels(ideal, 2e-3)
-        print(f'  {value:6.3f}  {len(measured[value]):7d}  {len(levels):14d}  '
-              f'{", ".join(f"{h:.3f}" for h in levels):<25}  '
-              f'{len(core) if len(ideal) else "ball lost"}'
-              + (f' ({", ".join(f"{h:.3f}" for h in core)})' if len(ideal) else ''))
+        h = np.asarray(measured[value])
+        period, levels = apex_levels(h, args.period_tol, args.level_gap)
+        lags = [float(np.sqrt(np.mean((h[p:] - h[:-p]) ** 2))) if h.size > p else math.nan
+                for p in (1, 2)]
+        core_period, core = apex_levels(ideal, 1e-3, 2e-3)
+        core_text = (f'{_period_text(core_period)}, '
+                     + ', '.join(f'{c:.3f}' for c in core[:4]) + (' ...' if len(core) > 4 else '')
+                     if len(ideal) else 'ball lost')
+        print(f'  {value:6.3f}  {h.size:7d}  {_period_text(period):>6}  '
+              f'{lags[0] * 100:8.2f} / {lags[1] * 100:5.2f}  {len(levels):6d}  '
+              f'{", ".join(f"{x:.3f}" for x in levels[:4]) + (" ..." if len(levels) > 4 else ""):<27}'
+              f'  {core_text}')
     from juggler_bringup.bag_plots import bifurcation_plot, return_maps_plot
     print(f'wrote {bifurcation_plot(measured, dict(zip(fine, ideal_fine)), sp.z, args.out / "bifurcation.png")}')
-    chosen = _return_map_values(values, measured, args.level_gap)
+    chosen = _return_map_values(values, measured, args.period_tol)
     if chosen:
         path = return_maps_plot({f'kappa1 = {v:.3f}': maps[v] for v in chosen}, sp.z,
                                 args.out / 'return_maps.png')
@@ -621,12 +640,16 @@ def exp_bifurcation(args: argparse.Namespace) -> int:
     return 0
 
 
+def _period_text(period: int | None) -> str:
+    return 'none' if period is None else str(period)
+
+
 def _return_map_values(values: Sequence[float], measured: dict[float, list[float]],
-                       gap: float) -> list[float]:
+                       tolerance: float) -> list[float]:
     """The largest period-one value and the first period-two value (those that exist)."""
-    counts = {v: len(distinct_levels(measured[v], gap)) for v in values if measured[v]}
-    one = [v for v, n in counts.items() if n == 1]
-    two = [v for v, n in counts.items() if n == 2]
+    periods = {v: orbit_period(measured[v], tolerance) for v in values if measured[v]}
+    one = [v for v, p in periods.items() if p == 1]
+    two = [v for v, p in periods.items() if p == 2]
     return ([max(one)] if one else []) + ([min(two)] if two else [])
 
 
@@ -692,6 +715,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument('--seed', type=int, default=0, help='seed of sim, camera and choices')
         p.add_argument('--out', type=Path, help=f'plots and bags (default runs/experiments/{name})')
         p.add_argument('--quick', action='store_true', help=f'smaller run: {QUICK[name]}')
+        p.add_argument('--reuse', action='store_true',
+                       help='analyse the bags of an earlier run where they exist (juggle runs)')
         return p
 
     p = add('juggle', 'one long juggle from a random drop', exp_juggle)
@@ -721,6 +746,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--last', type=int, default=15, help='flights per value in the diagram (15)')
     p.add_argument('--level-gap', type=float, default=0.01,
                    help='apex heights further apart than this are distinct levels, m (0.01)')
+    p.add_argument('--period-tol', type=float, default=0.02,
+                   help='RMS of apex k+p - apex k within this: period p, m (0.02)')
 
     p = add('observer', 'observer errors; dropped frames and track loss', exp_observer)
     p.add_argument('--duration', type=float, default=20.0, help='sim s per run (20)')

@@ -114,3 +114,23 @@ def test_observer_accuracy_of_a_ball_that_never_met_an_impact() -> None:
               np.full(ts.shape, 0.02), np.zeros(0))
     assert error.in_flight_position_rms == pytest.approx(0.003)
     assert error.impacts_evaluated == 0
+
+
+def test_orbit_period_of_noisy_period_one_two_and_chaos() -> None:
+    from juggler_bringup.bag_analysis import orbit_period
+    noise = [0.004 * math.sin(3.1 * k) for k in range(15)]
+    assert orbit_period([0.62 + e for e in noise]) == 1
+    assert orbit_period([(0.39 if k % 2 else 0.77) + 3 * e for k, e in enumerate(noise)]) == 2
+    x, chaos = 0.3, []
+    for _ in range(15):
+        x = 3.99 * x * (1 - x)
+        chaos.append(0.2 + 0.7 * x)
+    assert orbit_period(chaos) is None
+
+
+def test_apex_levels_of_a_period_two_orbit_are_its_phase_means() -> None:
+    from juggler_bringup.bag_analysis import apex_levels
+    heights = [0.39 + 0.01 * (k % 4 == 1) if k % 2 else 0.77 for k in range(16)]
+    period, levels = apex_levels(heights)
+    assert period == 2
+    assert levels == pytest.approx([0.395, 0.77])
