@@ -9,9 +9,16 @@ subscribers (they keep only the newest sample), not by dropping in DDS.
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 SENSOR = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=50,
+    history=HistoryPolicy.KEEP_LAST, depth=1000,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-"""Images, camera_info, joint states, measurements, ball states, ground truth."""
+"""Joint states, camera_info, measurements, ball states, ground truth: small messages, so 2 s at
+500 Hz of history costs little and lets a reader that falls behind under CPU load catch up
+instead of losing samples (keep-last overwrites what a slow reader has not acknowledged)."""
+
+IMAGE = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=60,
+    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+"""Camera images: 1 s of history at 60 Hz (300 KB a frame, so not the small-message depth)."""
 
 COMMAND = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=50,

@@ -92,7 +92,7 @@ class StereoCameraNode(Node):
         self.diag = NodeDiagnostics(self)
         self.info_pubs = [self.create_publisher(CameraInfo, t, qos.SENSOR)
                           for t in (topics.LEFT_CAMERA_INFO, topics.RIGHT_CAMERA_INFO)]
-        self.image_pubs = [self.create_publisher(Image, t, qos.SENSOR)
+        self.image_pubs = [self.create_publisher(Image, t, qos.IMAGE)
                            for t in (topics.LEFT_IMAGE, topics.RIGHT_IMAGE)]
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joints, qos.SENSOR)
         self.create_subscription(BallStateArray, topics.SIM_BALL_TRUTH, self._on_truth,

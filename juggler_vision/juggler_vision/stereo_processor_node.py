@@ -75,7 +75,7 @@ class StereoProcessorNode(Node):
                                                topics.RIGHT_CAMERA_INFO)):
             self.create_subscription(Image, image_topic,
                                      lambda m, s=side: self.assembler.add(s, 'image', m),
-                                     qos.SENSOR)
+                                     qos.IMAGE)
             self.create_subscription(CameraInfo, info_topic,
                                      lambda m, s=side: self.assembler.add(s, 'info', m),
                                      qos.SENSOR)
