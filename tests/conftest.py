@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import os
 import subprocess
 import time
@@ -11,16 +10,16 @@ from typing import Callable, Iterator
 
 import pytest
 import rclpy
-from juggler_bringup.launcher import die_with_parent, isolated_ros_env, node_command
+from juggler_bringup.launcher import die_with_parent, free_domain_id, isolated_ros_env, node_command
 from juggler_bringup.scenario import NodeSpec
 
-_domains = itertools.count((os.getpid() * 7) % 80 + 10)
+
 
 
 @pytest.fixture
 def ros_domain(monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
     """A fresh ROS_DOMAIN_ID (localhost only) for this test, in os.environ and for children."""
-    env = isolated_ros_env(next(_domains) % 100 + 1)
+    env = isolated_ros_env(free_domain_id())
     for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'FASTRTPS_DEFAULT_PROFILES_FILE'):
         monkeypatch.setenv(key, env[key])
     return env

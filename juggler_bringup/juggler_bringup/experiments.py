@@ -221,34 +221,12 @@ class ProbeThread(MonitorThread):
 #: Fast DDS ports of domain d: 7400 + 250 d + 0..249. Domains 215..232 lie above Linux's
 #: ephemeral ports (32768..60999) and above the 1..100 that ``isolated_ros_env`` and the tests
 #: pick by pid or at random, so runs here never meet theirs.
-DDS_PORT_BASE, DDS_PORTS_PER_DOMAIN = 7400, 250
 EXPERIMENT_DOMAINS = range(215, 233)
-
-
-def _bound_udp_ports() -> set[int]:
-    ports: set[int] = set()
-    for table in ('/proc/net/udp', '/proc/net/udp6'):
-        try:
-            lines = Path(table).read_text().splitlines()[1:]
-        except OSError:
-            continue
-        ports.update(int(line.split()[1].rsplit(':', 1)[1], 16) for line in lines)
-    return ports
+"""Above Linux's ephemeral UDP ports and outside the 1-100 that `juggler run` and the tests use."""
 
 
 def free_domain_id() -> int:
-    """A domain of EXPERIMENT_DOMAINS that no participant on this host uses now.
-
-    Two runs in one domain drive each other's clocks and observers (seen here: a test's
-    synthetic ball states reached a juggling mirror law); a domain counts as used when a UDP
-    port of its range is bound.
-    """
-    used = {(p - DDS_PORT_BASE) // DDS_PORTS_PER_DOMAIN for p in _bound_udp_ports()
-            if p >= DDS_PORT_BASE}
-    free = [d for d in EXPERIMENT_DOMAINS if d not in used]
-    if not free:
-        raise ExperimentError(f'every ROS domain of {EXPERIMENT_DOMAINS} is in use on this host')
-    return random.Random(os.getpid() ^ time.time_ns()).choice(free)
+    return launcher.free_domain_id(EXPERIMENT_DOMAINS)
 
 
 def seed_overrides(seed: int) -> list[str]:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import random
 import signal
 import subprocess
 import sys
@@ -24,11 +25,47 @@ from juggler_bringup.executables import executable_path
 from juggler_bringup.scenario import NodeSpec, Scenario
 
 
+#: Fast DDS's port mapping: a participant of domain d binds UDP ports 7400 + 250 d + offset.
+DDS_PORT_BASE, DDS_PORTS_PER_DOMAIN = 7400, 250
+#: domains a run picks from (their ports stay below Linux's ephemeral range, 32768 and up)
+RUN_DOMAINS = range(1, 101)
+
+
+def _bound_udp_ports() -> set[int]:
+    ports: set[int] = set()
+    for table in ('/proc/net/udp', '/proc/net/udp6'):
+        try:
+            lines = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        ports.update(int(line.split()[1].rsplit(':', 1)[1], 16) for line in lines)
+    return ports
+
+
+def free_domain_id(candidates: range = RUN_DOMAINS) -> int:
+    """A domain of ``candidates`` that no DDS participant on this host uses now.
+
+    Two runs in one domain drive each other's clocks and observers (seen: a test's synthetic
+    ball states reached a juggling mirror law); a domain counts as used when a UDP port of its
+    range is bound.
+    """
+    used = {(p - DDS_PORT_BASE) // DDS_PORTS_PER_DOMAIN for p in _bound_udp_ports()
+            if p >= DDS_PORT_BASE}
+    free = [d for d in candidates if d not in used]
+    if not free:
+        raise RuntimeError(f'every ROS domain of {candidates} is in use on this host')
+    return random.Random(os.getpid() ^ time.time_ns()).choice(free)
+
+
 def isolated_ros_env(domain_id: int | None = None) -> dict[str, str]:
-    """Environment for a run that hears no other run: own domain id, localhost discovery."""
+    """Environment for a run that hears no other run: own domain id, localhost discovery.
+
+    Without ``domain_id`` (and no ROS_DOMAIN_ID set by the user) a domain nobody on this host
+    uses is picked.
+    """
     env = dict(os.environ)
     if domain_id is None:
-        domain_id = int(env.get('ROS_DOMAIN_ID', '0')) or (os.getpid() % 100) + 1
+        domain_id = int(env.get('ROS_DOMAIN_ID', '0')) or free_domain_id()
     env['ROS_DOMAIN_ID'] = str(domain_id)
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     env.setdefault('AMENT_PREFIX_PATH', sys.prefix)
