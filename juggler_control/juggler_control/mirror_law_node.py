@@ -100,11 +100,14 @@ class MirrorLawNode(Node):
         if tracked:
             ball = min(tracked, key=lambda b: b.id)
             w = predict_ball(np.concatenate([ball.position, ball.velocity]), dt)
-            q, qd, qdd = self.law.reference(w)
-            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))
-                    and np.all(np.isfinite(qdd))):
-                self.diag.reject('law_not_finite', f'mirror law gave {q}, {qd}, {qdd} for ball '
-                                 f'state {w}; holding the ready pose')
+            try:
+                q, qd, qdd = self.law.reference(w)
+                if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))
+                        and np.all(np.isfinite(qdd))):
+                    raise ValueError(f'mirror law gave {q}, {qd}, {qdd}')
+            except ValueError as exc:   # e.g. a ball the paddle cannot reach (eq. 6 has no root)
+                self.diag.reject('law_failed', f'{exc} for ball state {w.round(3).tolist()}; '
+                                 f'holding the ready pose')
                 q, qd, qdd = self.ready_pose(), np.zeros(3), np.zeros(3)
             self.diag.count('references_tracking')
         else:
