@@ -19,6 +19,7 @@ pytestmark = pytest.mark.integration
 
 TICKS = 250            # 0.5 s at 500 Hz
 BAD_TICK = 100         # the client sends a NaN torque for this tick
+MAX_CAMERA_LAG_NS = 40_000_000   # the client runs at most this far ahead of the camera's frames
 
 
 def test_lockstep_exchange_with_cameras(start_node, rclpy_node):
@@ -33,31 +34,58 @@ def test_lockstep_exchange_with_cameras(start_node, rclpy_node):
     infos: dict[str, list[int]] = {'left': [], 'right': []}
     rejected: dict[str, str] = {}
 
+    pending: list[tuple[int, int, list[str]]] = []      # (tick number, stamp, joint names)
+
+    def answer() -> None:
+        # The camera is outside the lockstep chain; in the graph the observer's vision_delay
+        # bounds how far it lags. Here the client does that: it holds commands back while the
+        # newest frame is more than MAX_CAMERA_LAG_NS behind, so the camera's depth-50 input
+        # queues cannot overflow however fast the simulator runs.
+        newest_frame = min((infos[s][-1] if infos[s] else 0) for s in infos)
+        while pending and pending[0][1] - newest_frame <= MAX_CAMERA_LAG_NS:
+            tick, stamp, names = pending.pop(0)
+            effort = [0.0, math.nan, 0.0] if tick == BAD_TICK else [0.0, 0.0, 0.0]
+            cmd_pub.publish(conv.torque_command(stamp, names, effort))
+
     def on_state(msg: JointState) -> None:
         stamp = to_ns(msg.header.stamp)
         states.append(stamp)
-        effort = [0.0, math.nan, 0.0] if len(states) == BAD_TICK else [0.0, 0.0, 0.0]
         if len(states) <= TICKS:
-            cmd_pub.publish(conv.torque_command(stamp, msg.name, effort))
+            pending.append((len(states), stamp, list(msg.name)))
+        answer()
+
+    def on_info(msg: CameraInfo, side: str) -> None:
+        infos[side].append(to_ns(msg.header.stamp))
+        answer()
 
     def on_diag(msg: DiagnosticArray) -> None:
         for status in msg.status:
             if status.name.endswith('juggler_sim'):
                 rejected.update({v.key: v.value for v in status.values})
 
-    node.create_subscription(JointState, 'joint_states', on_state, qos.SENSOR)
-    node.create_subscription(BallStateArray, 'sim/ball_truth',
-                             lambda m: truth.append(to_ns(m.header.stamp)), qos.SENSOR)
+    camera_topics = []
     for side in ('left', 'right'):
         node.create_subscription(Image, f'stereo/{side}/image_raw',
                                  lambda m, s=side: images[s].append(m), qos.SENSOR)
         node.create_subscription(CameraInfo, f'stereo/{side}/camera_info',
-                                 lambda m, s=side: infos[s].append(to_ns(m.header.stamp)),
-                                 qos.SENSOR)
+                                 lambda m, s=side: on_info(m, s), qos.SENSOR)
+        camera_topics += [f'stereo/{side}/image_raw', f'stereo/{side}/camera_info']
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, qos.EVENTS)
+    # The camera's first frames go out a few ms after the simulator starts, and a volatile
+    # publisher drops what it sends before it has matched a reader: so see the camera's
+    # publishers first, and only then subscribe joint_states, which releases the simulator's
+    # start gate (joint_states:2).
+    assert spin_until(node, lambda: all(node.count_publishers(t) >= 1 for t in camera_topics),
+                      timeout=30.0), 'the stereo camera never advertised its topics'
+    node.create_subscription(JointState, 'joint_states', on_state, qos.SENSOR)
+    node.create_subscription(BallStateArray, 'sim/ball_truth',
+                             lambda m: truth.append(to_ns(m.header.stamp)), qos.SENSOR)
 
-    assert spin_until(node, lambda: len(states) > TICKS and len(images['right']) >= 30
-                      and 'rejected/bad_command' in rejected, timeout=60.0), \
+    # Different topics may arrive in either order: wait for every stream asserted on below.
+    assert spin_until(node, lambda: len(states) > TICKS and len(truth) >= TICKS
+                      and 'rejected/bad_command' in rejected
+                      and all(len(images[s]) >= 30 and len(infos[s]) >= 30 for s in images),
+                      timeout=60.0), \
         f'{len(states)} joint states, {len(images["right"])} images, diagnostics {rejected}'
 
     # Lockstep: one state per tick, 2 ms apart, none skipped (the NaN tick advanced too).

@@ -14,7 +14,8 @@ import sys
 from importlib.metadata import distribution
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from juggler_interfaces.node_main import make_executor, spin
+from rclpy.executors import ExternalShutdownException
 
 
 def node_class(package: str, executable: str) -> type:
@@ -36,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--params-file', required=True)
     args, _ = parser.parse_known_args(argv)
     rclpy.init()
-    executor = SingleThreadedExecutor()
+    executor = make_executor()       # the one executor choice of every node's own main()
     nodes = []
     try:
         for spec in args.nodes.split(','):
@@ -46,10 +47,11 @@ def main(argv: list[str] | None = None) -> int:
                                  '--params-file', args.params_file])
             nodes.append(node)
             executor.add_node(node)
-        executor.spin()
+        spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        executor.shutdown()
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()

@@ -1,14 +1,48 @@
-"""The one ``main()`` every node's console entry point uses."""
+"""The one ``main()`` every node's console entry point uses, and the executor every node spins on."""
 
 from __future__ import annotations
 
+import os
 from typing import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 from juggler_interfaces.dds_profile import ensure_fastdds_profile
+
+#: ``events`` (default) or ``single``: which rclpy executor the nodes spin on.
+EXECUTOR_ENV = 'JUGGLER_EXECUTOR'
+#: Wall seconds per spin slice. EventsExecutor needs a finite timeout (see :func:`spin`); the
+#: slice only bounds how late a shutdown is noticed, it costs nothing per callback.
+SPIN_SLICE_S = 0.5
+
+
+def make_executor(context: rclpy.Context | None = None) -> Executor:
+    """rclpy's EventsExecutor unless ``JUGGLER_EXECUTOR=single``.
+
+    Why EventsExecutor: it dispatches in C++ from the middleware's event callbacks instead of
+    rebuilding a wait set in Python per callback. A 1 kHz JointState ping-pong costs ~35 us CPU
+    per round with it against ~155 us with SingleThreadedExecutor on this machine, and every
+    lockstep node handles 500-1000 messages per sim second. SingleThreadedExecutor stays
+    available as the reference (and for A/B measurements).
+    """
+    if os.environ.get(EXECUTOR_ENV, 'events') == 'single':
+        return SingleThreadedExecutor(context=context)
+    return EventsExecutor(context=context)
+
+
+def spin(executor: Executor) -> None:
+    """Spin ``executor`` until its context shuts down (Ctrl-C, SIGTERM, rclpy.shutdown()).
+
+    In finite slices, not ``executor.spin()``: rclpy 7.1.6's EventsExecutor never runs a
+    callback when ``spin()``, ``spin_once()`` or ``spin_until_future_complete()`` get no
+    timeout (they block forever, deaf to SIGINT and SIGTERM), while with a timeout it works.
+    That is why ``rclpy.spin(node, EventsExecutor())`` left the simulator waiting at start-up.
+    """
+    while executor.context.ok():
+        executor.spin_once(timeout_sec=SPIN_SLICE_S)
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> None:
@@ -20,9 +54,12 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> None
     ensure_fastdds_profile()
     rclpy.init(args=args)
     node = None
+    executor = None
     try:
         node = factory()
-        rclpy.spin(node)
+        executor = make_executor()
+        executor.add_node(node)
+        spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
@@ -31,6 +68,8 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> None
         if rclpy.ok():
             raise
     finally:
+        if executor is not None:
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
