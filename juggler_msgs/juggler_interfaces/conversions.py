@@ -2,6 +2,15 @@
 
 Validation lives here too: a message that does not fit raises ``ValueError`` naming what was
 wrong and what was expected, so a node can log it, count it and keep running.
+
+Why the builders fill default-constructed messages field by field instead of passing nested
+messages as keyword arguments: a generated message's ``__init__`` builds every default
+(``kwargs.get('stamp', Time())`` evaluates ``Time()`` anyway), so ``Header(stamp=Time(...))``
+builds two Time objects and ``BallState(position=Point(...), ...)`` two of each nested message.
+These run several times per control tick in every node (500 Hz), and filling the defaults
+halves the objects built. Joint vectors are checked with scalar ``math.isfinite`` and taken
+as they come when the names are already in the expected order (the usual case), rather than
+through numpy reductions over 3 elements.
 """
 
 from __future__ import annotations
@@ -11,13 +20,14 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Vector3
 from juggler_msgs.msg import (BallMeasurement, BallMeasurementArray, BallState, BallStateArray,
                               JointReference, JointTorqueCommand)
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
-from juggler_interfaces.stamps import from_ns, to_ns
+from juggler_interfaces.stamps import NS_PER_S, to_ns
 from juggler_interfaces.topics import WORLD_FRAME
 
 
@@ -33,8 +43,22 @@ class Ball:
     last_measurement_ns: int = 0
 
 
+def set_stamp(stamp: Time, ns: int) -> None:
+    """Write ``ns`` (>= 0) into an existing ``builtin_interfaces/Time`` (see the module doc)."""
+    if ns < 0:
+        raise ValueError(f'stamp must be >= 0 ns, got {ns}')
+    stamp.sec, stamp.nanosec = divmod(ns, NS_PER_S)
+
+
 def header(stamp_ns: int, frame_id: str = WORLD_FRAME) -> Header:
-    return Header(stamp=from_ns(stamp_ns), frame_id=frame_id)
+    h = Header(frame_id=frame_id)
+    set_stamp(h.stamp, stamp_ns)
+    return h
+
+
+def set_xyz(msg: Point | Vector3, v: Sequence[float]) -> None:
+    """Write a 3-vector into an existing Point or Vector3."""
+    msg.x, msg.y, msg.z = float(v[0]), float(v[1]), float(v[2])
 
 
 def point(v: Sequence[float]) -> Point:
@@ -50,12 +74,16 @@ def xyz(p: Point | Vector3) -> np.ndarray:
 
 
 def ball_state_array(stamp_ns: int, balls: Sequence[Ball]) -> BallStateArray:
-    msg = BallStateArray(header=header(stamp_ns))
+    msg = BallStateArray()
+    msg.header.frame_id = WORLD_FRAME
+    set_stamp(msg.header.stamp, stamp_ns)
     for b in balls:
-        msg.balls.append(BallState(
-            id=int(b.id), position=point(b.position), velocity=vector3(b.velocity),
-            covariance=np.asarray(b.covariance, dtype=float).reshape(36),
-            status=int(b.status), last_measurement=from_ns(int(b.last_measurement_ns))))
+        s = BallState(id=int(b.id), status=int(b.status))
+        set_xyz(s.position, b.position)
+        set_xyz(s.velocity, b.velocity)
+        s.covariance = np.asarray(b.covariance, dtype=float).reshape(36)
+        set_stamp(s.last_measurement, int(b.last_measurement_ns))
+        msg.balls.append(s)
     return msg
 
 
@@ -63,7 +91,7 @@ def balls_from_msg(msg: BallStateArray) -> list[Ball]:
     balls = []
     for s in msg.balls:
         p, v = xyz(s.position), xyz(s.velocity)
-        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(v))):
+        if not all(map(math.isfinite, (*p, *v))):
             raise ValueError(f'ball {s.id}: position/velocity must be finite, got {p}, {v}')
         balls.append(Ball(s.id, p, v, np.asarray(s.covariance, dtype=float).reshape(6, 6),
                           s.status, to_ns(s.last_measurement)))
@@ -74,6 +102,11 @@ def _named_vector(names: Sequence[str], values: Sequence[float], what: str,
                   expected_names: Sequence[str]) -> np.ndarray:
     """Reorder ``values`` by ``names`` into the order of ``expected_names``, validating both."""
     names = list(names)
+    if len(values) == len(names) and names == list(expected_names):
+        # Already in order (every node of ours sends its joints in datasheet order).
+        if all(map(math.isfinite, values)):
+            return np.array(values, dtype=float)
+        raise ValueError(f'{what}: values must be finite, got {[float(v) for v in values]}')
     if len(values) != len(names):
         raise ValueError(f'{what}: {len(values)} values for {len(names)} joint names '
                          f'(expected one value per name)')
@@ -91,8 +124,9 @@ def _named_vector(names: Sequence[str], values: Sequence[float], what: str,
 
 def torque_command(stamp_ns: int, names: Sequence[str], effort: Sequence[float]
                    ) -> JointTorqueCommand:
-    return JointTorqueCommand(header=header(stamp_ns, ''), name=list(names),
-                              effort=[float(e) for e in effort])
+    msg = JointTorqueCommand(name=list(names), effort=[float(e) for e in effort])
+    set_stamp(msg.header.stamp, stamp_ns)
+    return msg
 
 
 def efforts_from_msg(msg: JointTorqueCommand, joint_names: Sequence[str]) -> np.ndarray:
@@ -101,9 +135,10 @@ def efforts_from_msg(msg: JointTorqueCommand, joint_names: Sequence[str]) -> np.
 
 def joint_state(stamp_ns: int, names: Sequence[str], q: Sequence[float], qd: Sequence[float],
                 effort: Sequence[float]) -> JointState:
-    return JointState(header=header(stamp_ns, ''), name=list(names),
-                      position=[float(x) for x in q], velocity=[float(x) for x in qd],
-                      effort=[float(x) for x in effort])
+    msg = JointState(name=list(names), position=[float(x) for x in q],
+                     velocity=[float(x) for x in qd], effort=[float(x) for x in effort])
+    set_stamp(msg.header.stamp, stamp_ns)
+    return msg
 
 
 def joint_state_from_msg(msg: JointState, joint_names: Sequence[str]
@@ -115,9 +150,10 @@ def joint_state_from_msg(msg: JointState, joint_names: Sequence[str]
 
 def joint_reference(stamp_ns: int, names: Sequence[str], q: Sequence[float],
                     qd: Sequence[float], qdd: Sequence[float]) -> JointReference:
-    return JointReference(header=header(stamp_ns, ''), name=list(names),
-                          position=[float(x) for x in q], velocity=[float(x) for x in qd],
-                          acceleration=[float(x) for x in qdd])
+    msg = JointReference(name=list(names), position=[float(x) for x in q],
+                         velocity=[float(x) for x in qd], acceleration=[float(x) for x in qdd])
+    set_stamp(msg.header.stamp, stamp_ns)
+    return msg
 
 
 def reference_from_msg(msg: JointReference, joint_names: Sequence[str]
@@ -158,7 +194,7 @@ def measurements_from_msg(msg: BallMeasurementArray) -> list[Measurement]:
     out = []
     for m in msg.measurements:
         p = xyz(m.position)
-        if not np.all(np.isfinite(p)):
+        if not all(map(math.isfinite, p)):
             raise ValueError(f'measurement position must be finite, got {p}')
         out.append(Measurement(p, np.asarray(m.position_covariance, dtype=float).reshape(3, 3),
                                (m.left_u, m.left_v), (m.right_u, m.right_v),
