@@ -91,8 +91,10 @@ class BallObserverNode(Node):
             t = self.ticks[0]
             usable = t - self.delay_ns
             # No frame can exist before time 0; otherwise wait until a frame later than
-            # `usable` proves every frame up to it is in.
-            if usable >= 0 and self.watermark <= usable:
+            # `usable` proves every frame up to it is in. Until the first frame has arrived
+            # at all, nothing is waited for: a camera that joined late (discovery) would
+            # otherwise never deliver the frame the whole lockstep chain waits for.
+            if usable >= 0 and 0 <= self.watermark <= usable:
                 return
             self.ticks.popleft()
             self._feed(usable)
