@@ -50,6 +50,15 @@ def _use_domain(domain_id: int | None) -> dict[str, str]:
     return env
 
 
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process so far (s)."""
+    try:
+        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def sim_node_rtf(sim_seconds: float = 2.0, control_rate: float = 500.0,
                  domain_id: int | None = None) -> float:
     """Real-time factor of the sim node in lockstep against a zero-torque client."""
@@ -90,14 +99,16 @@ def sim_node_rtf(sim_seconds: float = 2.0, control_rate: float = 500.0,
 
 
 def graph_rtf(scenario_name: str, sim_seconds: float = 10.0, overrides: list[str] | None = None,
-              domain_id: int | None = None) -> tuple[float, float]:
-    """(real-time factor after the first sim second, peak summed RSS in MB) of a scenario."""
+              domain_id: int | None = None) -> tuple[float, float, dict[str, float]]:
+    """Real-time factor after the first sim second, peak summed RSS (MB), and each node's
+    CPU seconds (start-up included), of a scenario."""
     from juggler_bringup.run_monitor import MonitorThread
     sc = scenarios.load(scenario_name).with_overrides(overrides or [])
     env = _use_domain(domain_id)
     monitor = MonitorThread()
     rss_peak = 0.0
     marks: list[tuple[float, float]] = []
+    cpu: dict[str, float] = {}
     try:
         with tempfile.TemporaryDirectory() as tmp, \
                 launcher.GraphProcesses(sc, Path(tmp), env) as graph:
@@ -109,10 +120,11 @@ def graph_rtf(scenario_name: str, sim_seconds: float = 10.0, overrides: list[str
                     marks.append((time.monotonic(), t))
                 rss_peak = max(rss_peak, _rss_mb([p.process.pid for p in graph.processes]))
                 time.sleep(0.2)
+            cpu = {p.name: _cpu_seconds(p.process.pid) for p in graph.processes}
     finally:
         monitor.close()
     (w0, s0), (w1, s1) = marks[0], marks[-1]
-    return (s1 - s0) / (w1 - w0), rss_peak
+    return (s1 - s0) / (w1 - w0), rss_peak, cpu
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -129,6 +141,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.graph:
         runs = [graph_rtf(args.graph, args.graph_seconds) for _ in range(args.repeats)]
         print(f'{args.graph} graph, one process per node, lockstep: real-time factor '
-              f'{statistics.median(r for r, _ in runs):.2f}, peak resident memory '
-              f'{statistics.median(m for _, m in runs):.0f} MB (medians of {args.repeats})')
+              f'{statistics.median(r for r, _, _ in runs):.2f}, peak resident memory '
+              f'{statistics.median(m for _, m, _ in runs):.0f} MB (medians of {args.repeats})')
+        cpu = {name: statistics.median(run[2][name] for run in runs) for name in runs[0][2]}
+        print('CPU seconds per node over the whole run (start-up included), median: '
+              + ', '.join(f'{k} {v:.1f}' for k, v in sorted(cpu.items(), key=lambda kv: -kv[1])))
     return 0
