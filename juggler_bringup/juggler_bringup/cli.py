@@ -5,7 +5,9 @@
     juggler node PACKAGE EXECUTABLE [--ros-args ...]
     juggler record BAG_DIR [TOPICS... | --all]
     juggler replay BAG_DIR [--rate R] [--clock] [--topics ...]
-    juggler analyze BAG_DIR [--json] [--plots DIR] [--set-point X,Y,Z]
+    juggler analyze BAG_DIR [--json] [--plots DIR] [--set-point X,Y,Z] [--video FILE.mp4
+                    [--video-fps F] [--video-start S] [--video-duration S] [--video-size WxH]
+                    [--robot NAME]]
     juggler repair BAG_DIR
     juggler bench
     juggler experiment {juggle,setpoints,kicks,bifurcation,observer} [options]
@@ -169,6 +171,22 @@ def _analyze(args: argparse.Namespace) -> int:
         from juggler_bringup.bag_plots import write_plots
         for path in write_plots(run, args.plots):
             print(f'wrote {path}')
+    if args.video:
+        from juggler_bringup.bag_video import VideoError, render_bag_video
+        try:
+            width, height = (int(v) for v in args.video_size.lower().split('x'))
+        except ValueError:
+            print(f'juggler analyze: --video-size {args.video_size!r}: expected WxH, for '
+                  f'example 1280x720', file=sys.stderr)
+            return 2
+        try:
+            render_bag_video(args.bag_dir, args.video, fps=args.video_fps,
+                             start=args.video_start, duration=args.video_duration,
+                             width=width, height=height, robot=args.robot,
+                             progress=lambda line: print(line, file=sys.stderr, flush=True))
+        except VideoError as exc:
+            print(f'juggler analyze --video: {exc}', file=sys.stderr)
+            return 2
     return 0
 
 
@@ -238,6 +256,18 @@ def build_parser() -> argparse.ArgumentParser:
     analyze.add_argument('--json', action='store_true', help='machine-readable output')
     analyze.add_argument('--plots', metavar='DIR', help='write PNG plots here')
     analyze.add_argument('--set-point', help='apex set point X,Y,Z (default: from the bag)')
+    analyze.add_argument('--video', metavar='FILE',
+                         help='render the run (joint states + ball truth) to this MP4')
+    analyze.add_argument('--video-fps', type=float, default=30.0,
+                         help='frames per sim second, played in real time (default 30)')
+    analyze.add_argument('--video-start', type=float, default=0.0, metavar='S',
+                         help='sim seconds into the run where the video starts')
+    analyze.add_argument('--video-duration', type=float, metavar='S',
+                         help='sim seconds of video (default: to the end)')
+    analyze.add_argument('--video-size', default='960x540', metavar='WxH',
+                         help='frame size (default 960x540)')
+    analyze.add_argument('--robot', choices=['buehgler', 'wall_arm'],
+                         help='the arm to draw, when the bag cannot tell')
 
     repair = sub.add_parser('repair', help='rebuild a bag cut short by a crash')
     repair.add_argument('bag_dir')
