@@ -131,19 +131,54 @@ class GraphProcesses:
         return [p for p in self.processes if p.process.poll() is not None]
 
     def stop(self, grace_s: float = 5.0) -> None:
-        """SIGINT every process, then SIGTERM, then SIGKILL their process groups."""
+        """SIGINT every process group, then SIGTERM, then SIGKILL.
+
+        A group is signalled while any process of it lives, even when its node has already
+        exited: a node that died leaves its own children (helpers it started) behind in its
+        group, and they must not outlive the run.
+        """
+        groups = [p.process.pid for p in reversed(self.processes)]  # each node leads its group
         for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
-            alive = [p for p in reversed(self.processes) if p.process.poll() is None]
+            alive = self._alive_groups(groups)
             if not alive:
                 return
-            for p in alive:
+            for pgid in alive:
                 try:
-                    os.killpg(p.process.pid, sig)
+                    os.killpg(pgid, sig)
                 except ProcessLookupError:
                     pass
             deadline = time.monotonic() + wait
-            while time.monotonic() < deadline and any(p.process.poll() is None for p in alive):
+            while time.monotonic() < deadline and self._alive_groups(alive):
                 time.sleep(0.05)
+
+    def _alive_groups(self, groups: list[int]) -> list[int]:
+        """The process groups of ``groups`` that still have a live (not zombie) process."""
+        for p in self.processes:
+            p.process.poll()  # reap the nodes that exited, so they stop counting
+        live = live_process_groups()
+        return [g for g in groups if g in live]
+
+
+def live_process_groups() -> set[int]:
+    """Process group ids of every live process on the host (zombies excluded), from /proc.
+
+    (A zombie is still a member of its group for ``killpg``; the helper of a dead node is
+    reaped by init, which in a container may never happen, so zombies must not count.)
+    """
+    groups: set[int] = set()
+    for entry in os.scandir('/proc'):
+        if not entry.name.isdigit():
+            continue
+        try:
+            with open(f'/proc/{entry.name}/stat', 'rb') as f:
+                stat = f.read()
+        except OSError:
+            continue
+        # pid (comm) state ppid pgrp ...: comm may hold spaces and parentheses
+        fields = stat[stat.rfind(b')') + 2:].split()
+        if len(fields) > 2 and fields[0] not in (b'Z', b'X'):
+            groups.add(int(fields[2]))
+    return groups
 
 
 def die_with_parent() -> None:
