@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from juggler_interfaces.ballistics import GRAVITY, flight_matrices as flight_transition
 
+from . import flight_batch
 from .triangulation import inv3 as _inv3
 
 ACCEL = np.array([0.0, 0.0, -GRAVITY])
@@ -91,10 +92,14 @@ DEFAULT_IMPACTS = (
 class FilterConfig:
     """Noise and impact parameters of one ball's filter.
 
-    accel_noise_density: q of `process_noise`, m^2/s^3: unmodelled acceleration (spin, drag). 1e-3
-        (velocity random walk 3 cm/s per sqrt(s)) keeps a long memory, which the stereo depth axis
-        needs (12 mm noise per frame at 2 m); raise it if the balls feel air drag (a ping-pong
-        ball at 3 m/s decelerates ~1 m/s^2, which eq. 1 leaves out).
+    accel_noise_density: q of `process_noise`, m^2/s^3: unmodelled acceleration (spin, drag). 1e-4
+        (velocity random walk 1 cm/s per sqrt(s)) matches the simulator, whose balls fly exactly
+        by eq. (1): its MJCF sets no air density or viscosity, so MuJoCo applies no drag, and its
+        semi-implicit Euler step only offsets the velocity by a constant g h / 2. A flight is then
+        one parabola and the whole flight's frames should count; 1e-3 forgot the start of a flight
+        within ~0.2 s and cost 0.2 mm / 0.1 cm/s in flight (docs/results.md). Real balls feel drag
+        (a ping-pong ball at 3 m/s decelerates ~1 m/s^2, which eq. 1 leaves out): a hardware
+        scenario must raise this (ball_observer's `process_noise`) or model the drag.
     init_velocity_sigma: velocity prior of a new track, m/s (a juggled ball stays below ~8 m/s).
     gate_chi2: normalised-innovation threshold that opens an impact re-fit (3 dof: p = 1.4e-6 of a
         false alarm per frame; impacts give hundreds, and a late one is caught by the look-back).
@@ -109,7 +114,7 @@ class FilterConfig:
     impact_time_steps: grid points per frame interval for the impact time (then one cell refined).
     """
 
-    accel_noise_density: float = 1e-3
+    accel_noise_density: float = 1e-4
     init_velocity_sigma: float = 5.0
     gate_chi2: float = 30.0
     impact_hypotheses: tuple[ImpactHypothesis, ...] = DEFAULT_IMPACTS
@@ -262,6 +267,48 @@ class BallFilter:
             total += ll
         return total, x, p, kept
 
+    def _replay_batch(self, jump_covs: np.ndarray, t_is: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`_replay` for K (jump covariance (K, 3, 3), impact time (K,)) candidates at once.
+
+        Returns (log-likelihoods (K,), states (K, 6), covariances (K, 6, 6)); see flight_batch.
+        """
+        q = self.cfg.accel_noise_density
+        recs = self._refit
+        k = len(t_is)
+        x = np.repeat(recs[0].x_before[None, :], k, axis=0)
+        p = np.repeat(recs[0].p_before[None, :, :], k, axis=0)
+        t = np.full(k, recs[0].t_before)
+        jumped = np.zeros(k, dtype=bool)
+        total = np.zeros(k)
+        for rec in recs:
+            now = ~jumped & (rec.t > t_is)
+            if now.any():
+                # Eq. (2) to the impact (position continuous), then eq. (3)'s velocity jump.
+                xj, pj = flight_batch.predict(x[now], p[now], t_is[now] - t[now], q)
+                pj[:, 3:, 3:] += jump_covs[now]
+                x[now], p[now], t[now], jumped[now] = xj, pj, t_is[now], True
+            x, p = flight_batch.predict(x, p, rec.t - t, q)
+            x, p, ll = flight_batch.update(x, p, rec.z, rec.r)
+            t[:] = rec.t
+            total += ll
+        return total, x, p
+
+    def _peak_time(self, cov: np.ndarray, a: float, b: float, points: int = 9, levels: int = 4) -> float:
+        """Impact time of largest likelihood on [a, b]: nested grids, each +-1 cell of the last.
+
+        Batched grids instead of a golden-section search: 4 levels of 9 candidates resolve
+        (b - a) / 8 / 4^3 (~20 us for a 60 Hz frame interval) in 4 batched replays, where the
+        golden section needed 14 sequential ones. Grids also do not assume a unimodal peak.
+        """
+        best = 0.5 * (a + b)
+        for _ in range(levels):
+            ts = np.linspace(a, b, points)
+            ll = self._replay_batch(np.repeat(cov[None], points, axis=0), ts)[0]
+            j = int(np.argmax(ll))
+            best, step = float(ts[j]), (b - a) / (points - 1)
+            a, b = max(a, best - step), min(b, best + step)
+        return best
+
     def _refit_impact(self) -> ImpactEstimate:
         """Bayesian model average over {no impact, outlier, impact hypothesis x impact time}.
 
@@ -270,6 +317,11 @@ class BallFilter:
         uniform prior between the base state and the first flagged measurement and is integrated
         on a grid, the best hypothesis' peak by Laplace's method. The filter takes the moment-matched mixture: with one
         post-impact frame the impact time is unknown and the covariance says so.
+
+        Position continuity at the impact (the replay carries the pre-impact state to t_i and
+        only the velocity jumps) constrains the impact time, not the post-impact normal speed:
+        any post-impact line meets the pre-impact parabola somewhere, so t_i moves with it
+        (test_impact_information.py shows the normal-speed error equals a free fit's).
         """
         cfg, recs = self.cfg, self._refit
         i_flag = len(recs) - self._n_after_flag
@@ -282,16 +334,15 @@ class BallFilter:
         cands.append((ll + math.log(cfg.outlier_prior * cfg.clutter_density), x, p, 'outlier', math.nan))
         n = cfg.impact_time_steps * (i_flag + 1)
         width = (hi - lo) / n
-        best = None
-        for h in cfg.impact_hypotheses:
-            cov = h.covariance()
+        covs = [h.covariance() for h in cfg.impact_hypotheses]
+        grid = lo + (np.arange(n) + 0.5) * width
+        lls, xs, ps = self._replay_batch(np.repeat(np.array(covs), n, axis=0), np.tile(grid, len(covs)))
+        for i, h in enumerate(cfg.impact_hypotheses):
             log_w = math.log(h.prior / n)  # uniform prior on t_i, one cell of n
             for j in range(n):
-                t_i = lo + (j + 0.5) * width
-                ll, x, p, _ = self._replay(cov, t_i)
-                cands.append((ll + log_w, x, p, h.name, t_i))
-                if best is None or cands[-1][0] > cands[best][0]:
-                    best = len(cands) - 1
+                c = i * n + j
+                cands.append((float(lls[c]) + log_w, xs[c], ps[c], h.name, float(grid[j])))
+        best = 2 + int(np.argmax([c[0] for c in cands[2:]]))
         # The best hypothesis' impact time: maximise, then integrate by Laplace's method when
         # the peak is narrower than a grid cell (the usual case from 2 post-impact frames on).
         # The velocity depends strongly on the impact time, so its uncertainty must enter the
@@ -299,11 +350,10 @@ class BallFilter:
         h = next(h for h in cfg.impact_hypotheses if h.name == cands[best][3])
         cov = h.covariance()
         t_c = cands[best][4]
-        t_star = self._maximise(lambda t: self._replay(cov, t)[0], max(lo, t_c - width), min(hi, t_c + width))
+        t_star = self._peak_time(cov, max(lo, t_c - width), min(hi, t_c + width))
         eps = min(2e-4, 0.25 * width)
-        l0, x0, p0, _ = self._replay(cov, t_star)
-        lm, xm, _, _ = self._replay(cov, t_star - eps)
-        lp, xp, _, _ = self._replay(cov, t_star + eps)
+        (l0, lm, lp), (x0, xm, xp), (p0, _, _) = self._replay_batch(
+            np.repeat(cov[None], 3, axis=0), np.array([t_star, t_star - eps, t_star + eps]))
         curv = (2.0 * l0 - lm - lp) / eps**2
         if curv > 0.0 and curv * (0.5 * width) ** 2 > 1.0:
             var_t = 1.0 / curv
@@ -336,23 +386,6 @@ class BallFilter:
         if map_name not in ('none', 'outlier'):
             v_before = self.predict_base(t_map)[3:]
         return ImpactEstimate(t_map, map_name, probs[map_name], v_before, x_mean[3:].copy())
-
-    @staticmethod
-    def _maximise(f, a: float, b: float, iterations: int = 12) -> float:
-        """Golden-section search for the maximum of f on [a, b]."""
-        g = (math.sqrt(5.0) - 1.0) / 2.0
-        c, d = b - g * (b - a), a + g * (b - a)
-        fc, fd = f(c), f(d)
-        for _ in range(iterations):
-            if fc > fd:
-                b, d, fd = d, c, fc
-                c = b - g * (b - a)
-                fc = f(c)
-            else:
-                a, c, fc = c, d, fd
-                d = a + g * (b - a)
-                fd = f(d)
-        return 0.5 * (a + b)
 
     def predict_base(self, t: float) -> np.ndarray:
         """State of the re-fit's base (pre-impact) estimate carried to t by eq. (2)."""

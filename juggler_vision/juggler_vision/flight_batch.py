@@ -1,0 +1,59 @@
+"""Kalman steps on eq. (2) for a batch of K hypotheses at once (the impact re-fit's candidates).
+
+Rizzi & Koditschek 1992, eq. (2): w_{j+1} = A_s w_j + a_s, A_s = [[I, sI], [0, I]],
+a_s = [s^2/2 a''; s a''], b_j = C w_j with C = [I, 0]. An impact re-fit replays the same few
+measurements under many (impact time, velocity-jump prior) candidates; each differs only in
+when the jump covariance enters. Doing the K candidates as one (K, 6, 6) array per step costs
+about as much as one candidate in scalar numpy (the cost of 3x3 and 6x6 products is call
+overhead, not arithmetic), which is what keeps the re-fit cheap at 500 Hz.
+
+The block forms below are eq. (2) written out, so no 6x6 A_s is built per candidate:
+    P' = A_s P A_s^T + Q(s):  Ppp' = Ppp + s (Ppv + Ppv^T) + s^2 Pvv,  Ppv' = Ppv + s Pvv,
+    Pvv' = Pvv, plus Q(s) = q [[s^3/3 I, s^2/2 I], [s^2/2 I, s I]] (see ball_filter.process_noise).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from juggler_interfaces.ballistics import GRAVITY
+
+LOG_2PI = math.log(2.0 * math.pi)
+_I3 = np.eye(3)
+
+
+def predict(x: np.ndarray, p: np.ndarray, s: np.ndarray, q: float) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (2) over per-candidate intervals s (K,) >= 0: states (K, 6), covariances (K, 6, 6)."""
+    s3 = s[:, None]
+    x = x.copy()
+    x[:, :3] += s3 * x[:, 3:]
+    x[:, 2] -= 0.5 * GRAVITY * s * s
+    x[:, 5] -= GRAVITY * s
+    s33 = s[:, None, None]
+    ppp, ppv, pvv = p[:, :3, :3], p[:, :3, 3:], p[:, 3:, 3:]
+    out = np.empty_like(p)
+    pv_new = ppv + s33 * pvv
+    out[:, :3, :3] = ppp + s33 * (ppv + ppv.transpose(0, 2, 1)) + s33 * s33 * pvv + (q / 3.0) * s33**3 * _I3
+    out[:, :3, 3:] = pv_new + (q / 2.0) * s33 * s33 * _I3
+    out[:, 3:, :3] = out[:, :3, 3:].transpose(0, 2, 1)
+    out[:, 3:, 3:] = pvv + q * s33 * _I3
+    return x, out
+
+
+def update(x: np.ndarray, p: np.ndarray, z: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Measurement update with the position z (3,), covariance r (3, 3), for every candidate.
+
+    Returns the updated states, covariances and the log-likelihood (K,) of z under each prediction.
+    """
+    s = p[:, :3, :3] + r
+    s_inv = np.linalg.inv(s)
+    det = np.linalg.det(s)
+    y = z - x[:, :3]
+    k_gain = p[:, :, :3] @ s_inv  # P C^T S^-1, (K, 6, 3)
+    sy = np.einsum('kij,kj->ki', s_inv, y)
+    nis = np.einsum('ki,ki->k', y, sy)
+    x = x + np.einsum('kij,kj->ki', k_gain, y)
+    p = p - k_gain @ p[:, :3, :]
+    p = 0.5 * (p + p.transpose(0, 2, 1))
+    return x, p, -0.5 * (nis + np.log(det) + 3 * LOG_2PI)
