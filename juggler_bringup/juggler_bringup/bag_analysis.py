@@ -329,10 +329,38 @@ def _accuracy(error: ObserverError, ts: np.ndarray, lm: np.ndarray, ep: np.ndarr
         error.post_impact_velocity_max = [float(np.max(e)) for e in per_k]
 
 
+def flight_velocity(t: np.ndarray, p: np.ndarray, v: np.ndarray,
+                    impact_times: np.ndarray) -> np.ndarray:
+    """The velocity the truth *positions* fly with: central differences, exact on a parabola.
+
+    ``/sim/ball_truth`` reports MuJoCo's qvel, but its semi-implicit Euler step moves the ball
+    by h v_{k+1}, so the positions follow a parabola whose velocity is qvel + g h / 2 (-4.9 mm/s
+    in z at h = 1 ms). Cameras see the positions, so an observer can only recover that velocity,
+    and it is the one that predicts where the ball will be. (p(t+d) - p(t-d)) / 2d is exact on
+    any parabola; samples whose +-d window holds an impact (or an end) keep the reported v.
+    """
+    out = v.copy()
+    if t.size < 3:
+        return out
+    d_minus, d_plus = t[1:-1] - t[:-2], t[2:] - t[1:-1]
+    ok = np.abs(d_plus - d_minus) < 1e-6 * np.maximum(d_plus, 1e-9)  # equal spacing only
+    if impact_times.size:
+        k = np.searchsorted(impact_times, t[:-2], side='right')  # first impact after t - d
+        ok &= ~((k < impact_times.size) & (impact_times[np.minimum(k, impact_times.size - 1)] <= t[2:]))
+    central = (p[2:] - p[:-2]) / (t[2:] - t[:-2])[:, None]
+    out[1:-1][ok] = central[ok]
+    return out
+
+
 def _observer_errors(truth: dict[int, _Track], states: dict[int, _Track],
                      series: dict[str, Any], impacts: list[Impact]
                      ) -> list[ObserverError]:
-    truth_arrays = {k: tr.arrays() for k, tr in truth.items() if tr.t}
+    truth_arrays = {}
+    for k, tr in truth.items():
+        if tr.t:
+            tt, pt, vt = tr.arrays()
+            hits = np.array(sorted(i.t for i in impacts if i.ball_id == k))
+            truth_arrays[k] = (tt, pt, flight_velocity(tt, pt, vt, hits))
     errors = []
     for track_id, track in sorted(states.items()):
         te, pe, ve = track.arrays()

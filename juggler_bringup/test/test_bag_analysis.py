@@ -98,3 +98,23 @@ def test_bag_without_truth_is_an_explicit_error(tmp_path: Path) -> None:
         writer.add_topic('/clock', 'rosgraph_msgs/msg/Clock')
     with pytest.raises(ValueError, match='no /sim/ball_truth'):
         analyze_bag(tmp_path / 'empty')
+
+
+def test_flight_velocity_is_the_positions_velocity() -> None:
+    """Semi-implicit Euler (MuJoCo's Euler): positions fly with qvel + g h / 2, which the
+    central difference recovers exactly; samples next to an impact keep the reported velocity."""
+    from juggler_bringup.bag_analysis import flight_velocity
+    h, g = 1e-3, np.array([0.0, 0.0, -9.81])
+    p, v = np.array([0.0, 0.0, 1.0]), np.array([0.1, 0.0, 2.0])
+    ts, ps, vs = [], [], []
+    for k in range(400):
+        if k % 2 == 0:  # truth published every second physics step (500 Hz)
+            ts.append(k * h), ps.append(p.copy()), vs.append(v.copy())
+        v = v + h * g
+        p = p + h * v
+    t, pos, vel = np.array(ts), np.array(ps), np.array(vs)
+    out = flight_velocity(t, pos, vel, np.array([0.2001]))
+    near = np.abs(t - 0.2001) <= 2 * h
+    np.testing.assert_allclose(out[1:-1][~near[1:-1]], (vel + 0.5 * h * g)[1:-1][~near[1:-1]], atol=1e-9)
+    np.testing.assert_array_equal(out[near], vel[near])
+    np.testing.assert_array_equal(out[[0, -1]], vel[[0, -1]])
