@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from rosgraph_msgs.msg import Clock
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos
 from juggler_interfaces.stamps import to_ns
@@ -24,7 +25,9 @@ MAX_CAMERA_LAG_NS = 40_000_000   # the client runs at most this far ahead of the
 
 def test_lockstep_exchange_with_cameras(start_node, rclpy_node):
     start_node('juggler_sim', 'sim', 'juggler_sim', {
-        'startup_delay': 0.5, 'wait_for_subscribers': ['joint_states:2', 'sim/ball_truth:1']})
+        'startup_delay': 0.5, 'clock_rate': 100.0, 'camera_rate': 60.0,
+        'wait_for_subscribers': ['joint_states:1', 'sim/ball_truth:1',
+                                 'sim/exposure/joint_states:1', 'sim/exposure/ball_truth:1']})
     start_node('juggler_sim', 'stereo_camera', 'stereo_camera', {'pixel_sigma': 0.0})
     node = rclpy_node
     cmd_pub = node.create_publisher(JointTorqueCommand, 'joint_torque_cmd', qos.COMMAND)
@@ -71,10 +74,12 @@ def test_lockstep_exchange_with_cameras(start_node, rclpy_node):
                                  lambda m, s=side: on_info(m, s), qos.SENSOR)
         camera_topics += [f'stereo/{side}/image_raw', f'stereo/{side}/camera_info']
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, qos.EVENTS)
+    clock: list[int] = []
+    node.create_subscription(Clock, '/clock', lambda m: clock.append(to_ns(m.clock)), qos.CLOCK)
     # The camera's first frames go out a few ms after the simulator starts, and a volatile
     # publisher drops what it sends before it has matched a reader: so see the camera's
     # publishers first, and only then subscribe joint_states, which releases the simulator's
-    # start gate (joint_states:2).
+    # start gate (joint_states:1; the camera's trigger subscriptions are matched by then).
     assert spin_until(node, lambda: all(node.count_publishers(t) >= 1 for t in camera_topics),
                       timeout=30.0), 'the stereo camera never advertised its topics'
     node.create_subscription(JointState, 'joint_states', on_state, qos.SENSOR)
@@ -91,6 +96,8 @@ def test_lockstep_exchange_with_cameras(start_node, rclpy_node):
     # Lockstep: one state per tick, 2 ms apart, none skipped (the NaN tick advanced too).
     assert np.all(np.diff(states[:TICKS + 1]) == 2_000_000)
     assert truth[:TICKS] == states[:TICKS]
+    # clock_rate 100 Hz: /clock every fifth tick, from t = 0.
+    assert clock[:TICKS // 5] == [k * 10_000_000 for k in range(TICKS // 5)]
     assert rejected['rejected/bad_command'] == '1'
     # 60 Hz frames: first state at or after n/60 s, image and camera_info share the stamp.
     expected = [next(s for s in states if s >= round(n / 60 * 1e9)) for n in range(30)]

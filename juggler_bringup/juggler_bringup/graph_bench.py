@@ -15,6 +15,7 @@ import statistics
 import subprocess
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import rclpy
@@ -98,17 +99,26 @@ def sim_node_rtf(sim_seconds: float = 2.0, control_rate: float = 500.0,
             proc.wait(timeout=10)
 
 
+@dataclass(frozen=True)
+class GraphRun:
+    """One timed scenario run (everything after the first sim second, start-up excluded)."""
+
+    rtf: float                          # sim seconds per wall second
+    rss_mb: float                       # peak summed resident memory of the node processes
+    cpu_per_sim_s: dict[str, float]     # each node's CPU seconds (all threads) per sim second
+
+
 def graph_rtf(scenario_name: str, sim_seconds: float = 10.0, overrides: list[str] | None = None,
-              domain_id: int | None = None) -> tuple[float, float, dict[str, float]]:
-    """Real-time factor after the first sim second, peak summed RSS (MB), and each node's
-    CPU seconds (start-up included), of a scenario."""
+              domain_id: int | None = None) -> GraphRun:
+    """Time a scenario's graph, one process per node, in lockstep."""
     from juggler_bringup.run_monitor import MonitorThread
     sc = scenarios.load(scenario_name).with_overrides(overrides or [])
     env = _use_domain(domain_id)
     monitor = MonitorThread()
     rss_peak = 0.0
     marks: list[tuple[float, float]] = []
-    cpu: dict[str, float] = {}
+    cpu0: dict[str, float] = {}
+    cpu1: dict[str, float] = {}
     try:
         with tempfile.TemporaryDirectory() as tmp, \
                 launcher.GraphProcesses(sc, Path(tmp), env) as graph:
@@ -117,14 +127,18 @@ def graph_rtf(scenario_name: str, sim_seconds: float = 10.0, overrides: list[str
                     raise RuntimeError(f'{[p.name for p in graph.dead()]} died; see logs')
                 t = monitor.node.sim_time
                 if t >= 1.0:
+                    if not marks:
+                        cpu0 = {p.name: _cpu_seconds(p.process.pid) for p in graph.processes}
                     marks.append((time.monotonic(), t))
                 rss_peak = max(rss_peak, _rss_mb([p.process.pid for p in graph.processes]))
                 time.sleep(0.2)
-            cpu = {p.name: _cpu_seconds(p.process.pid) for p in graph.processes}
+            cpu1 = {p.name: _cpu_seconds(p.process.pid) for p in graph.processes}
+            marks.append((time.monotonic(), monitor.node.sim_time))
     finally:
         monitor.close()
     (w0, s0), (w1, s1) = marks[0], marks[-1]
-    return (s1 - s0) / (w1 - w0), rss_peak, cpu
+    return GraphRun((s1 - s0) / (w1 - w0), rss_peak,
+                    {name: (cpu1[name] - cpu0[name]) / (s1 - s0) for name in cpu1})
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -141,9 +155,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.graph:
         runs = [graph_rtf(args.graph, args.graph_seconds) for _ in range(args.repeats)]
         print(f'{args.graph} graph, one process per node, lockstep: real-time factor '
-              f'{statistics.median(r for r, _, _ in runs):.2f}, peak resident memory '
-              f'{statistics.median(m for _, m, _ in runs):.0f} MB (medians of {args.repeats})')
-        cpu = {name: statistics.median(run[2][name] for run in runs) for name in runs[0][2]}
-        print('CPU seconds per node over the whole run (start-up included), median: '
-              + ', '.join(f'{k} {v:.1f}' for k, v in sorted(cpu.items(), key=lambda kv: -kv[1])))
+              f'{statistics.median(r.rtf for r in runs):.2f}, peak resident memory '
+              f'{statistics.median(r.rss_mb for r in runs):.0f} MB (medians of {args.repeats})')
+        cpu = {name: statistics.median(r.cpu_per_sim_s[name] for r in runs)
+               for name in runs[0].cpu_per_sim_s}
+        print(f'CPU seconds per sim second after the first (all threads), median: total '
+              f'{sum(cpu.values()):.2f}; '
+              + ', '.join(f'{k} {v:.2f}' for k, v in sorted(cpu.items(), key=lambda kv: -kv[1])))
     return 0

@@ -19,6 +19,10 @@ BALL_STATES = 'ball/states'
 
 # Ground truth only a simulator has: recorded, never read by a control node.
 SIM_BALL_TRUTH = 'sim/ball_truth'
+# The simulated cameras' trigger: the state at each exposure instant (camera_rate), so the
+# renderer does not have to take the full control-rate streams for one state in eight.
+SIM_EXPOSURE_JOINT_STATES = 'sim/exposure/joint_states'
+SIM_EXPOSURE_BALL_TRUTH = 'sim/exposure/ball_truth'
 SIM_IMPACTS = 'sim/impacts'
 SIM_SPAWN_BALL = 'sim/spawn_ball'
 SIM_PERTURB_BALL = 'sim/perturb_ball'

@@ -2,7 +2,15 @@
 
 Publishes ``/clock``, ``joint_states``, ``sim/ball_truth`` and ``sim/impacts``; applies
 ``joint_torque_cmd``; serves ``sim/spawn_ball``, ``sim/perturb_ball``, ``sim/reset_balls``.
-Images come from the ``stereo_camera`` node, which renders this node's published state.
+Images come from the ``stereo_camera`` node, which renders the state this node publishes at
+each exposure instant (``sim/exposure/joint_states`` + ``sim/exposure/ball_truth``, the
+cameras' trigger, at ``camera_rate``).
+
+``/clock`` goes out every ``1 / clock_rate`` (default: every control tick). Every node with
+``use_sim_time`` takes every ``/clock`` message, and in lockstep no node needs it for more than
+timers and log stamps (each computes from the stamps of its inputs), so the scenarios publish it
+at 100 Hz: the way Gazebo's ``publish_rate`` does, and 2,000 fewer wake-ups per sim second
+for a six-process graph.
 
 Lockstep (default): tick k publishes the state at t_k = k / control_rate and the simulator
 advances past t_k only when the torque command stamped t_k has arrived (docs/architecture.md).
@@ -24,7 +32,7 @@ from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
-from juggler_interfaces.stamps import from_ns, to_ns
+from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray, ImpactEvent, JointTorqueCommand
 from juggler_msgs.srv import PerturbBall, ResetBalls, SpawnBall
 from rcl_interfaces.msg import ParameterDescriptor
@@ -39,6 +47,20 @@ from juggler_sim.world import ImpactEvent as Impact, SimWorld
 
 def _describe(text: str) -> ParameterDescriptor:
     return ParameterDescriptor(description=text)
+
+
+class Schedule:
+    """Events at n / rate (n = 0, 1, ...), each taken at the first tick stamp at or after it."""
+
+    def __init__(self, rate: float) -> None:
+        self.rate = rate
+        self.n = 0
+
+    def take(self, stamp_ns: int) -> bool:
+        if stamp_ns < sec_to_ns(self.n / self.rate):
+            return False
+        self.n += 1
+        return True
 
 
 class SimNode(Node):
@@ -68,6 +90,13 @@ class SimNode(Node):
                                ).value)
         self.startup_delay = p('startup_delay', 1.0,
                                _describe('lockstep start: extra wall seconds after matching')).value
+        clock_rate = p('clock_rate', 0.0,
+                       _describe('/clock messages per sim second, Hz (0: every control tick)')
+                       ).value
+        camera_rate = p('camera_rate', 60.0,
+                        _describe('camera trigger: exposure states per sim second, Hz '
+                                  '(frame n at the first tick >= n / camera_rate; 0: none)')
+                        ).value
 
         if self.initial_balls.size % 6:
             raise ValueError(f'initial_balls needs 6 numbers per ball, got '
@@ -75,8 +104,16 @@ class SimNode(Node):
         if control_rate <= 0 or physics_rate % control_rate:
             raise ValueError(f'physics_rate ({physics_rate}) must be a positive multiple of '
                              f'control_rate ({control_rate})')
+        if clock_rate < 0 or clock_rate > control_rate:
+            raise ValueError(f'clock_rate ({clock_rate}) must be in [0, control_rate '
+                             f'({control_rate})] Hz; 0 publishes /clock every tick')
+        if camera_rate < 0 or camera_rate > control_rate:
+            raise ValueError(f'camera_rate ({camera_rate}) must be in [0, control_rate '
+                             f'({control_rate})] Hz; 0 triggers no camera')
         self.steps_per_tick = int(round(physics_rate / control_rate))
         self.tick_ns = int(round(1e9 / control_rate))
+        self.clock_due = Schedule(clock_rate or control_rate)
+        self.exposure_due = Schedule(camera_rate) if camera_rate > 0 else None
         self.world = SimWorld(SceneOptions(robot=robot, n_balls=int(n_balls), alpha=float(alpha),
                                            timestep=1.0 / physics_rate, cameras=False),
                               seed=int(seed))
@@ -87,6 +124,10 @@ class SimNode(Node):
         self.clock_pub = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK)
         self.joint_pub = self.create_publisher(JointState, topics.JOINT_STATES, qos.SENSOR)
         self.truth_pub = self.create_publisher(BallStateArray, topics.SIM_BALL_TRUTH, qos.SENSOR)
+        self.exposure_joint_pub = self.create_publisher(
+            JointState, topics.SIM_EXPOSURE_JOINT_STATES, qos.SENSOR)
+        self.exposure_truth_pub = self.create_publisher(
+            BallStateArray, topics.SIM_EXPOSURE_BALL_TRUTH, qos.SENSOR)
         self.impact_pub = self.create_publisher(ImpactEvent, topics.SIM_IMPACTS, qos.EVENTS)
         self.create_subscription(JointTorqueCommand, topics.JOINT_TORQUE_CMD, self._on_command,
                                  qos.COMMAND)
@@ -199,13 +240,18 @@ class SimNode(Node):
     # --- publishing ---------------------------------------------------------------------
     def _publish_tick(self) -> None:
         t = self.now_ns
-        self.clock_pub.publish(Clock(clock=from_ns(t)))
+        if self.clock_due.take(t):
+            self.clock_pub.publish(Clock(clock=from_ns(t)))
         js = self.world.joint_state()
-        self.joint_pub.publish(conv.joint_state(t, self.joint_names, js.q, js.qd, js.tau))
+        joints = conv.joint_state(t, self.joint_names, js.q, js.qd, js.tau)
+        self.joint_pub.publish(joints)
         truth = self.world.ball_states()
-        balls = [conv.Ball(i, truth.positions[i], truth.velocities[i])
-                 for i in np.flatnonzero(truth.active)]
-        self.truth_pub.publish(conv.ball_state_array(t, balls))
+        balls = conv.ball_state_array(t, [conv.Ball(i, truth.positions[i], truth.velocities[i])
+                                          for i in np.flatnonzero(truth.active)])
+        self.truth_pub.publish(balls)
+        if self.exposure_due is not None and self.exposure_due.take(t):
+            self.exposure_joint_pub.publish(joints)
+            self.exposure_truth_pub.publish(balls)
 
     def _publish_impacts(self, impacts: list[Impact]) -> None:
         for e in impacts:

@@ -1,13 +1,12 @@
 """stereo_camera: the simulated stereo cameras (on hardware, the camera driver takes its place).
 
-Renders both cameras from the simulator's published state (``joint_states`` and
-``sim/ball_truth``) with its own copy of the model, so physics and rendering run on different
+Renders both cameras from the state the simulator publishes at each exposure instant, its
+camera trigger (``sim/exposure/joint_states`` + ``sim/exposure/ball_truth``, at the simulator's
+``camera_rate``), with its own copy of the model, so physics and rendering run on different
 cores. Publishes ``stereo/{left,right}/image_raw`` (mono8) and ``stereo/{left,right}/camera_info``,
-all four stamped with the exposure time.
-
-Frame n is exposed at the first state stamp >= n / camera_rate and published once the state
-stream reaches exposure + latency (sim time), so the result does not depend on CPU load. A
-dropped frame is published as its two camera_info messages and two *empty* images (0 x 0, no
+all four stamped with the exposure time, as soon as the pair is rendered. (Lockstep has no
+delivery latency to model: the observer's ``vision_delay`` decides which frames count at a tick;
+in real time the latency is the real render and transport time.) A dropped frame is published as its two camera_info messages and two *empty* images (0 x 0, no
 data) with the exposure stamp: a triggered camera knows it fired, and the stereo processor turns
 that into an empty measurement array marked ``frame_dropped``, which keeps the lockstep observer
 from waiting for a frame that will never come (docs/architecture.md). A hardware driver in real
@@ -21,7 +20,7 @@ from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
-from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
+from juggler_interfaces.stamps import from_ns, to_ns
 from juggler_msgs.msg import BallStateArray
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
@@ -60,7 +59,6 @@ class StereoCameraNode(Node):
         p = self.declare_parameter
         robot = get_robot(p('robot', 'buehgler', _d('robot model: buehgler or wall_arm')).value)
         default = robot.stereo
-        self.rate = p('camera_rate', 60.0, _d('frames per second, Hz')).value
         n_balls = p('ball_count', 1, _d('ball slots in the scene (as the simulator)')).value
         seed = p('seed', 0, _d('noise seed')).value
         config = StereoConfig(
@@ -79,11 +77,8 @@ class StereoCameraNode(Node):
                               _d('image jitter per axis, px')).value,
                 intensity_sigma=p('intensity_sigma', default.noise.intensity_sigma,
                                   _d('grey-level noise, 0-255 units')).value,
-                latency=p('latency', default.noise.latency,
-                          _d('exposure to delivery, s')).value,
                 drop_probability=p('drop_probability', default.noise.drop_probability,
                                    _d('probability a frame is lost')).value))
-        self.latency_ns = sec_to_ns(config.noise.latency)
         self.renderer = StereoRenderer(SceneOptions(robot=robot, n_balls=int(n_balls),
                                                     stereo=config), seed=int(seed))
         self.joint_names = list(robot.joint_names)
@@ -94,16 +89,15 @@ class StereoCameraNode(Node):
                           for t in (topics.LEFT_CAMERA_INFO, topics.RIGHT_CAMERA_INFO)]
         self.image_pubs = [self.create_publisher(Image, t, qos.IMAGE)
                            for t in (topics.LEFT_IMAGE, topics.RIGHT_IMAGE)]
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joints, qos.SENSOR)
-        self.create_subscription(BallStateArray, topics.SIM_BALL_TRUTH, self._on_truth,
+        self.create_subscription(JointState, topics.SIM_EXPOSURE_JOINT_STATES, self._on_joints,
+                                 qos.SENSOR)
+        self.create_subscription(BallStateArray, topics.SIM_EXPOSURE_BALL_TRUTH, self._on_truth,
                                  qos.SENSOR)
         self.joints: dict[int, np.ndarray] = {}
         self.truth: dict[int, BallStateArray] = {}
-        self.next_frame = 0                  # index n of the next frame to expose
-        self.outbox: list[tuple[int, list]] = []   # (release stamp, messages) in order
         left, right = self.cameras
         self.get_logger().info(
-            f'{config.width}x{config.height} at {self.rate:g} Hz, fx {config.fx:g} px, '
+            f'{config.width}x{config.height}, fx {config.fx:g} px, '
             f'baseline {config.baseline:g} m; left optical frame at {left.position.round(4)} '
             f'(xyzw {left.quaternion_xyzw().round(6)}) in world')
 
@@ -121,18 +115,16 @@ class StereoCameraNode(Node):
         self._advance()
 
     def _advance(self) -> None:
-        """Expose every frame whose state has arrived; release frames whose latency passed."""
+        """Expose and publish every frame whose two trigger messages have both arrived."""
         for stamp in sorted(set(self.joints) & set(self.truth)):
             q, truth = self.joints.pop(stamp), self.truth.pop(stamp)
-            if stamp >= sec_to_ns(self.next_frame / self.rate):
-                self.next_frame += 1
-                self.outbox.append((stamp + self.latency_ns, self._expose(stamp, q, truth)))
-            while self.outbox and self.outbox[0][0] <= stamp:
-                for pub, msg in self.outbox.pop(0)[1]:
-                    pub.publish(msg)
-        # States that never find their partner (a lost message) must not pile up.
+            for pub, msg in self._expose(stamp, q, truth):
+                pub.publish(msg)
+        # A trigger whose partner never comes (a lost message) must not pile up.
         for buffer in (self.joints, self.truth):
             for old in sorted(buffer)[:-50]:
+                self.diag.reject('unpaired_trigger', f'exposure state {old * 1e-9:.4f} s '
+                                 f'never got its partner message; frame skipped')
                 del buffer[old]
 
     def _expose(self, stamp: int, q: np.ndarray, truth: BallStateArray) -> list:

@@ -27,8 +27,6 @@ Noise (:class:`CameraNoise`)
   moving the principal point the renderer uses, while the published CameraInfo keeps the nominal
   one. Every blob centroid in that image then scatters by ``sigma`` px per axis.
 * ``intensity_sigma``: additive Gaussian grey-level noise (0 = off; costs ~3 ms per image).
-* ``latency``: seconds from exposure to delivery; the camera node publishes a frame stamped with
-  its exposure time ``latency`` later (this module only carries the number).
 * ``drop_probability``: a frame (both images) is lost with this probability; a dropped frame is
   not rendered.
 All random draws come from one ``numpy.random.Generator`` seeded at construction.
@@ -48,6 +46,10 @@ def select_gl_backend() -> str:
     Must run before the first ``import mujoco`` (it runs when this module is imported, and
     :mod:`juggler_sim.scene` and :mod:`juggler_sim.world` import this module first).
     """
+    # Mesa's software rasteriser (llvmpipe, what EGL is without a GPU) splits each frame over
+    # worker threads; for two 640x480 images that costs more CPU than it saves: 4.2 ms -> 3.3 ms
+    # CPU per stereo pair measured with rendering in the calling thread. A GPU ignores it.
+    os.environ.setdefault('LP_NUM_THREADS', '0')
     if 'MUJOCO_GL' not in os.environ:
         if ctypes.util.find_library('EGL') is None and ctypes.util.find_library('OSMesa'):
             os.environ['MUJOCO_GL'] = 'osmesa'
@@ -67,12 +69,11 @@ class CameraNoise:
 
     pixel_sigma: float = 0.5
     intensity_sigma: float = 0.0
-    latency: float = 0.0
     drop_probability: float = 0.0
 
 
 #: noise switched off (geometry tests, ground-truth renders)
-NO_NOISE = CameraNoise(pixel_sigma=0.0, intensity_sigma=0.0, latency=0.0, drop_probability=0.0)
+NO_NOISE = CameraNoise(pixel_sigma=0.0, intensity_sigma=0.0, drop_probability=0.0)
 
 
 @dataclass(frozen=True)
@@ -265,14 +266,12 @@ class StereoFrame:
         left, right: mono8 images (height, width), or ``None`` if the frame was dropped.
         dropped: the frame was lost (no images; the CameraInfo still applies).
         jitter: applied image shift (du, dv) in px, rows left/right (zeros with noise off).
-        latency: delivery delay of this frame (s), from the noise model.
     """
 
     left: np.ndarray | None
     right: np.ndarray | None
     dropped: bool
     jitter: np.ndarray
-    latency: float
 
 
 #: geom group the renderer does not draw
@@ -390,7 +389,7 @@ class StereoRenderer:
         """
         nz = self.noise if noise else NO_NOISE
         if nz.drop_probability > 0 and self.rng.random() < nz.drop_probability:
-            return StereoFrame(None, None, True, np.zeros((2, 2)), nz.latency)
+            return StereoFrame(None, None, True, np.zeros((2, 2)))
         jitter = (self.rng.normal(0.0, nz.pixel_sigma, size=(2, 2)) if nz.pixel_sigma > 0
                   else np.zeros((2, 2)))
         self.set_state(q, ball_positions)
@@ -402,7 +401,7 @@ class StereoRenderer:
                 noisy += self.rng.normal(0.0, nz.intensity_sigma, img.shape).astype(np.float32)
                 img = np.clip(noisy, 0, 255).astype(np.uint8)
             images.append(img)
-        return StereoFrame(images[0], images[1], False, jitter, nz.latency)
+        return StereoFrame(images[0], images[1], False, jitter)
 
 
 def _shift_to_principal(shift: tuple[float, float]) -> np.ndarray:

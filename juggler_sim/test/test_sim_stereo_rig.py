@@ -106,7 +106,7 @@ def test_pixel_jitter_scatters_centroid_by_sigma():
 
 
 def test_frame_drops_and_seeded_noise():
-    noise = CameraNoise(pixel_sigma=0.5, drop_probability=0.3, latency=0.02)
+    noise = CameraNoise(pixel_sigma=0.5, drop_probability=0.3)
     runs = []
     for _ in range(2):
         with StereoRenderer(SceneOptions(n_balls=1), seed=7, noise=noise) as r:
@@ -120,4 +120,3 @@ def test_frame_drops_and_seeded_noise():
         assert np.array_equal(a.jitter, b.jitter)
         if not a.dropped:
             assert np.array_equal(a.left, b.left)
-    assert runs[0][0].latency == 0.02

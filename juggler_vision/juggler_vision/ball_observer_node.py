@@ -1,7 +1,9 @@
 """ball_observer: ball measurements -> ball states at the control rate (section 2.3, eq. 2).
 
 Subscribes ``ball/measurements`` (one array per camera frame, stamped with the exposure time)
-and ``/clock``; publishes ``ball/states`` for every control tick, each ball predicted by the
+and, in lockstep, ``joint_states`` as its tick (the control rate is the arm's state rate: one
+ball-state array per joint state, so the law gets aligned pairs; ``/clock`` may come at a lower
+rate); publishes ``ball/states`` for every control tick, each ball predicted by the
 flight model from its last measurement to the tick time (the vision latency correction), with
 covariance. Impacts are detected by the tracker (the velocity jump) and the velocity is
 re-estimated; a track unseen for ``max_unseen`` s is dropped, logged, and published once as LOST.
@@ -26,7 +28,7 @@ from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 
 from juggler_vision.ball_filter import FilterConfig
 from juggler_vision.ball_observer import BallTracker, Measurement, TrackerConfig
@@ -63,7 +65,7 @@ class BallObserverNode(Node):
         self.ticks: deque[int] = deque()
         self.lost: list[conv.Ball] = []
         if self.lockstep:
-            self.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
+            self.create_subscription(JointState, topics.JOINT_STATES, self._on_tick, qos.SENSOR)
         else:
             self.create_timer(1.0 / rate, self._realtime_tick)
 
@@ -81,8 +83,8 @@ class BallObserverNode(Node):
         else:
             self._feed(stamp)
 
-    def _on_clock(self, msg: Clock) -> None:
-        self.ticks.append(to_ns(msg.clock))
+    def _on_tick(self, msg: JointState) -> None:
+        self.ticks.append(to_ns(msg.header.stamp))
         self._drain_ticks()
 
     # --- lockstep -----------------------------------------------------------------------

@@ -24,12 +24,18 @@ parameters:
       initial_balls: [0.0, 0.45, 0.62, 0.0, 0.0, 0.0]
       # start level under the apex position (q1 turns the paddle under it)
       initial_joint_positions: [-1.3009, -1.5708, 0.0]
-      # every subscriber of the lockstep chain must be matched before t = 0
-      wait_for_subscribers: ['joint_states:2', 'sim/ball_truth:1', '/clock:1']
+      # the cameras' trigger: exposure states at this rate (sim time)
+      camera_rate: 60.0
+      # lockstep nodes compute from their inputs' stamps; /clock only drives timers and log
+      # stamps, and every /clock message wakes every node (docs/architecture.md)
+      clock_rate: 100.0
+      # every subscriber of the lockstep chain must be matched before t = 0: joint_states by
+      # observer and controller, the exposure trigger by the camera
+      wait_for_subscribers: ['joint_states:2', 'sim/exposure/joint_states:1',
+                             'sim/exposure/ball_truth:1']
       startup_delay: 1.0
   stereo_camera:
     ros__parameters:
-      camera_rate: 60.0
       seed: 0
       pixel_sigma: 0.5
   stereo_processor:
