@@ -14,7 +14,7 @@ import sys
 from importlib.metadata import distribution
 
 import rclpy
-from juggler_interfaces.node_main import make_executor, spin
+from juggler_interfaces.node_main import init, make_executor, spin
 from rclpy.executors import ExternalShutdownException
 
 
@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
                         help='comma-separated PACKAGE/EXECUTABLE/NAME list')
     parser.add_argument('--params-file', required=True)
     args, _ = parser.parse_known_args(argv)
-    rclpy.init()
+    stop = init()
     executor = make_executor()       # the one executor choice of every node's own main()
     nodes = []
     try:
@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
                                  '--params-file', args.params_file])
             nodes.append(node)
             executor.add_node(node)
-        spin(executor)
+        spin(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -20,7 +20,6 @@ the bag (summary + metadata.yaml).
 from __future__ import annotations
 
 import queue
-import signal
 import sys
 import threading
 import time
@@ -35,11 +34,11 @@ from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.signals import SignalHandlerOptions
 
 from .bag_metadata import QosProfile
 from .bag_writer import BagWriter
 from juggler_interfaces.dds_profile import ensure_fastdds_profile
+from juggler_interfaces.node_main import init
 from .ros_bag_support import bag_qos_from_rclpy, message_class, subscription_qos
 
 __all__ = ['Recorder', 'RecorderStats', 'main', 'record']
@@ -239,21 +238,10 @@ def record(bag_dir: str | Path, topics: Sequence[str] = (), *, all_topics: bool 
         node.destroy_node()
 
 
-def _install_stop_handlers(stop: threading.Event) -> None:
-    def handler(signum: int, frame: Any) -> None:
-        stop.set()
-
-    signal.signal(signal.SIGINT, handler)
-    signal.signal(signal.SIGTERM, handler)
-
-
 def main(args: list[str] | None = None) -> int:
     """Entry point: ``recorder --ros-args -p bag_dir:=... -p all:=true``."""
     ensure_fastdds_profile()
-    rclpy.init(args=args if args is not None else sys.argv,
-               signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    _install_stop_handlers(stop)
+    stop = init(args if args is not None else sys.argv)
     try:
         node = Recorder()
         _run(node, stop, None)

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import os
-from typing import Callable
+import signal
+import threading
+from typing import Any, Callable
 
 import rclpy
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from juggler_interfaces.dds_profile import ensure_fastdds_profile
 
@@ -33,15 +36,39 @@ def make_executor(context: rclpy.Context | None = None) -> Executor:
     return EventsExecutor(context=context)
 
 
-def spin(executor: Executor) -> None:
-    """Spin ``executor`` until its context shuts down (Ctrl-C, SIGTERM, rclpy.shutdown()).
+def install_stop_handlers() -> threading.Event:
+    """SIGINT and SIGTERM set the returned event; the spin loop sees it within one slice.
+
+    Instead of rclpy's own handlers, which shut the context down at once: a callback that was
+    publishing at that moment then fails, and EventsExecutor logs it as FATAL with a traceback
+    on every Ctrl-C. Use with ``rclpy.init(signal_handler_options=SignalHandlerOptions.NO)``
+    (:func:`init`).
+    """
+    stop = threading.Event()
+
+    def handler(signum: int, frame: Any) -> None:
+        stop.set()
+
+    signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)
+    return stop
+
+
+def init(args: list[str] | None = None) -> threading.Event:
+    """``rclpy.init`` with our stop handlers; returns the stop event for :func:`spin`."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    return install_stop_handlers()
+
+
+def spin(executor: Executor, stop: threading.Event | None = None) -> None:
+    """Spin ``executor`` until ``stop`` is set (Ctrl-C, SIGTERM) or its context shuts down.
 
     In finite slices, not ``executor.spin()``: rclpy 7.1.6's EventsExecutor never runs a
     callback when ``spin()``, ``spin_once()`` or ``spin_until_future_complete()`` get no
     timeout (they block forever, deaf to SIGINT and SIGTERM), while with a timeout it works.
     That is why ``rclpy.spin(node, EventsExecutor())`` left the simulator waiting at start-up.
     """
-    while executor.context.ok():
+    while executor.context.ok() and not (stop is not None and stop.is_set()):
         executor.spin_once(timeout_sec=SPIN_SLICE_S)
 
 
@@ -52,14 +79,14 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> None
     alone with ``ros2 run`` or ``juggler node`` can exchange stereo images without loss.
     """
     ensure_fastdds_profile()
-    rclpy.init(args=args)
+    stop = init(args)
     node = None
     executor = None
     try:
         node = factory()
         executor = make_executor()
         executor.add_node(node)
-        spin(executor)
+        spin(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
