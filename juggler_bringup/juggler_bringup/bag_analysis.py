@@ -8,6 +8,11 @@ analysed where juggler_msgs is not installed. Times are the messages' ``header.s
 Inputs: ``/sim/ball_truth`` (BallStateArray, ground truth), ``/sim/impacts`` (ImpactEvent),
 ``/ball/states`` (BallStateArray, observer estimate; optional).
 
+Wall juggling (a ball with wall impacts): :class:`WallAnalysis` per ball -- racket hits, wall hits
+(a racket hit whose flight met the wall, ``juggler_control.wall_metrics``), the longest run of
+them without a drop, the ball-centre hit point of each (contact point + r n) against the target
+(x_bd, y_bd) and the apex of each wall flight against the height set point.
+
 Example::
 
     run = analyze_bag('runs/run1', apex_set_point=(0.0, 0.0, 0.6))
@@ -40,6 +45,8 @@ __all__ = [
     'Impact',
     'ObserverError',
     'RunAnalysis',
+    'WallAnalysis',
+    'WallHit',
     'analyze_bag',
     'apex_errors',
     'apex_levels',
@@ -47,11 +54,15 @@ __all__ = [
     'count_drops',
     'distinct_levels',
     'flights_after',
+    'format_wall',
     'kick_outcome',
     'orbit_period',
     'parse_set_point',
+    'parse_wall_target',
+    'read_joint_states',
     'settling_index',
     'struck_apexes',
+    'wall_analysis',
 ]
 
 APEX_SET_POINT_KEY = 'apex_set_point'
@@ -59,6 +70,13 @@ APEX_SET_POINT_KEY = 'apex_set_point'
 STRIKERS = frozenset({'paddle', 'racket'})
 TRUTH_TOPIC, IMPACTS_TOPIC, STATES_TOPIC = '/sim/ball_truth', '/sim/impacts', '/ball/states'
 STATUS_LOST = 2
+WALL_TARGET_KEY = 'wall_target'
+"""custom_data key of the wall law's hit-point target: ``"x_bd,y_bd"`` (m)."""
+PAPER_WALL_TARGET = (0.65, -0.25)
+"""(x_bd, y_bd) of the wall-juggling paper (sec. 5): the target when the bag does not name one."""
+BALL_RADIUS = 0.02
+#: wall hits left out of the hit-point and apex statistics (the wall phase converging)
+WALL_SKIP = 5
 
 
 @dataclass(frozen=True)
@@ -71,6 +89,8 @@ class Impact:
     position: tuple[float, float, float]
     velocity_before: tuple[float, float, float]
     velocity_after: tuple[float, float, float]
+    #: unit contact normal from the body toward the ball
+    normal: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -100,6 +120,44 @@ class BallAnalysis:
     apex_horizontal_rms_error: float | None = None
     hit_points: list[tuple[float, float, float]] = field(default_factory=list)
     return_map: list[tuple[float, float]] = field(default_factory=list)
+    #: wall juggling scores (None: the ball never met the wall)
+    wall: WallAnalysis | None = None
+
+
+@dataclass(frozen=True)
+class WallHit:
+    """A racket hit that ended a wall flight: ball centre there (contact point + r n, m), the
+    apex of the flight it ended (highest ball-centre z since the racket hit before; None if the
+    truth does not cover it) and its place in the current run without a drop (1, 2, ...)."""
+
+    t: float
+    position: tuple[float, float, float]
+    apex: float | None
+    run_index: int
+
+
+@dataclass
+class WallAnalysis:
+    """Wall-juggling scores of one ball from the ground truth (the paper's sec. 5 figures).
+
+    Errors are hit point minus target (x, y), over the wall hits after the first ``skip``;
+    apex errors against ``apex_set_point`` (the height loop's set point), over the same hits.
+    """
+
+    target: tuple[float, float]
+    apex_set_point: float | None
+    skip: int
+    racket_hits: int = 0
+    wall_hits: int = 0
+    consecutive_wall_hits: int = 0
+    drops: int = 0
+    hits: list[WallHit] = field(default_factory=list)
+    hit_error_mean: tuple[float, float] | None = None
+    hit_error_rms: tuple[float, float] | None = None
+    hit_error_max: tuple[float, float] | None = None
+    apex_mean: float | None = None
+    apex_std: float | None = None
+    apex_rms_error: float | None = None
 
 
 @dataclass
@@ -191,7 +249,7 @@ def _read(bag: Path) -> tuple[dict[int, _Track], list[Impact], dict[int, _Track]
             if conn.topic == IMPACTS_TOPIC:
                 impacts.append(Impact(_stamp(msg.header), int(msg.ball_id), str(msg.body),
                                       _xyz(msg.position), _xyz(msg.ball_velocity_before),
-                                      _xyz(msg.ball_velocity_after)))
+                                      _xyz(msg.ball_velocity_after), _xyz(msg.normal)))
                 continue
             target = truth if conn.topic == TRUTH_TOPIC else states
             t = _stamp(msg.header)
@@ -207,6 +265,37 @@ def _read(bag: Path) -> tuple[dict[int, _Track], list[Impact], dict[int, _Track]
     impacts.sort(key=lambda i: i.t)
     custom = load_metadata(bag).custom_data if (bag / METADATA_FILE).is_file() else {}
     return truth, impacts, states, custom
+
+
+JOINT_STATES_TOPIC = '/joint_states'
+
+
+def read_joint_states(bag: str | Path, t0: float = -math.inf, t1: float = math.inf
+                      ) -> tuple[np.ndarray, tuple[str, ...], np.ndarray]:
+    """(t, joint names, q (n, joints)) of ``/joint_states`` stamped in [t0, t1] (sim time).
+
+    Reads only the messages logged near the window (the recorder logs at sim time), so a
+    window of a long bag is cheap. Empty arrays when the bag has no joint states.
+    """
+    times: list[float] = []
+    rows: list[list[float]] = []
+    names: tuple[str, ...] = ()
+    margin = 1.0
+    start = None if math.isinf(t0) else max(0, int((t0 - margin) * 1e9))
+    stop = None if math.isinf(t1) else int((t1 + margin) * 1e9)
+    with AnyReader([Path(bag)]) as reader:
+        wanted = [c for c in reader.connections if c.topic == JOINT_STATES_TOPIC]
+        if wanted:
+            for conn, _, raw in reader.messages(connections=wanted, start=start, stop=stop):
+                msg = reader.deserialize(raw, conn.msgtype)
+                t = _stamp(msg.header)
+                if t0 <= t <= t1:
+                    names = names or tuple(str(n) for n in msg.name)
+                    times.append(t)
+                    rows.append([float(x) for x in msg.position])
+    order = np.argsort(np.asarray(times), kind='stable')
+    q = np.asarray(rows, dtype=float).reshape(len(rows), -1)
+    return np.asarray(times)[order], names, q[order]
 
 
 def parse_set_point(value: str | Sequence[float] | None) -> tuple[float, float, float] | None:
@@ -259,13 +348,17 @@ def _longest_run(impacts: list[Impact]) -> int:
 
 
 def _analyse_ball(ball_id: int, track: _Track | None, impacts: list[Impact],
-                  set_point: tuple[float, float, float] | None) -> BallAnalysis:
+                  set_point: tuple[float, float, float] | None,
+                  wall_target: Sequence[float] = PAPER_WALL_TARGET) -> BallAnalysis:
     result = BallAnalysis(ball_id=ball_id, impacts=impacts)
     result.strikes = sum(i.body in STRIKERS for i in impacts)
     result.drops = sum(i.body == 'floor' for i in impacts)
     result.wall_hits = sum(i.body == 'wall' for i in impacts)
     result.longest_run = _longest_run(impacts)
     result.hit_points = [i.position for i in impacts if i.body in STRIKERS]
+    if result.wall_hits:
+        result.wall = wall_analysis(impacts, track.arrays() if track and track.t else None,
+                                    wall_target, set_point[2] if set_point else None)
     if track is None or not track.t:
         return result
     result.apexes = _apexes(*track.arrays(), impacts)
@@ -286,6 +379,88 @@ def _analyse_ball(ball_id: int, track: _Track | None, impacts: list[Impact],
             d2 = (pos[:, 0] - set_point[0]) ** 2 + (pos[:, 1] - set_point[1]) ** 2
             result.apex_horizontal_rms_error = float(np.sqrt(np.mean(d2)))
     return result
+
+
+# -- wall juggling ---------------------------------------------------------------------------
+def _flight_apex(t: np.ndarray, p: np.ndarray, v: np.ndarray, t0: float, t1: float
+                 ) -> float | None:
+    """Highest ball-centre z in (t0, t1), refined ballistically (the wall leaves v_z alone)."""
+    i0, i1 = np.searchsorted(t, t0, side='right'), np.searchsorted(t, t1, side='left')
+    if i1 - i0 < 3:
+        return None
+    k = i0 + int(np.argmax(p[i0:i1, 2]))
+    if k in (i0, i1 - 1):
+        return None
+    dt = v[k, 2] / GRAVITY
+    return float(p[k, 2] + v[k, 2] * dt - 0.5 * GRAVITY * dt * dt)
+
+
+def _rms(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(values))))
+
+
+def wall_analysis(impacts: Sequence[Impact], truth: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+                  target: Sequence[float] = PAPER_WALL_TARGET, apex_set_point: float | None = None,
+                  skip: int = WALL_SKIP, radius: float = BALL_RADIUS) -> WallAnalysis:
+    """Score one ball's wall juggling from its impacts (time order) and truth (t, p, v).
+
+    The hit point is the ball centre at first contact, contact point + ``radius`` n (the
+    contact point alone sits r below it on a level racket, and the racket is tilted).
+    """
+    from juggler_control.wall_metrics import DROPS, consecutive_wall_hits, wall_hit_flags
+    bodies = [i.body for i in impacts]
+    out = WallAnalysis(target=(float(target[0]), float(target[1])),
+                       apex_set_point=apex_set_point, skip=skip)
+    flags = wall_hit_flags(bodies)
+    out.racket_hits = len(flags)
+    out.consecutive_wall_hits = consecutive_wall_hits(bodies)
+    out.drops = sum(b in DROPS and (k == 0 or bodies[k - 1] not in DROPS)
+                    for k, b in enumerate(bodies))
+    previous_racket, run, last = -math.inf, 0, -1
+    for k, after_wall in flags:
+        if any(b in DROPS for b in bodies[last + 1:k]):
+            run = 0
+        run = run + 1 if after_wall else 0
+        impact = impacts[k]
+        if after_wall:
+            centre = tuple(float(c + radius * n)
+                           for c, n in zip(impact.position, impact.normal))
+            apex = _flight_apex(*truth, previous_racket, impact.t) if truth is not None else None
+            out.hits.append(WallHit(impact.t, centre, apex, run))
+        previous_racket, last = impact.t, k
+    out.wall_hits = len(out.hits)
+    kept = out.hits[skip:]
+    if kept:
+        e = np.array([h.position[:2] for h in kept]) - np.asarray(out.target)
+        out.hit_error_mean = tuple(float(x) for x in e.mean(axis=0))
+        out.hit_error_rms = tuple(float(x) for x in np.sqrt((e ** 2).mean(axis=0)))
+        out.hit_error_max = tuple(float(x) for x in np.abs(e).max(axis=0))
+        apexes = np.array([h.apex for h in kept if h.apex is not None])
+        if apexes.size:
+            out.apex_mean, out.apex_std = float(apexes.mean()), float(apexes.std())
+            if apex_set_point is not None:
+                out.apex_rms_error = _rms(apexes - apex_set_point)
+    return out
+
+
+def format_wall(wall: WallAnalysis) -> list[str]:
+    """A person's summary lines of a :class:`WallAnalysis`."""
+    lines = [f'  wall juggling: {wall.racket_hits} racket hits, {wall.wall_hits} wall hits, '
+             f'{wall.consecutive_wall_hits} consecutive without a drop, {wall.drops} drops']
+    if wall.hit_error_mean is not None:
+        (mx, my), (rx, ry) = wall.hit_error_mean, wall.hit_error_rms
+        ax, ay = wall.hit_error_max
+        lines.append(f'  hit point (ball centre) - ({wall.target[0]:.3f}, {wall.target[1]:.3f}) '
+                     f'over {wall.wall_hits - wall.skip} wall hits after the first {wall.skip}: '
+                     f'mean ({mx * 100:+.2f}, {my * 100:+.2f}) cm, RMS ({rx * 100:.2f}, '
+                     f'{ry * 100:.2f}) cm, max |e| ({ax * 100:.2f}, {ay * 100:.2f}) cm')
+    if wall.apex_mean is not None:
+        text = f'  wall-flight apex {wall.apex_mean:.4f} m mean, {wall.apex_std:.4f} m std'
+        if wall.apex_rms_error is not None:
+            text += (f', RMS error to the set point {wall.apex_set_point:.3f} m '
+                     f'{wall.apex_rms_error * 100:.2f} cm')
+        lines.append(text)
+    return lines
 
 
 # -- observer --------------------------------------------------------------------------------
@@ -392,20 +567,38 @@ def _observer_errors(truth: dict[int, _Track], states: dict[int, _Track],
     return errors
 
 
+def parse_wall_target(value: str | Sequence[float] | None) -> tuple[float, float] | None:
+    """``(x_bd, y_bd)`` from ``"x,y"``, a JSON list or a sequence."""
+    if value is None or value == '':
+        return None
+    if isinstance(value, str):
+        text = value.strip()
+        value = json.loads(text) if text.startswith('[') else text.split(',')
+    numbers = [float(x) for x in value]
+    if len(numbers) != 2:
+        raise ValueError(f'wall target {value!r}: expected x_bd,y_bd')
+    return (numbers[0], numbers[1])
+
+
 def analyze_bag(bag: str | Path,
-                apex_set_point: str | Sequence[float] | None = None) -> RunAnalysis:
-    """Analyse one bag. ``apex_set_point`` (x, y, z) defaults to custom_data's value."""
+                apex_set_point: str | Sequence[float] | None = None,
+                wall_target: str | Sequence[float] | None = None) -> RunAnalysis:
+    """Analyse one bag. ``apex_set_point`` (x, y, z, or a lone height) defaults to
+    custom_data's value; ``wall_target`` (x_bd, y_bd) to custom_data's, else the paper's."""
     bag = Path(bag)
     truth, impacts, states, custom = _read(bag)
     set_point = parse_set_point(apex_set_point) if apex_set_point is not None else \
         parse_set_point(custom.get(APEX_SET_POINT_KEY))
+    target = (parse_wall_target(wall_target) or parse_wall_target(custom.get(WALL_TARGET_KEY))
+              or PAPER_WALL_TARGET)
     by_ball: dict[int, list[Impact]] = defaultdict(list)
     for impact in impacts:
         by_ball[impact.ball_id].append(impact)
     series: dict[str, Any] = {}
     balls = {}
     for ball_id in sorted(set(truth) | set(by_ball)):
-        balls[ball_id] = _analyse_ball(ball_id, truth.get(ball_id), by_ball[ball_id], set_point)
+        balls[ball_id] = _analyse_ball(ball_id, truth.get(ball_id), by_ball[ball_id], set_point,
+                                       target)
         if truth.get(ball_id) and truth[ball_id].t:
             series[f'truth/{ball_id}'] = truth[ball_id].arrays()
     times = [t for tr in truth.values() for t in (tr.t[0], tr.t[-1]) if tr.t]
@@ -438,10 +631,6 @@ def apex_errors(apexes: Sequence[Apex], set_point: Sequence[float]
     height = pos[:, 2] - set_point[2]
     horizontal = np.hypot(pos[:, 0] - set_point[0], pos[:, 1] - set_point[1])
     return height, horizontal
-
-
-def _rms(values: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(np.square(values))))
 
 
 def apex_stats(apexes: Sequence[Apex], set_point: Sequence[float], skip: int = 0) -> ApexStats:

@@ -3,7 +3,13 @@
 ``height_vs_time.png``: ball height against time with the impacts and the apex set point (the
 presentation of Rizzi & Koditschek's Figs. 3-5); ``return_map.png``: apex k+1 against apex k
 with the identity and the set point; ``observer_error.png``: observer position and velocity
-error against time. A plot without data is not written.
+error against time. Wall juggling (a ball with wall hits), the presentation of the paper's Fig. 8:
+``wall_hits.png`` (ball-centre hit point x, y and flight apex per wall hit against time, with
+x_bd, y_bd and the height set point; the (x, y) hit points as a scatter around the target),
+``wall_trajectories.png`` (ball and racket x, y, z against time over the first seconds of the
+wall phase; racket = the point where the ball centre meets its face, from /joint_states through
+the arm's forward kinematics) and ``wall_planes.png`` (the ball's path over the first wall hits
+in the (x, z) and (y, z) planes). A plot without data is not written.
 
 Experiment figures (juggler_bringup.experiments): ``apex_trace_plot`` (apex height and horizontal
 error per flight), ``setpoint_runs_plot``, ``setpoint_change_plot``, ``bifurcation_plot`` (Fig. 4:
@@ -23,10 +29,12 @@ from typing import Mapping, Sequence  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from .bag_analysis import STRIKERS, Apex, RunAnalysis, apex_errors  # noqa: E402
+from .bag_analysis import (  # noqa: E402
+    STRIKERS, Apex, RunAnalysis, WallAnalysis, apex_errors, read_joint_states)
 
 __all__ = ['apex_trace_plot', 'bifurcation_plot', 'return_maps_plot', 'setpoint_change_plot',
-           'setpoint_runs_plot', 'write_plots']
+           'setpoint_runs_plot', 'wall_hits_plot', 'wall_planes_plot', 'wall_trajectories_plot',
+           'write_plots']
 
 XYZ = Sequence[float]
 
@@ -98,6 +106,139 @@ def _observer_error(run: RunAnalysis, path: Path) -> bool:
     return True
 
 
+def _wall_ball(run: RunAnalysis) -> tuple[int, WallAnalysis] | None:
+    """The ball with the most wall hits (None: no wall hits in the run)."""
+    walls = [(b.wall.wall_hits, k, b.wall) for k, b in run.balls.items()
+             if b.wall is not None and b.wall.hits]
+    if not walls:
+        return None
+    _, ball_id, wall = max(walls)
+    return ball_id, wall
+
+
+def wall_hits_plot(wall: WallAnalysis, path: Path, title: str | None = None) -> Path:
+    """Hit point x, y and flight apex per wall hit against time, and the (x, y) scatter."""
+    t = np.array([h.t for h in wall.hits])
+    xy = np.array([h.position[:2] for h in wall.hits])
+    apex = np.array([np.nan if h.apex is None else h.apex for h in wall.hits])
+    used = np.arange(len(wall.hits)) >= wall.skip
+    fig = plt.figure(figsize=(12, 6.5))
+    grid = fig.add_gridspec(3, 2, width_ratios=(2.2, 1.0))
+    ax_x = fig.add_subplot(grid[0, 0])
+    ax_y = fig.add_subplot(grid[1, 0], sharex=ax_x)
+    ax_z = fig.add_subplot(grid[2, 0], sharex=ax_x)
+    ax_s = fig.add_subplot(grid[:, 1])
+    rows = ((ax_x, xy[:, 0], wall.target[0], 'hit x [m]', 'x_bd'),
+            (ax_y, xy[:, 1], wall.target[1], 'hit y [m]', 'y_bd'),
+            (ax_z, apex, wall.apex_set_point, 'flight apex z [m]', 'apex set point'))
+    for ax, values, goal, label, goal_label in rows:
+        ax.plot(t[~used], values[~used], '.', color='0.6', ms=3)
+        ax.plot(t[used], values[used], '.', color='tab:blue', ms=3)
+        if goal is not None:
+            ax.axhline(goal, color='k', ls='--', lw=0.8, label=f'{goal_label} {goal:.2f} m')
+            ax.legend(fontsize='small', loc='upper right')
+        ax.set_ylabel(label)
+        ax.grid(True, lw=0.3)
+    ax_z.set_xlabel('time [s]')
+    e = xy[used] - np.asarray(wall.target)
+    ax_s.plot(e[:, 0] * 100, e[:, 1] * 100, '.', ms=3, alpha=0.6, label='hit points')
+    for radius in (1.0, 2.0):
+        ang = np.linspace(0.0, 2 * np.pi, 200)
+        ax_s.plot(radius * np.cos(ang), radius * np.sin(ang), 'k:', lw=0.7)
+    ax_s.plot(0, 0, 'r+', ms=14, mew=2, label='(x_bd, y_bd)')
+    if wall.hit_error_mean is not None:
+        mx, my = (v * 100 for v in wall.hit_error_mean)
+        ax_s.plot(mx, my, 'kx', ms=10, mew=2, label=f'mean ({mx:+.2f}, {my:+.2f}) cm')
+    ax_s.set(xlabel='hit x - x_bd [cm]', ylabel='hit y - y_bd [cm]', aspect='equal',
+             title='hit points (circles 1 and 2 cm)')
+    ax_s.grid(True, lw=0.3)
+    ax_s.legend(fontsize='small', loc='upper right')
+    if title is None:
+        title = (f'{wall.wall_hits} wall hits, {wall.consecutive_wall_hits} consecutive without a '
+                 f'drop; ball centre at each racket hit (grey: first {wall.skip}, not in the '
+                 f'statistics)')
+    ax_x.set_title(title, fontsize='medium')
+    return _save(fig, path)
+
+
+def _racket_points(q: np.ndarray, names: Sequence[str]) -> np.ndarray:
+    """Where a ball centre meets the racket face (p_R + (r + t/2) n) for each joint row."""
+    from juggler_control.wall_arm_kinematics import default_wall_arm, racket_frame
+    from .bag_analysis import BALL_RADIUS
+    arm = default_wall_arm()
+    order = [list(names).index(n) for n in arm.names]
+    d = BALL_RADIUS + arm.racket_thickness / 2.0
+    out = np.empty((len(q), 3))
+    for k, row in enumerate(q[:, order]):
+        r, p = racket_frame(row, arm)
+        out[k] = p + d * r[:, 2]
+    return out
+
+
+def wall_trajectories_plot(run: RunAnalysis, ball_id: int, wall: WallAnalysis, path: Path,
+                           duration: float = 15.0) -> Path | None:
+    """Fig. 8 (left): ball and racket x, y, z against time from the start of the run."""
+    truth = run.series.get(f'truth/{ball_id}')
+    if truth is None:
+        return None
+    t0 = run.t_start
+    t1 = min(run.t_end, t0 + duration)
+    tb, pb, _ = truth
+    inside = (tb >= t0) & (tb <= t1)
+    tq, names, q = read_joint_states(run.bag, t0, t1)
+    racket = None
+    if len(tq) and {'joint1', 'joint2', 'joint3', 'joint5', 'joint6'} <= set(names):
+        step = max(1, len(tq) // 3000)
+        tq, q = tq[::step], q[::step]
+        racket = _racket_points(q, names)
+    fig, axes = plt.subplots(3, 1, figsize=(11, 7), sharex=True)
+    hits = [h for h in wall.hits if t0 <= h.t <= t1]
+    hit_z = float(np.mean([h.position[2] for h in wall.hits]))
+    goals = (wall.target[0], wall.target[1], hit_z)
+    goal_labels = ('x_bd', 'y_bd', 'mean hit height')
+    for j, (ax, axis) in enumerate(zip(axes, 'xyz')):
+        ax.plot(tb[inside], pb[inside, j], '-', lw=1.0, color='tab:blue', label='ball (truth)')
+        if racket is not None:
+            ax.plot(tq, racket[:, j], '--', lw=1.0, color='tab:orange',
+                    label='racket face + r (joint states, FK)')
+        ax.axhline(goals[j], color='k', lw=0.8, label=f'{goal_labels[j]} {goals[j]:.3f} m')
+        ax.plot([h.t for h in hits], [h.position[j] for h in hits], 'v', color='tab:red', ms=4,
+                label='wall hit' if j == 0 else None)
+        ax.set_ylabel(f'{axis} [m]')
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize='x-small', loc='upper right', ncol=2)
+    axes[0].set_title(f'Ball and racket, first {t1 - t0:.0f} s (Fig. 8 left)', fontsize='medium')
+    axes[-1].set_xlabel('time [s]')
+    return _save(fig, path)
+
+
+def wall_planes_plot(run: RunAnalysis, ball_id: int, wall: WallAnalysis, path: Path,
+                     hits: int = 5) -> Path | None:
+    """Fig. 8 (right): the ball's path over the first ``hits`` wall hits, (x, z) and (y, z)."""
+    truth = run.series.get(f'truth/{ball_id}')
+    if truth is None or len(wall.hits) < 2:
+        return None
+    first = wall.hits[:hits + 1]
+    tb, pb, _ = truth
+    inside = (tb >= first[0].t) & (tb <= first[-1].t)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.5), sharey=True)
+    for ax, j, axis, goal in ((axes[0], 0, 'x', wall.target[0]), (axes[1], 1, 'y', wall.target[1])):
+        ax.plot(pb[inside, j], pb[inside, 2], '-', lw=0.8, color='tab:blue', label='ball (truth)')
+        ax.plot(first[0].position[j], first[0].position[2], 'o', color='tab:blue', ms=8,
+                label='first wall hit')
+        ax.plot([h.position[j] for h in first[1:]], [h.position[2] for h in first[1:]], 'v',
+                color='tab:red', ms=6, label='next hits')
+        ax.plot(goal, float(np.mean([h.position[2] for h in first])), 'o', mfc='none',
+                color='tab:red', ms=12, mew=1.5, label=f'target {axis} = {goal:.2f} m')
+        ax.set(xlabel=f'{axis} [m]', title=f'({axis}, z) plane')
+        ax.grid(True, lw=0.3)
+    axes[0].axvline(0.88, color='0.4', lw=2, label='wall (ball centre)')
+    axes[0].set_ylabel('z [m]')
+    axes[0].legend(fontsize='x-small', loc='upper left')
+    fig.suptitle(f'Ball path from wall hit 1 to {len(first)} (Fig. 8 right)', fontsize='medium')
+    return _save(fig, path)
+
+
 def write_plots(run: RunAnalysis, out_dir: str | Path) -> list[Path]:
     """Write the plots that have data into ``out_dir``; returns the files written."""
     out = Path(out_dir)
@@ -108,6 +249,15 @@ def write_plots(run: RunAnalysis, out_dir: str | Path) -> list[Path]:
                        ('observer_error.png', _observer_error)):
         if plot(run, out / name):
             written.append(out / name)
+    wall = _wall_ball(run)
+    if wall is not None:
+        ball_id, analysis = wall
+        written.append(wall_hits_plot(analysis, out / 'wall_hits.png'))
+        for name, plot in (('wall_trajectories.png', wall_trajectories_plot),
+                           ('wall_planes.png', wall_planes_plot)):
+            path = plot(run, ball_id, analysis, out / name)
+            if path is not None:
+                written.append(path)
     return written
 
 

@@ -1,7 +1,7 @@
 """The ``juggler`` command: run scenarios, start single nodes, record, replay, analyse, bench.
 
-    juggler run SCENARIO [--duration S] [--seed N] [--record BAG_DIR] [--param NODE.NAME=VALUE]
-                         [--realtime] [--composed]
+    juggler run SCENARIO [--duration S] [--seed N] [--record BAG_DIR [--record-topics T ...]]
+                         [--param NODE.NAME=VALUE] [--realtime] [--composed]
     juggler node PACKAGE EXECUTABLE [--ros-args ...]
     juggler record BAG_DIR [TOPICS... | --all]
     juggler replay BAG_DIR [--rate R] [--clock] [--topics ...]
@@ -10,7 +10,7 @@
                     [--robot NAME]]
     juggler repair BAG_DIR
     juggler bench
-    juggler experiment {juggle,setpoints,kicks,bifurcation,observer} [options]
+    juggler experiment {juggle,setpoints,kicks,bifurcation,observer,wall} [options]
 """
 
 from __future__ import annotations
@@ -31,6 +31,9 @@ def _interrupt(signum: int, frame: object) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.record_topics and not args.record:
+        print('juggler run: --record-topics needs --record BAG_DIR', file=sys.stderr)
+        return 2
     try:
         sc = scenarios.load(args.scenario)
         overrides = list(args.param)
@@ -59,7 +62,8 @@ def _run(args: argparse.Namespace) -> int:
     try:
         with graph:
             if args.record:
-                graph.add('recorder', recorder_command(Path(args.record), run_custom_data(sc)))
+                graph.add('recorder', recorder_command(Path(args.record), run_custom_data(sc),
+                                                       args.record_topics))
             dead = launcher.watch(
                 graph, done=lambda: monitor.node.sim_time >= args.duration,
                 progress=monitor.node.progress)
@@ -90,13 +94,22 @@ def run_custom_data(sc: scenarios.Scenario) -> dict[str, str]:
     if law is not None:
         x, y = sc.parameter(law, 'apex_position', [0.0, 0.45])
         data['apex_set_point'] = f'{x},{y},{sc.parameter(law, "apex_height", 0.6)}'
+    wall = next((n.name for n in sc.nodes if n.executable == 'wall_law'), None)
+    if wall is not None:
+        # the height loop's set point (a lone height) and the hit-point target (x_bd, y_bd)
+        data['apex_set_point'] = str(sc.parameter(wall, 'apex_height', 0.8))
+        data['wall_target'] = f'{sc.parameter(wall, "x_bd", 0.65)},{sc.parameter(wall, "y_bd", -0.25)}'
     return data
 
 
-def recorder_command(bag_dir: Path, custom_data: dict[str, str]) -> list[str]:
+def recorder_command(bag_dir: Path, custom_data: dict[str, str],
+                     topics: list[str] | None = None) -> list[str]:
+    """The recorder of a run: every topic, or only ``topics`` when given."""
     custom = '[' + ', '.join(f"'{k}={v}'" for k, v in custom_data.items()) + ']'
+    selection = (['-p', 'all:=false', '-p', 'topics:=[' + ', '.join(f"'{t}'" for t in topics)
+                  + ']'] if topics else ['-p', 'all:=true'])
     return [str(executable_path('juggler_bringup', 'recorder')), '--ros-args',
-            '-p', f'bag_dir:={bag_dir}', '-p', 'all:=true', '-p', 'use_sim_time:=true',
+            '-p', f'bag_dir:={bag_dir}', *selection, '-p', 'use_sim_time:=true',
             '-p', f'custom_data:={custom}']
 
 
@@ -128,7 +141,8 @@ def format_summary(run) -> str:
     lines = [f'bag {run.bag}: {run.t_end - run.t_start:.2f} s of sim time']
     if run.apex_set_point is not None:
         x, y, z = run.apex_set_point
-        lines.append(f'apex set point: ({x:.3f}, {y:.3f}) m, height {z:.3f} m')
+        lines.append(f'apex set point: height {z:.3f} m' if x != x else   # NaN: height only
+                     f'apex set point: ({x:.3f}, {y:.3f}) m, height {z:.3f} m')
     for ball_id, b in sorted(run.balls.items()):
         lines.append(f'ball {ball_id}: {b.strikes} strikes, {b.wall_hits} wall hits, '
                      f'{b.drops} drops, longest run without a drop {b.longest_run}')
@@ -143,6 +157,9 @@ def format_summary(run) -> str:
             lines.append(f'  apex heights (m): {heights}{more}')
         if b.apex_horizontal_rms_error is not None:
             lines.append(f'  apex horizontal RMS error {b.apex_horizontal_rms_error * 100:.2f} cm')
+        if b.wall is not None:
+            from juggler_bringup.bag_analysis import format_wall
+            lines.extend(format_wall(b.wall))
     for o in run.observer:
         lines.append(f'observer track {o.track_id} vs ball {o.truth_id}: position RMS '
                      f'{o.position_rms * 1000:.2f} mm, velocity RMS {o.velocity_rms * 100:.2f} '
@@ -227,6 +244,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--duration', type=float, default=20.0, help='sim seconds (default 20)')
     run.add_argument('--seed', type=int, help='simulator seed')
     run.add_argument('--record', metavar='BAG_DIR', help='record every topic to this bag')
+    run.add_argument('--record-topics', nargs='+', metavar='TOPIC',
+                     help='with --record: only these topics (e.g. leave out the images)')
     run.add_argument('--param', action='append', default=[], metavar='NODE.NAME=VALUE',
                      help='parameter override (repeatable); NODE may be /** for all')
     run.add_argument('--realtime', action='store_true', help='pace to the wall clock')
