@@ -235,7 +235,7 @@ def seed_overrides(seed: int) -> list[str]:
 
 #: lockstep start waits for the recorder and the probe too (else the bag misses the drop) and
 #: for every hop of the vision chain (a start with an unmatched image topic stalled for minutes)
-START_OVERRIDE = ("juggler_sim.wait_for_subscribers=['joint_states:2', 'sim/ball_truth:2', "
+START_OVERRIDE = ("juggler_sim.wait_for_subscribers=['joint_states:1', 'sim/ball_truth:2', "
                   "'sim/exposure/joint_states:1', 'sim/exposure/ball_truth:1', "
                   "'sim/impacts:3', 'stereo/left/image_raw:1', "
                   "'stereo/right/image_raw:1', 'stereo/left/camera_info:1', "

@@ -2,8 +2,8 @@
 
     python -m juggler_bringup.replay_check BAG [--vision-delay 0.02]
 
-The bag's images, camera_info, /joint_states (the observer's tick in lockstep) and /clock are
-republished with their original timing (the player); a new camera-processing node and observer, started as processes on their own domain,
+The bag's images, camera_info and /clock are republished with their original timing (the
+player); a new camera-processing node and observer, started as processes on their own domain,
 turn them into ball states, which this process collects and compares with the ``/ball/states``
 recorded in the same bag, stamp by stamp. This is how a changed observer is tested against a
 recorded run; with the nodes unchanged the two agree, which shows the vision chain is a function
@@ -33,7 +33,7 @@ from juggler_bringup import launcher
 from juggler_bringup.executables import executable_path
 from juggler_bringup.scenario import NodeSpec
 
-CAMERA_TOPICS = ['/clock', '/joint_states', '/stereo/left/image_raw', '/stereo/right/image_raw',
+CAMERA_TOPICS = ['/clock', '/stereo/left/image_raw', '/stereo/right/image_raw',
                  '/stereo/left/camera_info', '/stereo/right/camera_info']
 StateTable = dict[int, tuple[np.ndarray, np.ndarray]]   # stamp ns -> (position, velocity)
 

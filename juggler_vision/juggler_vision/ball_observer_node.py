@@ -1,17 +1,20 @@
 """ball_observer: ball measurements -> ball states at the control rate (section 2.3, eq. 2).
 
-Subscribes ``ball/measurements`` (one array per camera frame, stamped with the exposure time)
-and, in lockstep, ``joint_states`` as its tick (the control rate is the arm's state rate: one
-ball-state array per joint state, so the law gets aligned pairs; ``/clock`` may come at a lower
-rate); publishes ``ball/states`` for every control tick, each ball predicted by the
-flight model from its last measurement to the tick time (the vision latency correction), with
+Subscribes ``ball/measurements`` (one array per camera frame, stamped with the exposure time);
+publishes ``ball/states`` for every control tick t_k = k / control_rate, each ball predicted by
+the flight model from its last measurement to the tick time (the vision latency correction), with
 covariance. Impacts are detected by the tracker (the velocity jump) and the velocity is
 re-estimated; a track unseen for ``max_unseen`` s is dropped, logged, and published once as LOST.
 
-Lockstep: the states for tick t use only frames exposed at or before t - vision_delay; the node
-waits until a frame stamped later than that has arrived (frames arrive in order, one per frame,
-dropped ones included), so the output does not depend on CPU load. Real time: every frame is used
-as soon as it arrives and states are published on a timer at ``output_rate``.
+Lockstep: the states for tick t use only frames exposed at or before t - vision_delay, so they
+are known as soon as a frame later than that has arrived (frames arrive in order, one per frame,
+dropped ones included): each frame releases, in one burst, the states of every tick up to its
+stamp + vision_delay. The output does not depend on CPU load, and downstream nodes wake once a
+frame instead of once a tick (on this 2-core machine a wake-up costs ~3x a message: 8 messages
+in one wake-up took 120 us CPU each end to end, one at a time 315 us). Before the first frame,
+nothing is published: the scenarios start the simulator only when the whole vision chain is
+matched (``wait_for_subscribers``). Real time: every frame is used as soon as it arrives and
+states are published on a timer at ``control_rate``.
 """
 
 from __future__ import annotations
@@ -28,7 +31,6 @@ from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
 
 from juggler_vision.ball_filter import FilterConfig
 from juggler_vision.ball_observer import BallTracker, Measurement, TrackerConfig
@@ -45,7 +47,11 @@ class BallObserverNode(Node):
         self.lockstep = p('lockstep', True, _d('deterministic: wait for frames')).value
         self.delay_ns = sec_to_ns(p('vision_delay', 0.02,
                                     _d('lockstep: frames used are this much older, s')).value)
-        rate = p('output_rate', 500.0, _d('real time: ball-state rate, Hz')).value
+        rate = p('control_rate', 500.0,
+                 _d('ball-state rate, Hz: the control rate (lockstep: ticks k / control_rate, '
+                    'as the simulator\'s)')).value
+        self.tick_ns = int(round(1e9 / rate))
+        self.next_tick = 0            # lockstep: the next tick whose states are not yet queued
         defaults, fdefaults = TrackerConfig(), FilterConfig()
         self.tracker = BallTracker(TrackerConfig(
             max_unseen=p('max_unseen', defaults.max_unseen,
@@ -62,11 +68,8 @@ class BallObserverNode(Node):
                                  self._on_measurements, qos.SENSOR)
         self.frames: deque[BallMeasurementArray] = deque()
         self.watermark = -1           # newest frame stamp received (ns)
-        self.ticks: deque[int] = deque()
         self.lost: list[conv.Ball] = []
-        if self.lockstep:
-            self.create_subscription(JointState, topics.JOINT_STATES, self._on_tick, qos.SENSOR)
-        else:
+        if not self.lockstep:
             self.create_timer(1.0 / rate, self._realtime_tick)
 
     # --- inputs -------------------------------------------------------------------------
@@ -79,29 +82,16 @@ class BallObserverNode(Node):
         self.watermark = stamp
         self.frames.append(msg)
         if self.lockstep:
-            self._drain_ticks()
+            # Every tick t < stamp + vision_delay is decided now: this frame proves that all
+            # frames up to t - vision_delay are in (no frame can exist before time 0).
+            while self.next_tick < stamp + self.delay_ns:
+                self._feed(self.next_tick - self.delay_ns)
+                self._publish(self.next_tick)
+                self.next_tick += self.tick_ns
         else:
             self._feed(stamp)
 
-    def _on_tick(self, msg: JointState) -> None:
-        self.ticks.append(to_ns(msg.header.stamp))
-        self._drain_ticks()
-
-    # --- lockstep -----------------------------------------------------------------------
-    def _drain_ticks(self) -> None:
-        while self.ticks:
-            t = self.ticks[0]
-            usable = t - self.delay_ns
-            # No frame can exist before time 0; otherwise wait until a frame later than
-            # `usable` proves every frame up to it is in. Until the first frame has arrived
-            # at all, nothing is waited for: a camera that joined late (discovery) would
-            # otherwise never deliver the frame the whole lockstep chain waits for.
-            if usable >= 0 and 0 <= self.watermark <= usable:
-                return
-            self.ticks.popleft()
-            self._feed(usable)
-            self._publish(t)
-
+    # --- real time ---------------------------------------------------------------------
     def _realtime_tick(self) -> None:
         self._publish(self.get_clock().now().nanoseconds)
 

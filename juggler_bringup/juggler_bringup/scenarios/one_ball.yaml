@@ -13,9 +13,10 @@ parameters:
       lockstep: true
       # the law's lead over the ball state = one control period (docs/architecture.md)
       reference_delay: 0.002
+      # the simulator's tick and the observer's ball-state rate, Hz
+      control_rate: 500.0
   juggler_sim:
     ros__parameters:
-      control_rate: 500.0
       physics_rate: 1000.0
       seed: 0
       restitution: 0.8
@@ -29,10 +30,13 @@ parameters:
       # lockstep nodes compute from their inputs' stamps; /clock only drives timers and log
       # stamps, and every /clock message wakes every node (docs/architecture.md)
       clock_rate: 100.0
-      # every subscriber of the lockstep chain must be matched before t = 0: joint_states by
-      # observer and controller, the exposure trigger by the camera
-      wait_for_subscribers: ['joint_states:2', 'sim/exposure/joint_states:1',
-                             'sim/exposure/ball_truth:1']
+      # every subscriber of the lockstep chain must be matched before t = 0 (a message sent
+      # before its reader matched is lost, and the chain would wait for it for ever)
+      wait_for_subscribers: ['joint_states:1', 'sim/exposure/joint_states:1',
+                             'sim/exposure/ball_truth:1', 'stereo/left/image_raw:1',
+                             'stereo/right/image_raw:1', 'stereo/left/camera_info:1',
+                             'stereo/right/camera_info:1', 'ball/measurements:1',
+                             'ball/states:2', 'joint_reference:1']
       startup_delay: 1.0
   stereo_camera:
     ros__parameters:

@@ -13,10 +13,11 @@ parameters:
       lockstep: true
       # the law's lead over the ball state = one control period (docs/architecture.md)
       reference_delay: 0.002
+      # the simulator's tick and the observer's ball-state rate, Hz
+      control_rate: 500.0
   juggler_sim:
     ros__parameters:
       robot: wall_arm
-      control_rate: 500.0
       physics_rate: 1000.0
       seed: 0
       # ball-racket e (sec. 5); the ball-wall e_w = 0.91 is the wall_arm scene's default
@@ -31,10 +32,13 @@ parameters:
       # lockstep nodes compute from their inputs' stamps; /clock only drives timers and log
       # stamps, and every /clock message wakes every node (docs/architecture.md)
       clock_rate: 100.0
-      # every subscriber of the lockstep chain must be matched before t = 0: joint_states by
-      # observer and controller, the exposure trigger by the camera
-      wait_for_subscribers: ['joint_states:2', 'sim/exposure/joint_states:1',
-                             'sim/exposure/ball_truth:1']
+      # every subscriber of the lockstep chain must be matched before t = 0 (a message sent
+      # before its reader matched is lost, and the chain would wait for it for ever)
+      wait_for_subscribers: ['joint_states:1', 'sim/exposure/joint_states:1',
+                             'sim/exposure/ball_truth:1', 'stereo/left/image_raw:1',
+                             'stereo/right/image_raw:1', 'stereo/left/camera_info:1',
+                             'stereo/right/camera_info:1', 'ball/measurements:1',
+                             'ball/states:2', 'joint_reference:1']
       startup_delay: 1.0
   stereo_camera:
     ros__parameters:
@@ -51,6 +55,8 @@ parameters:
     ros__parameters:
       # > one frame (8.3 ms at 120 Hz) + one control period (docs/architecture.md)
       vision_delay: 0.01
+      # impact times from the racket's (and the wall's) contact with the predicted flight
+      robot: wall_arm
   wall_law:
     ros__parameters:
       # the paper's values (sec. 5), plus the height loop (apex_height; <= 0 turns it off)
