@@ -9,8 +9,9 @@ cameras' trigger, at ``camera_rate``).
 ``/clock`` goes out every ``1 / clock_rate`` (default: every control tick). Every node with
 ``use_sim_time`` takes every ``/clock`` message, and in lockstep no node needs it for more than
 timers and log stamps (each computes from the stamps of its inputs), so the scenarios publish it
-at 100 Hz: the way Gazebo's ``publish_rate`` does, and 2,000 fewer wake-ups per sim second
-for a six-process graph.
+at 50 Hz, as Gazebo's ``publish_rate`` does: each /clock message wakes most processes of the graph
+separately (a wake-up costs ~3x a message here), and a recorder with ``use_sim_time`` stamps its
+log times in 20 ms steps (replays keep that timing).
 
 Lockstep (default): tick k publishes the state at t_k = k / control_rate and the simulator
 advances past t_k only when the torque command stamped t_k has arrived (docs/architecture.md).

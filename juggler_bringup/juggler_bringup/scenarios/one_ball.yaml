@@ -29,7 +29,7 @@ parameters:
       camera_rate: 60.0
       # lockstep nodes compute from their inputs' stamps; /clock only drives timers and log
       # stamps, and every /clock message wakes every node (docs/architecture.md)
-      clock_rate: 100.0
+      clock_rate: 50.0
       # every subscriber of the lockstep chain must be matched before t = 0 (a message sent
       # before its reader matched is lost, and the chain would wait for it for ever)
       wait_for_subscribers: ['joint_states:1', 'sim/exposure/joint_states:1',
