@@ -21,6 +21,15 @@ along the contact normal n, so a hypothesis "Delta along a known axis" (a horizo
 z) keeps the tangential velocity from the whole pre-impact flight. That is what makes the
 post-impact velocity good within a few frames: the stereo depth axis is ~7x noisier than the
 image axes, and three frames of it alone give the depth velocity only to ~0.15 m/s.
+
+The frames cannot tell *when* the impact happened, and that is what bounds the post-impact
+normal speed (test_impact_information.py). The robot can: given a `ContactFinder`
+(striker_contact.py: the striker face from the joint states by forward kinematics, eqs. 4-5),
+the re-fit adds "contact" hypotheses whose impact time has a narrow prior at the time the
+pre-impact flight meets the face (ball centre one radius off it) and whose jump is along that
+face's normal n (eq. 3). The post-impact line then starts from a known point, the vision-only
+hypotheses stay in the mixture (a ball that met the rod or missed the face), and without a
+finder the re-fit is the vision-only one.
 """
 
 from __future__ import annotations
@@ -33,6 +42,7 @@ import numpy as np
 from juggler_interfaces.ballistics import GRAVITY, flight_matrices as flight_transition
 
 from . import flight_batch
+from .striker_contact import Contact, ContactFinder
 from .triangulation import inv3 as _inv3
 
 ACCEL = np.array([0.0, 0.0, -GRAVITY])
@@ -88,6 +98,21 @@ DEFAULT_IMPACTS = (
 )
 
 
+# Contact hypotheses (a striker contact predicted from the joint states): the jump is along the
+# contact normal (axis None here = "the contact's normal"). 'contact': eq. (3) as it stands, a
+# frictionless face changes only the normal velocity (the simulator's striker and wall are
+# condim 1); 'contact_spin': a real ball's friction and spin change the tangential one too.
+DEFAULT_CONTACTS = (
+    ImpactHypothesis('contact', None, 10.0, 0.02, 0.6),
+    ImpactHypothesis('contact_spin', None, 10.0, 0.5, 0.2),
+)
+
+
+def _jump_covariance(h: ImpactHypothesis, normal: np.ndarray) -> np.ndarray:
+    """h's covariance with its axis set to the contact normal."""
+    return ImpactHypothesis(h.name, tuple(normal), h.sigma_axial, h.sigma_lateral, h.prior).covariance()
+
+
 @dataclass(frozen=True)
 class FilterConfig:
     """Noise and impact parameters of one ball's filter.
@@ -112,6 +137,19 @@ class FilterConfig:
     impact_refit_frames: measurements after the flagged one over which the impact is re-fitted;
         afterwards the filter runs on as a plain Kalman filter from the re-fitted state.
     impact_time_steps: grid points per frame interval for the impact time (then one cell refined).
+    contact_hypotheses: jump priors tried when a striker contact is predicted (axis: its normal);
+        their priors are out of 1, the vision-only `impact_hypotheses` share what is left.
+    contact_duration: the velocity turns up to this long (s) after the predicted touch: a real
+        ball is in contact for ~1 ms, and the simulator resolves a contact at the first 1 ms
+        physics step after the touch (one_ball run, turn minus predicted touch: 0.03..0.98 ms,
+        mean 0.53 ms, docs/results.md). The impact time's prior is uniform over
+        [touch - k s_c, touch + contact_duration + k s_c], s_c the touch time's own standard
+        deviation (the pre-impact flight's normal position over the closing speed), k =
+        contact_time_sigmas.
+    contact_time_steps: quadrature points over that window (the posterior over the impact
+        time is a grid mixture, so its spread enters the covariance without a Laplace step).
+    contact_surface_sigma: error (m) of the face's position along its normal from the joint
+        states (encoders, kinematic calibration); the contact anchor's variance adds it.
     """
 
     accel_noise_density: float = 1e-4
@@ -124,6 +162,11 @@ class FilterConfig:
     impact_lookback: int = 2
     impact_refit_frames: int = 3
     impact_time_steps: int = 3
+    contact_hypotheses: tuple[ImpactHypothesis, ...] = DEFAULT_CONTACTS
+    contact_duration: float = 1e-3
+    contact_time_sigmas: float = 3.0
+    contact_surface_sigma: float = 3e-4
+    contact_time_steps: int = 16
 
 
 @dataclass(frozen=True)
@@ -147,6 +190,15 @@ class _Record:
     x_before: np.ndarray
     p_before: np.ndarray
     t_before: float
+
+
+@dataclass(frozen=True)
+class _ContactPrior:
+    """A predicted striker contact, its time's standard deviation (s), the face's normal speed (m/s)."""
+
+    contact: Contact
+    sigma_t: float
+    surface_speed: float
 
 
 @dataclass
@@ -193,6 +245,7 @@ class BallFilter:
         self._refit: list[_Record] | None = None  # records replayed in an impact re-fit
         self._n_after_flag = 0
         self._map_kept: list[_Record] = []
+        self._contact: _ContactPrior | None = None  # the striker contact of the current re-fit
         self.impacts: list[ImpactEstimate] = []  # committed impacts, the last 16
 
     @property
@@ -210,7 +263,13 @@ class BallFilter:
         y = z - x[:3]
         return float(y @ _inv3(p[:3, :3] + r)[0] @ y)
 
-    def update(self, t: float, z: np.ndarray, r: np.ndarray) -> UpdateResult:
+    def update(self, t: float, z: np.ndarray, r: np.ndarray,
+               contact: ContactFinder | None = None) -> UpdateResult:
+        """Apply a position measurement z (covariance r) taken at time t.
+
+        contact: asked once when an impact re-fit opens, for when the pre-impact flight met a
+        striking surface (None: the vision-only re-fit).
+        """
         if not t > self.t:
             raise ValueError(f'measurement at t={t:.6f} s is not after the filter time {self.t:.6f} s')
         z = np.asarray(z, dtype=float)
@@ -227,9 +286,12 @@ class BallFilter:
             # Impact suspected: re-fit from before the last few (possibly post-impact) measurements.
             self._refit = list(self._history)
             self._n_after_flag = 0
+            self._contact = None
         self._refit.append(rec)
         self._n_after_flag += 1
         self.n_updates += 1
+        if self._n_after_flag == 1 and contact is not None:
+            self._contact = self._find_contact(contact)
         impact = self._refit_impact()
         done = self._n_after_flag > self.cfg.impact_refit_frames
         if done:
@@ -240,9 +302,51 @@ class BallFilter:
             self._refit = None
         return UpdateResult(nis, True, impact, done)
 
-    def _replay(self, jump_cov: np.ndarray | None, t_i: float, skip: int = -1, keep: bool = False):
+    def _anchor(self, t_i: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """The contact's plane measurement for impact times t_i: (n, targets of n . b, variance).
+
+        When the velocity turns, the ball centre is one radius off the face minus how far the
+        gap has closed since the touch: closing speed x delay, delay uniform on
+        [0, contact_duration] (mean and variance of that uniform; eq. 3's impact is where the
+        pre- and post-impact flights meet). The face moves with its normal speed meanwhile.
+        """
+        cp, cfg = self._contact, self.cfg
+        c = cp.contact
+        closing_len = c.closing_speed * cfg.contact_duration
+        target = (float(c.normal @ c.position) + cp.surface_speed * (t_i - c.time) - 0.5 * closing_len)
+        return c.normal, target, closing_len**2 / 12.0 + cfg.contact_surface_sigma**2
+
+    def _find_contact(self, finder: ContactFinder) -> _ContactPrior | None:
+        """The contact of the pre-impact flight with a striking surface before the flagged
+        frame, with the standard deviation (s) of its time and the face's normal speed.
+
+        Asked from the re-fit's base state, then once more from the base updated with the
+        look-back frames that came before that contact (pre-impact frames: their flight is the
+        better one to extrapolate, by ~1 frame less).
+        """
+        recs = self._refit
+        lo, hi = recs[0].t_before, recs[-1].t
+        x, p, t = recs[0].x_before, recs[0].p_before, recs[0].t_before
+        c = finder.first_contact(x, t, lo, hi)
+        pre = [rec for rec in recs[:-1] if c is not None and rec.t < c.time]
+        if pre:
+            for rec in pre:
+                x, p, _ = _kf_step(x, p, t, rec.t, rec.z, rec.r, self.cfg.accel_noise_density)
+                t = rec.t
+            c = finder.first_contact(x, t, t, hi) or c
+        if c is None or not c.closing_speed > 0.0:
+            return None
+        a, b = flight_transition(c.time - t)
+        v_ball = (a @ x + b)[3:]
+        p_pos = (a @ p @ a.T + process_noise(c.time - t, self.cfg.accel_noise_density))[:3, :3]
+        sigma_t = math.sqrt(float(c.normal @ p_pos @ c.normal)) / c.closing_speed
+        return _ContactPrior(c, sigma_t, c.closing_speed + float(c.normal @ v_ball))
+
+    def _replay(self, jump_cov: np.ndarray | None, t_i: float, skip: int = -1, keep: bool = False,
+                anchored: bool = False):
         """Run the buffered measurements from the base state, adding jump_cov to the velocity
-        covariance at t_i (None: no jump) and leaving out record `skip`.
+        covariance at t_i (None: no jump) and leaving out record `skip`; anchored: the contact's
+        plane measurement at t_i first (`_anchor`).
 
         Returns (log-likelihood of the used measurements, x, p, kept records).
         """
@@ -256,6 +360,11 @@ class BallFilter:
                 a, b = flight_transition(t_i - t)
                 x = a @ x + b
                 p = a @ p @ a.T + process_noise(t_i - t, q)
+                if anchored:
+                    n, target, var = self._anchor(np.array([t_i]))
+                    xs, ps, ll = flight_batch.plane_update(x[None], p[None], n, target, var)
+                    x, p, total = xs[0], ps[0], total + float(ll[0])
+                p = p.copy()
                 p[3:, 3:] += jump_cov
                 t, jumped = t_i, True
             if k == skip:
@@ -267,8 +376,10 @@ class BallFilter:
             total += ll
         return total, x, p, kept
 
-    def _replay_batch(self, jump_covs: np.ndarray, t_is: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """`_replay` for K (jump covariance (K, 3, 3), impact time (K,)) candidates at once.
+    def _replay_batch(self, jump_covs: np.ndarray, t_is: np.ndarray,
+                      anchored: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`_replay` for K (jump covariance (K, 3, 3), impact time (K,), anchored (K,) bool)
+        candidates at once.
 
         Returns (log-likelihoods (K,), states (K, 6), covariances (K, 6, 6)); see flight_batch.
         """
@@ -285,6 +396,11 @@ class BallFilter:
             if now.any():
                 # Eq. (2) to the impact (position continuous), then eq. (3)'s velocity jump.
                 xj, pj = flight_batch.predict(x[now], p[now], t_is[now] - t[now], q)
+                if anchored is not None and (now & anchored).any():
+                    at = anchored[now]
+                    n, target, var = self._anchor(t_is[now][at])
+                    xj[at], pj[at], ll = flight_batch.plane_update(xj[at], pj[at], n, target, var)
+                    total[np.flatnonzero(now)[at]] += ll
                 pj[:, 3:, 3:] += jump_covs[now]
                 x[now], p[now], t[now], jumped[now] = xj, pj, t_is[now], True
             x, p = flight_batch.predict(x, p, rec.t - t, q)
@@ -322,6 +438,11 @@ class BallFilter:
         only the velocity jumps) constrains the impact time, not the post-impact normal speed:
         any post-impact line meets the pre-impact parabola somewhere, so t_i moves with it
         (test_impact_information.py shows the normal-speed error equals a free fit's).
+
+        A predicted striker contact (self._contact) adds the contact hypotheses: impact time
+        uniform over the contact duration (widened by the contact time's uncertainty), integrated on a grid of
+        cfg.contact_time_steps points; jump along the contact normal (eq. 3). They take
+        their priors' share of the impact probability, the vision-only hypotheses the rest.
         """
         cfg, recs = self.cfg, self._refit
         i_flag = len(recs) - self._n_after_flag
@@ -334,33 +455,38 @@ class BallFilter:
         cands.append((ll + math.log(cfg.outlier_prior * cfg.clutter_density), x, p, 'outlier', math.nan))
         n = cfg.impact_time_steps * (i_flag + 1)
         width = (hi - lo) / n
-        covs = [h.covariance() for h in cfg.impact_hypotheses]
+        covs = {h.name: h.covariance() for h in cfg.impact_hypotheses}
         grid = lo + (np.arange(n) + 0.5) * width
-        lls, xs, ps = self._replay_batch(np.repeat(np.array(covs), n, axis=0), np.tile(grid, len(covs)))
-        for i, h in enumerate(cfg.impact_hypotheses):
-            log_w = math.log(h.prior / n)  # uniform prior on t_i, one cell of n
-            for j in range(n):
-                c = i * n + j
-                cands.append((float(lls[c]) + log_w, xs[c], ps[c], h.name, float(grid[j])))
+        # Candidate batches: (hypothesis, its covariance, its impact-time grid, log prior per point).
+        vision_share = 1.0
+        batches = []
+        if self._contact is not None and cfg.contact_hypotheses:
+            c, sigma_t = self._contact.contact, self._contact.sigma_t
+            m, spread = cfg.contact_time_steps, cfg.contact_time_sigmas * sigma_t
+            t0, t1 = max(lo, c.time - spread), min(hi, c.time + cfg.contact_duration + spread)
+            if t1 > t0:
+                vision_share = max(0.0, 1.0 - sum(h.prior for h in cfg.contact_hypotheses))
+                c_grid = t0 + (np.arange(m) + 0.5) * ((t1 - t0) / m)
+                for h in cfg.contact_hypotheses:
+                    name = f'{h.name}:{c.surface}'
+                    covs[name] = _jump_covariance(h, c.normal)
+                    batches.append((name, covs[name], c_grid, math.log(h.prior / m)))
+        if vision_share > 0.0:
+            for h in cfg.impact_hypotheses:
+                batches.append((h.name, covs[h.name], grid, math.log(vision_share * h.prior / n)))
+        lls, xs, ps = self._replay_batch(
+            np.concatenate([np.repeat(cv[None], len(g), axis=0) for _, cv, g, _ in batches]),
+            np.concatenate([g for _, _, g, _ in batches]),
+            np.concatenate([np.full(len(g), ':' in name) for name, _, g, _ in batches]))
+        k = 0
+        for name, _, g, log_w in batches:
+            for j in range(len(g)):
+                cands.append((float(lls[k]) + log_w, xs[k], ps[k], name, float(g[j])))
+                k += 1
         best = 2 + int(np.argmax([c[0] for c in cands[2:]]))
-        # The best hypothesis' impact time: maximise, then integrate by Laplace's method when
-        # the peak is narrower than a grid cell (the usual case from 2 post-impact frames on).
-        # The velocity depends strongly on the impact time, so its uncertainty must enter the
-        # covariance: P + var_t (dx/dt)(dx/dt)^T. Without it the filter is overconfident in v_z.
-        h = next(h for h in cfg.impact_hypotheses if h.name == cands[best][3])
-        cov = h.covariance()
-        t_c = cands[best][4]
-        t_star = self._peak_time(cov, max(lo, t_c - width), min(hi, t_c + width))
-        eps = min(2e-4, 0.25 * width)
-        (l0, lm, lp), (x0, xm, xp), (p0, _, _) = self._replay_batch(
-            np.repeat(cov[None], 3, axis=0), np.array([t_star, t_star - eps, t_star + eps]))
-        curv = (2.0 * l0 - lm - lp) / eps**2
-        if curv > 0.0 and curv * (0.5 * width) ** 2 > 1.0:
-            var_t = 1.0 / curv
-            dxdt = (xp - xm) / (2.0 * eps)
-            log_ev = l0 + math.log(h.prior / (hi - lo)) + 0.5 * math.log(2.0 * math.pi * var_t)
-            cands = [c for c in cands if c[3] != h.name]
-            cands.append((log_ev, x0, p0 + var_t * np.outer(dxdt, dxdt), h.name, t_star))
+        best_name = cands[best][3]
+        if best_name in {h.name for h in cfg.impact_hypotheses}:
+            self._laplace(cands, best, lo, hi, width, vision_share)
         log_ws = np.array([c[0] for c in cands])
         w = np.exp(log_ws - log_ws.max())
         w /= w.sum()
@@ -379,13 +505,36 @@ class BallFilter:
         elif map_name == 'outlier':
             kept = self._replay(None, math.inf, skip=i_flag, keep=True)[3]
         else:
-            kept = self._replay(next(h for h in cfg.impact_hypotheses if h.name == map_name).covariance(), t_map, keep=True)[3]
+            kept = self._replay(covs[map_name], t_map, keep=True, anchored=':' in map_name)[3]
         self._map_kept = kept[-cfg.impact_lookback :]
         self.x, self.p, self.t = x_mean, 0.5 * (p_mean + p_mean.T), recs[-1].t
         v_before = None
         if map_name not in ('none', 'outlier'):
             v_before = self.predict_base(t_map)[3:]
         return ImpactEstimate(t_map, map_name, probs[map_name], v_before, x_mean[3:].copy())
+
+    def _laplace(self, cands: list, best: int, lo: float, hi: float, width: float, share: float) -> None:
+        """Replace the best vision-only hypothesis' grid by its refined peak (Laplace's method).
+
+        Maximise, then integrate when the peak is narrower than a grid cell (the usual case
+        from 2 post-impact frames on). The velocity depends strongly on the impact time, so its
+        uncertainty must enter the covariance: P + var_t (dx/dt)(dx/dt)^T. Without it the
+        filter is overconfident in v_z.
+        """
+        h = next(h for h in self.cfg.impact_hypotheses if h.name == cands[best][3])
+        cov = h.covariance()
+        t_c = cands[best][4]
+        t_star = self._peak_time(cov, max(lo, t_c - width), min(hi, t_c + width))
+        eps = min(2e-4, 0.25 * width)
+        (l0, lm, lp), (x0, xm, xp), (p0, _, _) = self._replay_batch(
+            np.repeat(cov[None], 3, axis=0), np.array([t_star, t_star - eps, t_star + eps]))
+        curv = (2.0 * l0 - lm - lp) / eps**2
+        if curv > 0.0 and curv * (0.5 * width) ** 2 > 1.0:
+            var_t = 1.0 / curv
+            dxdt = (xp - xm) / (2.0 * eps)
+            log_ev = l0 + math.log(share * h.prior / (hi - lo)) + 0.5 * math.log(2.0 * math.pi * var_t)
+            cands[:] = [c for c in cands if c[3] != h.name]
+            cands.append((log_ev, x0, p0 + var_t * np.outer(dxdt, dxdt), h.name, t_star))
 
     def predict_base(self, t: float) -> np.ndarray:
         """State of the re-fit's base (pre-impact) estimate carried to t by eq. (2)."""

@@ -25,6 +25,7 @@ from enum import IntEnum
 import numpy as np
 
 from .ball_filter import BallFilter, FilterConfig, ImpactEstimate
+from .striker_contact import ContactFinder
 from .track_association import assign
 
 __all__ = [
@@ -135,8 +136,12 @@ class BallTracker:
                     cost[i, j] = gate + 1.0 + math.log1p(d2)  # admissible, dearer than any gated pair
         return cost
 
-    def update(self, t_exposure: float, measurements) -> FrameReport:
-        """Process one stereo frame's measurements (all with exposure time t_exposure)."""
+    def update(self, t_exposure: float, measurements, contact: ContactFinder | None = None) -> FrameReport:
+        """Process one stereo frame's measurements (all with exposure time t_exposure).
+
+        contact: where the striker is (striker_contact.StrikerContact), for the impact re-fits;
+        None: vision only.
+        """
         t = float(t_exposure)
         rep = FrameReport(t)
         if not t > self.last_frame_time:
@@ -168,7 +173,7 @@ class BallTracker:
                     continue
                 j = free[c]
                 taken.add(j)
-                res = tr.filt.update(t, meas[j].position, meas[j].covariance)
+                res = tr.filt.update(t, meas[j].position, meas[j].covariance, contact)
                 tr.hits += 1
                 tr.last_t = t
                 tr.status = TrackStatus.TRACKING

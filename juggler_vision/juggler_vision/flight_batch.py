@@ -57,3 +57,19 @@ def update(x: np.ndarray, p: np.ndarray, z: np.ndarray, r: np.ndarray) -> tuple[
     p = p - k_gain @ p[:, :3, :]
     p = 0.5 * (p + p.transpose(0, 2, 1))
     return x, p, -0.5 * (nis + np.log(det) + 3 * LOG_2PI)
+
+
+def plane_update(x: np.ndarray, p: np.ndarray, n: np.ndarray, target: np.ndarray,
+                 var: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Scalar measurement n . position = target (K,), variance var, for every candidate.
+
+    The contact anchor of an impact re-fit: at the impact the ball centre is one radius from
+    the striking face, whose plane the robot's kinematics give. Returns the updated states,
+    covariances and the log-likelihood (K,) of the targets.
+    """
+    pn = p[:, :, :3] @ n  # P h^T with h = [n, 0], (K, 6)
+    s = pn[:, :3] @ n + var  # (K,)
+    y = target - x[:, :3] @ n
+    x = x + pn * (y / s)[:, None]
+    p = p - pn[:, :, None] * pn[:, None, :] / s[:, None, None]
+    return x, p, -0.5 * (y * y / s + np.log(s) + LOG_2PI)

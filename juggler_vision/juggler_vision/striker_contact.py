@@ -1,0 +1,185 @@
+"""When a predicted ball flight meets the striker: the impact time from the robot's joint states.
+
+The stereo frames alone cannot say *when* an impact happened (test_impact_information.py), but
+the robot can: its joint positions, through forward kinematics, give the striking face at every
+control tick (Rizzi & Koditschek 1992, eqs. 4-5 for the Buehgler paddle; Nakashima et al. eq. 2
+for the racket), and the pre-impact flight (eq. 2, well determined by the many pre-impact
+frames) says when the ball centre comes within one ball radius of it. Eq. (3)'s jump is along
+that face's normal n, which the contact also gives.
+
+`JointHistory` keeps the last ~2 s of (time, q) in a ring buffer: storing a tick is one row
+copy, so the 500 Hz observer pays nothing until a re-fit asks. `StrikerContact.first_contact`
+then evaluates the kinematics only at the few ticks bisection needs (the ball approaches the
+face monotonically over the ~50 ms a re-fit looks at), and linear interpolation between two
+ticks 2 ms apart finds the crossing to a few microseconds (the relative acceleration's
+contribution over a tick is ~|a| h^2 / 8 < 0.1 mm). Fixed surfaces (the wall) are solved in
+closed form: the distance of a parabola from a plane is a quadratic in t.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Protocol, Sequence
+
+import numpy as np
+from juggler_interfaces.ballistics import GRAVITY
+
+BALL_RADIUS = 0.02  # m (docs/architecture.md: ping-pong balls)
+_G = np.array([0.0, 0.0, -GRAVITY])
+
+
+class SurfaceLike(Protocol):
+    """What `juggler_control.striker_surface.Surface` provides (a bounded plane)."""
+
+    name: str
+    point: np.ndarray
+    normal: np.ndarray
+    axes: np.ndarray
+    half_size: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Where and when the predicted flight touches a surface (ball centre one radius off it)."""
+
+    time: float
+    position: np.ndarray  # ball centre at contact (world, m)
+    normal: np.ndarray  # the surface's unit normal there: eq. (3)'s jump axis
+    surface: str  # 'paddle', 'racket', 'wall', ...
+    closing_speed: float  # n . (surface velocity - ball velocity) > 0, m/s: how fast the gap closes
+
+
+class ContactFinder(Protocol):
+    """What the ball filter asks at an impact re-fit (plain arguments, no ROS types)."""
+
+    def first_contact(self, x: np.ndarray, t: float, lo: float, hi: float) -> Contact | None:
+        ...
+
+
+def _flight(x: np.ndarray, t0: float, t: float) -> np.ndarray:
+    """Ball centre at t on the eq. (2) parabola through state x = [p; v] at t0."""
+    s = t - t0
+    return x[:3] + s * x[3:] + 0.5 * s * s * _G
+
+
+class JointHistory:
+    """Ring buffer of joint positions per control tick (times strictly increasing)."""
+
+    def __init__(self, dof: int, capacity: int = 1024) -> None:
+        self.t = np.full(capacity, -math.inf)
+        self.q = np.zeros((capacity, dof))
+        self._n = 0  # ticks stored in all
+
+    def __len__(self) -> int:
+        return min(self._n, len(self.t))
+
+    def append(self, t: float, q: Sequence[float]) -> None:
+        i = self._n % len(self.t)
+        if self._n and not t > self.t[(self._n - 1) % len(self.t)]:
+            return  # a repeated or older tick adds nothing (and would break the ordering)
+        self.t[i] = t
+        self.q[i] = q
+        self._n += 1
+
+    def span(self, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
+        """Ticks (times, q rows) from the last one at or before lo to the first at or after hi.
+
+        Empty when the history does not reach back to lo; it ends at the newest tick when
+        that is before hi (joint states and frames come on different topics, so the last
+        ticks may still be on their way: a contact they would show is then not found).
+        """
+        n, cap = len(self), len(self.t)
+        order = (np.arange(self._n - n, self._n)) % cap
+        ts = self.t[order]
+        if n < 2 or ts[0] > lo or ts[-1] <= lo:
+            return ts[:0], self.q[:0]
+        a = int(np.searchsorted(ts, lo, side='right')) - 1
+        b = int(np.searchsorted(ts, hi, side='left'))
+        return ts[a : b + 1], self.q[order[a : b + 1]]
+
+
+class StrikerContact:
+    """`ContactFinder` from the robot's joint history, its face kinematics and fixed planes.
+
+    surface: joint positions -> the striking face (e.g. juggler_control.striker_surface).
+    static: fixed surfaces (the wall x = l). edge_margin: how far (m) beyond the face's edge the
+    ball centre may be and still count as a face contact (beyond it the ball meets the rim at
+    another normal, or misses: the filter then falls back on vision alone).
+    """
+
+    def __init__(self, surface: Callable[[np.ndarray], SurfaceLike], dof: int,
+                 static: Sequence[SurfaceLike] = (), ball_radius: float = BALL_RADIUS,
+                 edge_margin: float = 0.0, capacity: int = 1024) -> None:
+        self.surface = surface
+        self.static = tuple(static)
+        self.radius = ball_radius
+        self.margin = edge_margin
+        self.history = JointHistory(dof, capacity)
+
+    def add_joint_state(self, t: float, q: Sequence[float]) -> None:
+        self.history.append(t, q)
+
+    def first_contact(self, x: np.ndarray, t: float, lo: float, hi: float) -> Contact | None:
+        """Earliest contact in [lo, hi] of the flight through state x at time t, or None."""
+        found = [c for c in (self._striker_contact(x, t, lo, hi),
+                             *(self._static_contact(s, x, t, lo, hi) for s in self.static)) if c]
+        return min(found, key=lambda c: c.time) if found else None
+
+    def _gap(self, surf: SurfaceLike, b: np.ndarray) -> float:
+        """Signed distance of the ball's surface from the face plane (> 0: in front of it)."""
+        return float(surf.normal @ (b - surf.point)) - self.radius
+
+    def _on_face(self, surf: SurfaceLike, b: np.ndarray) -> bool:
+        u = (b - surf.point) @ surf.axes
+        return abs(float(u[0])) <= surf.half_size[0] + self.margin and \
+            abs(float(u[1])) <= surf.half_size[1] + self.margin
+
+    def _striker_contact(self, x: np.ndarray, t0: float, lo: float, hi: float) -> Contact | None:
+        ts, qs = self.history.span(lo, hi)
+        if len(ts) < 2:
+            return None
+        cache: dict[int, tuple[SurfaceLike, float]] = {}
+
+        def gap(k: int) -> float:
+            if k not in cache:
+                surf = self.surface(qs[k])
+                cache[k] = (surf, self._gap(surf, _flight(x, t0, ts[k])))
+            return cache[k][1]
+
+        a, b = 0, len(ts) - 1
+        if not (gap(a) > 0.0 and gap(b) <= 0.0):
+            return None  # in front of the face all along (no contact yet), or behind it from the start
+        while b - a > 1:  # bisection on the ticks: the gap closes monotonically over a re-fit
+            m = (a + b) // 2
+            a, b = (m, b) if gap(m) > 0.0 else (a, m)
+        ga, gb = gap(a), gap(b)
+        t_c = float(ts[a] + (ts[b] - ts[a]) * ga / (ga - gb))
+        if not lo <= t_c <= hi:
+            return None
+        surf = cache[a][0] if t_c - ts[a] <= ts[b] - t_c else cache[b][0]
+        pos = _flight(x, t0, t_c)
+        if not self._on_face(surf, pos):
+            return None
+        return Contact(t_c, pos, np.asarray(surf.normal, dtype=float), surf.name,
+                       float((ga - gb) / (ts[b] - ts[a])))
+
+    def _static_contact(self, surf: SurfaceLike, x: np.ndarray, t0: float, lo: float,
+                        hi: float) -> Contact | None:
+        # gap(s) = c0 + c1 s + c2 s^2 along the flight, s = t - t0: the first root where it closes
+        n = surf.normal
+        c0 = self._gap(surf, x[:3])
+        c1 = float(n @ x[3:])
+        c2 = 0.5 * float(n @ _G)
+        roots = np.roots([c2, c1, c0]) if abs(c2) > 1e-12 else (np.array([-c0 / c1]) if c1 else [])
+        for s in sorted(float(r.real) for r in np.atleast_1d(roots) if abs(r.imag) < 1e-12):
+            t_c = t0 + s
+            if lo <= t_c <= hi and c1 + 2.0 * c2 * s < 0.0:  # closing, not separating
+                pos = _flight(x, t0, t_c)
+                if self._on_face(surf, pos):
+                    return Contact(t_c, pos, np.asarray(n, dtype=float), surf.name,
+                                   -(c1 + 2.0 * c2 * s))
+        return None
+
+
+__all__ = ['BALL_RADIUS', 'Contact', 'ContactFinder', 'JointHistory', 'StrikerContact']
