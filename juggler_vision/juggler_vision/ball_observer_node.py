@@ -15,6 +15,13 @@ in one wake-up took 120 us CPU each end to end, one at a time 315 us). Before th
 nothing is published: the scenarios start the simulator only when the whole vision chain is
 matched (``wait_for_subscribers``). Real time: every frame is used as soon as it arrives and
 states are published on a timer at ``control_rate``.
+
+Striker impact time (``striker_impact_time``, default on): the joint states are read in bulk
+once a frame (a subscription on a helper node that no executor spins, drained with
+``take_message``: no wake-up per tick) into a ring buffer, and an impact re-fit asks, through
+the controller's forward kinematics of ``robot``'s striker (juggler_control.striker_surface),
+when the pre-impact flight met the paddle / racket (or the wall): the post-impact velocity is
+then fitted from a known impact point. Off, or with no joint states, the re-fit is vision-only.
 """
 
 from __future__ import annotations
@@ -31,9 +38,11 @@ from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from sensor_msgs.msg import JointState
 
 from juggler_vision.ball_filter import FilterConfig
 from juggler_vision.ball_observer import BallTracker, Measurement, TrackerConfig
+from juggler_vision.striker_contact import BALL_RADIUS, StrikerContact
 
 
 def _d(text: str) -> ParameterDescriptor:
@@ -61,6 +70,24 @@ class BallObserverNode(Node):
             filter=replace(fdefaults, accel_noise_density=p(
                 'process_noise', fdefaults.accel_noise_density,
                 _d('unmodelled acceleration density, m^2/s^3')).value)))
+
+        robot = p('robot', 'buehgler', _d('"buehgler" or "wall_arm": whose striker the joint '
+                                           'states move')).value
+        use_striker = p('striker_impact_time', True,
+                        _d('impact time from the joint states and the striker kinematics')).value
+        radius = p('ball_radius', BALL_RADIUS, _d('ball radius, m')).value
+        self.contact: StrikerContact | None = None
+        self._joints_node: Node | None = None
+        if use_striker:
+            from juggler_control.striker_surface import striker_model  # only when it is used
+            model = striker_model(robot)
+            self.joint_names = list(model.joint_names)
+            self.contact = StrikerContact(model.surface, len(model.joint_names), model.static, radius)
+            # Not spun by any executor: its reader's history (2 s) is drained once a frame.
+            self._joints_node = Node(f'{self.get_name()}_joints', namespace=self.get_namespace(),
+                                     context=self.context)
+            self._joints_sub = self._joints_node.create_subscription(
+                JointState, topics.JOINT_STATES, lambda _msg: None, qos.SENSOR)
 
         self.diag = NodeDiagnostics(self)
         self.pub = self.create_publisher(BallStateArray, topics.BALL_STATES, qos.SENSOR)
@@ -95,9 +122,37 @@ class BallObserverNode(Node):
     def _realtime_tick(self) -> None:
         self._publish(self.get_clock().now().nanoseconds)
 
+    # --- the striker's joint states -----------------------------------------------------
+    def _drain_joint_states(self) -> None:
+        """Move every joint state received since the last frame into the striker history."""
+        sub = self._joints_sub
+        with sub.handle:
+            while (taken := sub.handle.take_message(JointState, False)) is not None:
+                self._store_joints(taken[0])
+
+    def _store_joints(self, msg: JointState) -> None:
+        names = self.joint_names
+        if msg.name == names and len(msg.position) == len(names):
+            q = msg.position  # in order: every node of ours sends its joints in datasheet order
+        else:
+            try:
+                q = [msg.position[list(msg.name).index(n)] for n in names]
+            except (ValueError, IndexError):
+                self.diag.reject('joint_names', f'joint_states names {list(msg.name)} with '
+                                 f'{len(msg.position)} positions; expected {names}')
+                return
+        self.contact.add_joint_state(to_ns(msg.header.stamp) * 1e-9, q)
+
+    def destroy_node(self) -> None:
+        if self._joints_node is not None:
+            self._joints_node.destroy_node()
+        super().destroy_node()
+
     # --- the observer -------------------------------------------------------------------
     def _feed(self, until_ns: int) -> None:
         """Give the tracker every buffered frame exposed at or before ``until_ns``."""
+        if self.contact is not None and self.frames and to_ns(self.frames[0].header.stamp) <= until_ns:
+            self._drain_joint_states()
         while self.frames and to_ns(self.frames[0].header.stamp) <= until_ns:
             msg = self.frames.popleft()
             t = to_ns(msg.header.stamp) * 1e-9
@@ -109,7 +164,7 @@ class BallObserverNode(Node):
                 self.diag.reject('bad_measurement', str(exc))
                 ms = []
             report = self.tracker.update(t, [Measurement(m.position, m.covariance, m.id)
-                                             for m in ms])
+                                             for m in ms], self.contact)
             if report.rejected_frame:
                 self.diag.reject('rejected_frame', report.rejected_frame)
             self.diag.count('frames')
