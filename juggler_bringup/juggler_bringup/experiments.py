@@ -7,6 +7,7 @@
     kicks       [--trials N]               0.3 m/s horizontal kicks while rising; recovered/total
     bifurcation [--values K1 ...]          kappa1 sweep: apex levels, Fig. 4 diagram, return maps
     observer    [--duration S]             observer errors; then 10 % dropped frames: tracks kept?
+    wall        [--hits N] [--seed S]      wall juggling (``wall`` scenario): N wall hits in a row?
 
 Every run is the ``one_ball`` scenario's six processes (launcher.GraphProcesses) in their own
 ROS domain, plus the recorder on the non-image topics and this process's probe node (sim time,
@@ -58,6 +59,8 @@ IMPACT_PLANE_Z = 0.07
 ANNULUS = (0.35, 0.55)
 #: what the bags keep: everything the analysis reads, no images
 RECORD_TOPICS = ('/sim/ball_truth', '/sim/impacts', '/ball/states', '/ball/measurements')
+#: the wall experiment's bags add the arm (the Fig. 8 racket trace) and the law's reference
+WALL_RECORD_TOPICS = (*RECORD_TOPICS, '/joint_states', '/joint_reference')
 SKIP_IMPACTS = 10
 
 
@@ -245,12 +248,11 @@ START_OVERRIDE = ("juggler_sim.wait_for_subscribers=['joint_states:1', 'sim/ball
 STALL_S = 90.0
 
 
-def recording_command(bag: Path, sc: scenarios.Scenario) -> list[str]:
-    """cli's recorder command, narrowed to RECORD_TOPICS (later ``-p`` wins)."""
+def recording_command(bag: Path, sc: scenarios.Scenario,
+                      record_topics: Sequence[str] = RECORD_TOPICS) -> list[str]:
+    """cli's recorder command, narrowed to ``record_topics``."""
     from juggler_bringup.cli import recorder_command, run_custom_data
-    topics = '[' + ', '.join(f"'{t}'" for t in RECORD_TOPICS) + ']'
-    return [*recorder_command(bag, run_custom_data(sc)), '-p', 'all:=false',
-            '-p', f'topics:={topics}']
+    return recorder_command(bag, run_custom_data(sc), list(record_topics))
 
 
 @dataclass
@@ -274,9 +276,11 @@ class GraphRun:
     """
 
     def __init__(self, name: str, overrides: Sequence[str], out_dir: Path,
-                 respawn_on_drop: bool = False) -> None:
+                 respawn_on_drop: bool = False, scenario: str = SCENARIO,
+                 record_topics: Sequence[str] = RECORD_TOPICS) -> None:
         self.name = name
-        self.scenario = scenarios.load(SCENARIO).with_overrides([START_OVERRIDE, *overrides])
+        self.scenario = scenarios.load(scenario).with_overrides([START_OVERRIDE, *overrides])
+        self.record_topics = tuple(record_topics)
         self.bag = out_dir / 'bags' / name
         self.log_dir = out_dir / 'logs' / name
         self.respawn_on_drop = respawn_on_drop
@@ -291,7 +295,8 @@ class GraphRun:
         self.graph = launcher.GraphProcesses(self.scenario, self.log_dir, env)
         try:
             self.graph.__enter__()
-            self.graph.add('recorder', recording_command(self.bag, self.scenario))
+            self.graph.add('recorder', recording_command(self.bag, self.scenario,
+                                                         self.record_topics))
         except BaseException:
             self.graph.stop()
             self.monitor.close()
@@ -672,6 +677,58 @@ def _print_observer(title: str, result: RunResult) -> None:
     print(f'  tracks: {tracks} ({"no track lost: one track covered the run" if tracks == 1 else "the track was lost and re-acquired" if tracks > 1 else "no track"})')
 
 
+# -- experiment 6: wall juggling ------------------------------------------------------------
+#: racket hits before the first wall hit (the paddle phase until the apex exceeds 0.75 m)
+WALL_PADDLE_HITS = 2
+#: sim seconds per wall flight (x_bd = 0.65, apex 0.80 m) and before the first wall hit
+WALL_FLIGHT_S, WALL_START_S = 0.62, 2.0
+
+
+def exp_wall(args: argparse.Namespace) -> int:
+    """The ``wall`` scenario (six processes, rendered 120 Hz cameras with 0.5 px noise) until
+    ``--hits`` wall hits after the paddle phase, or a drop; scored from the bag's ground truth."""
+    sc = scenarios.load('wall')
+    height = float(sc.parameter('wall_law', 'apex_height', 0.8))
+    target = (float(sc.parameter('wall_law', 'x_bd', 0.65)),
+              float(sc.parameter('wall_law', 'y_bd', -0.25)))
+    print(f'wall: the wall scenario in lockstep until {args.hits} wall hits (or a drop); target '
+          f'(x_bd, y_bd) = ({target[0]:.2f}, {target[1]:.2f}) m, apex set point {height:.2f} m, '
+          f'seed {args.seed}')
+    racket_hits = args.hits + WALL_PADDLE_HITS + 1
+    max_wall = args.max_wall * 60 if args.max_wall else None
+    for attempt in range(1, START_ATTEMPTS + 1):
+        try:
+            with GraphRun('wall', seed_overrides(args.seed), args.out, scenario='wall',
+                          record_topics=WALL_RECORD_TOPICS) as run:
+                run.until(lambda: run.probe.strikes >= racket_hits or run.probe.drops > 0,
+                          max_sim=WALL_START_S + WALL_FLIGHT_S * racket_hits + 5.0,
+                          max_wall=max_wall)
+                result = run.finish(None)
+            break
+        except RunStalled as exc:
+            if attempt == START_ATTEMPTS:
+                raise
+            print(f'{exc}; starting the run again ({attempt + 1}/{START_ATTEMPTS})', flush=True)
+    ball = result.ball
+    wall = ball.wall if ball else None
+    if wall is None:
+        print(f'wall: no wall impact in {result.bag}')
+        return 1
+    from juggler_bringup.bag_analysis import format_wall
+    print(f'\nwall results ({result.bag}):')
+    for line in format_wall(wall):
+        print(line)
+    print(f'  took {result.sim_time:.1f} s sim, {result.wall_time / 60:.1f} min wall '
+          f'(real-time factor {result.sim_time / result.wall_time:.2f})')
+    from juggler_bringup.bag_plots import write_plots
+    for path in write_plots(result.analysis, args.out / 'plots'):
+        print(f'wrote {path}')
+    met = wall.consecutive_wall_hits >= args.hits
+    print(f'  {wall.consecutive_wall_hits} consecutive wall hits '
+          f'{">=" if met else "<"} {args.hits} asked')
+    return 0 if met else 1
+
+
 # -- command line ---------------------------------------------------------------------------
 QUICK = {
     'juggle': {'impacts': 60},
@@ -679,6 +736,7 @@ QUICK = {
     'kicks': {'trials': 4},
     'bifurcation': {'values': [0.04, 0.09, 0.12, 0.14], 'impacts': 24, 'last': 10},
     'observer': {'duration': 10.0},
+    'wall': {'hits': 20},
 }
 
 
@@ -731,6 +789,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = add('observer', 'observer errors; dropped frames and track loss', exp_observer)
     p.add_argument('--duration', type=float, default=20.0, help='sim s per run (20)')
     p.add_argument('--drop-probability', type=float, default=0.1)
+
+    p = add('wall', 'wall juggling: consecutive wall hits, hit points, apex (Fig. 8)', exp_wall)
+    p.add_argument('--hits', type=int, default=500, help='wall hits in a row (500)')
+    p.add_argument('--max-wall', type=float, help='stop after this many wall minutes')
     return parser
 
 
