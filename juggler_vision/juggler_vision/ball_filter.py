@@ -30,6 +30,15 @@ pre-impact flight meets the face (ball centre one radius off it) and whose jump 
 face's normal n (eq. 3). The post-impact line then starts from a known point, the vision-only
 hypotheses stay in the mixture (a ball that met the rod or missed the face), and without a
 finder the re-fit is the vision-only one.
+
+What the anchor leaves open is the post-impact normal speed to ~5 cm/s after 3 frames (the
+velocity turns 0..1 ms after the touch, so the anchor itself is ~2 mm uncertain). Eq. (3)
+predicts it: v_n+ = -e v_n- + (1 + e) u_n, from the pre-impact normal speed (known from the
+whole pre-impact flight), the face's normal speed u_n at the contact (the joint states' FK)
+and the restitution e. The 'contact_e3' hypothesis makes that a Gaussian prior: the jump is
+eq. (3)'s linear map of the pre-impact state plus N(0, (sigma_e closing speed)^2) along n
+(flight_batch.restitution_jump). The flat-prior contact hypotheses stay next to it, so an e
+that is far off loses to them instead of dragging the estimate (test_restitution_prior.py).
 """
 
 from __future__ import annotations
@@ -78,6 +87,9 @@ class ImpactHypothesis:
     sigma_axial: float
     sigma_lateral: float
     prior: float
+    # Eq. (3)'s restitution law (contacts only): the normal jump is predicted from the
+    # pre-impact state and the face's speed, sigma_axial is replaced by the law's own spread.
+    restitution_law: bool = False
 
     def covariance(self) -> np.ndarray:
         if self.axis is None:
@@ -102,8 +114,11 @@ DEFAULT_IMPACTS = (
 # contact normal (axis None here = "the contact's normal"). 'contact': eq. (3) as it stands, a
 # frictionless face changes only the normal velocity (the simulator's striker and wall are
 # condim 1); 'contact_spin': a real ball's friction and spin change the tangential one too.
+# 'contact_e3': 'contact' with eq. (3)'s restitution law as the prior on the normal speed (when
+# the surface has a restitution in FilterConfig.restitution; else its prior goes to the others).
 DEFAULT_CONTACTS = (
-    ImpactHypothesis('contact', None, 10.0, 0.02, 0.6),
+    ImpactHypothesis('contact_e3', None, 0.0, 0.02, 0.4, restitution_law=True),
+    ImpactHypothesis('contact', None, 10.0, 0.02, 0.2),
     ImpactHypothesis('contact_spin', None, 10.0, 0.5, 0.2),
 )
 
@@ -150,6 +165,13 @@ class FilterConfig:
         time is a grid mixture, so its spread enters the covariance without a Laplace step).
     contact_surface_sigma: error (m) of the face's position along its normal from the joint
         states (encoders, kinematic calibration); the contact anchor's variance adds it.
+    restitution: (surface name, e of eq. 3) per surface the 'contact_e3' hypothesis may use
+        (the simulator's: paddle 0.8, racket 0.84, wall 0.91; a surface not listed gets none).
+    restitution_sigma: standard deviation of the effective e (<= 0: no restitution prior). The
+        prior's spread on v_n+ is restitution_sigma x the closing speed. The simulator's
+        effective e from a one_ball / wall bag's ground truth, with u_n from the FK as here:
+        paddle 0.7990 sd 0.0013, racket 0.8344 sd 0.0042, wall 0.9100 (docs/results.md); 0.01
+        covers the racket's offset from its nominal 0.84 and leaves room for a real paddle.
     """
 
     accel_noise_density: float = 1e-4
@@ -167,6 +189,8 @@ class FilterConfig:
     contact_time_sigmas: float = 3.0
     contact_surface_sigma: float = 3e-4
     contact_time_steps: int = 16
+    restitution: tuple[tuple[str, float], ...] = (('paddle', 0.8), ('racket', 0.84), ('wall', 0.91))
+    restitution_sigma: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -194,11 +218,15 @@ class _Record:
 
 @dataclass(frozen=True)
 class _ContactPrior:
-    """A predicted striker contact, its time's standard deviation (s), the face's normal speed (m/s)."""
+    """A predicted striker contact, its time's standard deviation (s), the face's normal speed
+    (m/s), and eq. (3)'s restitution there with the variance (m^2/s^2) of the v_n+ it predicts
+    (None: no restitution law for this surface)."""
 
     contact: Contact
     sigma_t: float
     surface_speed: float
+    restitution: float | None = None
+    law_var: float = 0.0
 
 
 @dataclass
@@ -340,13 +368,21 @@ class BallFilter:
         v_ball = (a @ x + b)[3:]
         p_pos = (a @ p @ a.T + process_noise(c.time - t, self.cfg.accel_noise_density))[:3, :3]
         sigma_t = math.sqrt(float(c.normal @ p_pos @ c.normal)) / c.closing_speed
-        return _ContactPrior(c, sigma_t, c.closing_speed + float(c.normal @ v_ball))
+        e = dict(self.cfg.restitution).get(c.surface) if self.cfg.restitution_sigma > 0.0 else None
+        return _ContactPrior(c, sigma_t, c.surface_speed, e,
+                             (self.cfg.restitution_sigma * c.closing_speed) ** 2)
+
+    def _law_jump(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. (3) with the contact's restitution and face speed on candidates (K, 6) / (K, 6, 6)."""
+        cp = self._contact
+        return flight_batch.restitution_jump(x, p, cp.contact.normal, cp.restitution,
+                                             cp.surface_speed, cp.law_var)
 
     def _replay(self, jump_cov: np.ndarray | None, t_i: float, skip: int = -1, keep: bool = False,
-                anchored: bool = False):
+                anchored: bool = False, law: bool = False):
         """Run the buffered measurements from the base state, adding jump_cov to the velocity
         covariance at t_i (None: no jump) and leaving out record `skip`; anchored: the contact's
-        plane measurement at t_i first (`_anchor`).
+        plane measurement at t_i first (`_anchor`); law: eq. (3)'s map before the jump (`_law_jump`).
 
         Returns (log-likelihood of the used measurements, x, p, kept records).
         """
@@ -364,6 +400,9 @@ class BallFilter:
                     n, target, var = self._anchor(np.array([t_i]))
                     xs, ps, ll = flight_batch.plane_update(x[None], p[None], n, target, var)
                     x, p, total = xs[0], ps[0], total + float(ll[0])
+                if law:
+                    xs, ps = self._law_jump(x[None], p[None])
+                    x, p = xs[0], ps[0]
                 p = p.copy()
                 p[3:, 3:] += jump_cov
                 t, jumped = t_i, True
@@ -376,10 +415,10 @@ class BallFilter:
             total += ll
         return total, x, p, kept
 
-    def _replay_batch(self, jump_covs: np.ndarray, t_is: np.ndarray,
-                      anchored: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """`_replay` for K (jump covariance (K, 3, 3), impact time (K,), anchored (K,) bool)
-        candidates at once.
+    def _replay_batch(self, jump_covs: np.ndarray, t_is: np.ndarray, anchored: np.ndarray | None = None,
+                      law: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`_replay` for K (jump covariance (K, 3, 3), impact time (K,), anchored (K,) bool,
+        law (K,) bool) candidates at once.
 
         Returns (log-likelihoods (K,), states (K, 6), covariances (K, 6, 6)); see flight_batch.
         """
@@ -401,6 +440,9 @@ class BallFilter:
                     n, target, var = self._anchor(t_is[now][at])
                     xj[at], pj[at], ll = flight_batch.plane_update(xj[at], pj[at], n, target, var)
                     total[np.flatnonzero(now)[at]] += ll
+                if law is not None and (now & law).any():
+                    lw = law[now]
+                    xj[lw], pj[lw] = self._law_jump(xj[lw], pj[lw])
                 pj[:, 3:, 3:] += jump_covs[now]
                 x[now], p[now], t[now], jumped[now] = xj, pj, t_is[now], True
             x, p = flight_batch.predict(x, p, rec.t - t, q)
@@ -460,24 +502,33 @@ class BallFilter:
         # Candidate batches: (hypothesis, its covariance, its impact-time grid, log prior per point).
         vision_share = 1.0
         batches = []
+        laws: set[str] = set()  # names of the candidates with eq. (3)'s restitution prior
         if self._contact is not None and cfg.contact_hypotheses:
             c, sigma_t = self._contact.contact, self._contact.sigma_t
             m, spread = cfg.contact_time_steps, cfg.contact_time_sigmas * sigma_t
             t0, t1 = max(lo, c.time - spread), min(hi, c.time + cfg.contact_duration + spread)
             if t1 > t0:
-                vision_share = max(0.0, 1.0 - sum(h.prior for h in cfg.contact_hypotheses))
+                share = sum(h.prior for h in cfg.contact_hypotheses)
+                vision_share = max(0.0, 1.0 - share)
+                used = [h for h in cfg.contact_hypotheses
+                        if not h.restitution_law or self._contact.restitution is not None]
+                # A law-less surface: the contact hypotheses left keep the contacts' share.
+                scale = share / max(sum(h.prior for h in used), 1e-300)
                 c_grid = t0 + (np.arange(m) + 0.5) * ((t1 - t0) / m)
-                for h in cfg.contact_hypotheses:
+                for h in used:
                     name = f'{h.name}:{c.surface}'
                     covs[name] = _jump_covariance(h, c.normal)
-                    batches.append((name, covs[name], c_grid, math.log(h.prior / m)))
+                    if h.restitution_law:
+                        laws.add(name)
+                    batches.append((name, covs[name], c_grid, math.log(scale * h.prior / m)))
         if vision_share > 0.0:
             for h in cfg.impact_hypotheses:
                 batches.append((h.name, covs[h.name], grid, math.log(vision_share * h.prior / n)))
         lls, xs, ps = self._replay_batch(
             np.concatenate([np.repeat(cv[None], len(g), axis=0) for _, cv, g, _ in batches]),
             np.concatenate([g for _, _, g, _ in batches]),
-            np.concatenate([np.full(len(g), ':' in name) for name, _, g, _ in batches]))
+            np.concatenate([np.full(len(g), ':' in name) for name, _, g, _ in batches]),
+            np.concatenate([np.full(len(g), name in laws) for name, _, g, _ in batches]) if laws else None)
         k = 0
         for name, _, g, log_w in batches:
             for j in range(len(g)):
@@ -505,7 +556,8 @@ class BallFilter:
         elif map_name == 'outlier':
             kept = self._replay(None, math.inf, skip=i_flag, keep=True)[3]
         else:
-            kept = self._replay(covs[map_name], t_map, keep=True, anchored=':' in map_name)[3]
+            kept = self._replay(covs[map_name], t_map, keep=True, anchored=':' in map_name,
+                                law=map_name in laws)[3]
         self._map_kept = kept[-cfg.impact_lookback :]
         self.x, self.p, self.t = x_mean, 0.5 * (p_mean + p_mean.T), recs[-1].t
         v_before = None

@@ -22,6 +22,9 @@ once a frame (a subscription on a helper node that no executor spins, drained wi
 the controller's forward kinematics of ``robot``'s striker (juggler_control.striker_surface),
 when the pre-impact flight met the paddle / racket (or the wall): the post-impact velocity is
 then fitted from a known impact point. Off, or with no joint states, the re-fit is vision-only.
+At such a contact, eq. (3) with ``restitution`` (the paddle / racket) or ``wall_restitution``
+and the face's normal speed from the joint states predicts the post-impact normal speed: a
+Gaussian prior of ``restitution_sigma`` on e (<= 0: none) next to the flat-prior hypotheses.
 """
 
 from __future__ import annotations
@@ -62,6 +65,24 @@ class BallObserverNode(Node):
         self.tick_ns = int(round(1e9 / rate))
         self.next_tick = 0            # lockstep: the next tick whose states are not yet queued
         defaults, fdefaults = TrackerConfig(), FilterConfig()
+        robot = p('robot', 'buehgler', _d('"buehgler" or "wall_arm": whose striker the joint '
+                                           'states move')).value
+        use_striker = p('striker_impact_time', True,
+                        _d('impact time from the joint states and the striker kinematics')).value
+        radius = p('ball_radius', BALL_RADIUS, _d('ball radius, m')).value
+        e_striker = p('restitution', 0.8, _d('eq. (3) e of the ball on the paddle / racket '
+                                             '(prior on the post-impact normal speed)')).value
+        e_wall = p('wall_restitution', 0.91, _d('eq. (3) e of the ball on the wall')).value
+        e_sigma = p('restitution_sigma', fdefaults.restitution_sigma,
+                    _d('standard deviation of the effective e; <= 0: no restitution prior')).value
+        model = None
+        if use_striker:
+            from juggler_control.striker_surface import striker_model  # only when it is used
+            model = striker_model(robot)
+            # the surfaces' names as the contacts report them ('paddle' / 'racket', 'wall')
+            striker = model.surface(np.zeros(len(model.joint_names))).name
+            e_table = ((striker, e_striker), *((s.name, e_wall) for s in model.static))
+            fdefaults = replace(fdefaults, restitution=e_table, restitution_sigma=e_sigma)
         self.tracker = BallTracker(TrackerConfig(
             max_unseen=p('max_unseen', defaults.max_unseen,
                          _d('a track unseen this long is dropped, s')).value,
@@ -71,16 +92,9 @@ class BallObserverNode(Node):
                 'process_noise', fdefaults.accel_noise_density,
                 _d('unmodelled acceleration density, m^2/s^3')).value)))
 
-        robot = p('robot', 'buehgler', _d('"buehgler" or "wall_arm": whose striker the joint '
-                                           'states move')).value
-        use_striker = p('striker_impact_time', True,
-                        _d('impact time from the joint states and the striker kinematics')).value
-        radius = p('ball_radius', BALL_RADIUS, _d('ball radius, m')).value
         self.contact: StrikerContact | None = None
         self._joints_node: Node | None = None
-        if use_striker:
-            from juggler_control.striker_surface import striker_model  # only when it is used
-            model = striker_model(robot)
+        if model is not None:
             self.joint_names = list(model.joint_names)
             self.contact = StrikerContact(model.surface, len(model.joint_names), model.static, radius)
             # Not spun by any executor: its reader's history (2 s) is drained once a frame.

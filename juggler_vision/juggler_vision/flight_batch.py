@@ -73,3 +73,23 @@ def plane_update(x: np.ndarray, p: np.ndarray, n: np.ndarray, target: np.ndarray
     x = x + pn * (y / s)[:, None]
     p = p - pn[:, :, None] * pn[:, None, :] / s[:, None, None]
     return x, p, -0.5 * (y * y / s + np.log(s) + LOG_2PI)
+
+
+def restitution_jump(x: np.ndarray, p: np.ndarray, n: np.ndarray, e: float, u_n: float,
+                     var: float) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (3) as a linear map of the pre-impact state, for every candidate (K, 6) / (K, 6, 6).
+
+    Rizzi & Koditschek 1992, eq. (3): v+ = v- + (1 + e) n n^T (u - v-), i.e. v_n+ = -e v_n- +
+    (1 + e) u_n with the tangential velocity kept: v+ = M v- + (1 + e) u_n n, M = I - (1 + e)
+    n n^T. The pre-impact velocity's covariance goes through M (a well-fitted v- gives a
+    well-known v_n+), and var, the stated uncertainty of the law itself (restitution, the
+    face's speed), is added along n. The position is continuous and untouched.
+    """
+    m = _I3 - (1.0 + e) * np.outer(n, n)
+    x = x.copy()
+    x[:, 3:] = x[:, 3:] @ m.T + (1.0 + e) * u_n * n
+    p = p.copy()
+    p[:, :3, 3:] = p[:, :3, 3:] @ m.T
+    p[:, 3:, :3] = p[:, :3, 3:].transpose(0, 2, 1)
+    p[:, 3:, 3:] = m @ p[:, 3:, 3:] @ m.T + var * np.outer(n, n)
+    return x, p

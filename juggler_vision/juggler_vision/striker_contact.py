@@ -48,6 +48,9 @@ class Contact:
     normal: np.ndarray  # the surface's unit normal there: eq. (3)'s jump axis
     surface: str  # 'paddle', 'racket', 'wall', ...
     closing_speed: float  # n . (surface velocity - ball velocity) > 0, m/s: how fast the gap closes
+    # n . (velocity of the face at the contact point), m/s: eq. (3)'s n^T v, from the FK of the
+    # two ticks around the touch (a fixed surface: 0)
+    surface_speed: float = 0.0
 
 
 class ContactFinder(Protocol):
@@ -161,8 +164,13 @@ class StrikerContact:
         pos = _flight(x, t0, t_c)
         if not self._on_face(surf, pos):
             return None
+        # The face's own normal speed at the contact point: its plane's distance from the fixed
+        # point pos over the tick (not the gap rate minus n . v_ball, which would mix the ball's
+        # tick-mean velocity with its velocity at t_c: up to g h / 2 = 1 cm/s off).
+        sa, sb = cache[a][0], cache[b][0]
+        u_n = float(sa.normal @ (pos - sa.point) - sb.normal @ (pos - sb.point)) / float(ts[b] - ts[a])
         return Contact(t_c, pos, np.asarray(surf.normal, dtype=float), surf.name,
-                       float((ga - gb) / (ts[b] - ts[a])))
+                       float((ga - gb) / (ts[b] - ts[a])), u_n)
 
     def _static_contact(self, surf: SurfaceLike, x: np.ndarray, t0: float, lo: float,
                         hi: float) -> Contact | None:

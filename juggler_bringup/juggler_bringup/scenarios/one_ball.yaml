@@ -48,6 +48,10 @@ parameters:
   ball_observer:
     ros__parameters:
       vision_delay: 0.02
+      # eq. (3)'s e (the sim's paddle restitution) as a prior on the post-impact normal speed;
+      # the sim's effective e from a bag's truth: 0.7990 sd 0.0013 (docs/results.md)
+      restitution: 0.8
+      restitution_sigma: 0.01
   mirror_law:
     ros__parameters:
       apex_height: 0.62

@@ -57,6 +57,11 @@ parameters:
       vision_delay: 0.01
       # impact times from the racket's (and the wall's) contact with the predicted flight
       robot: wall_arm
+      # eq. (3)'s e at the racket and the wall (as wall_law's) as a prior on the post-impact
+      # normal speed; the sim's effective e from a bag's truth: racket 0.834 sd 0.004, wall 0.910
+      restitution: 0.84
+      wall_restitution: 0.91
+      restitution_sigma: 0.01
   wall_law:
     ros__parameters:
       # the paper's values (sec. 5), plus the height loop (apex_height; <= 0 turns it off)
