@@ -157,9 +157,9 @@ def test_striker_prior_beats_the_vision_only_bound():
     """Post-impact velocity error after n frames with the contact prior and without (vision only).
 
     Without: the free-fit bound (test_impact_information.py) plus the tangential error the tilted
-    face adds. With: the impact point anchors the post-impact line; what is left is the 0..1 ms
-    turn delay (0.29 ms RMS, x 6.6 m/s of velocity jump = 1.9 mm at the anchor), which the
-    known-time bound (3.1 cm/s after 3 frames) leaves out.
+    face adds. With: the impact point anchors the post-impact line, and eq. (3)'s restitution
+    predicts the normal speed (the default config; test_restitution_prior.py compares with the
+    anchor alone, which the 0..1 ms turn delay, 1.9 mm at the anchor, leaves at ~5.9 cm/s).
     """
     with_s = post_impact_errors(7, 100, True)
     without = post_impact_errors(7, 100, False)
