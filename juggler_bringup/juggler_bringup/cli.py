@@ -42,6 +42,8 @@ def _run(args: argparse.Namespace) -> int:
         if args.realtime:
             overrides.append('/**.lockstep=false')
         sc = sc.with_overrides(overrides)
+        if args.record:
+            sc = sc.with_recorder(args.record_topics or None)
     except scenarios.ScenarioError as exc:
         print(f'juggler run: {exc}', file=sys.stderr)
         return 2

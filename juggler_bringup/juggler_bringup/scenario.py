@@ -68,6 +68,30 @@ class Scenario:
             section[pname] = yaml.safe_load(value)
         return Scenario(self.name, self.description, list(self.nodes), params)
 
+    def with_recorder(self, recorded: list[str] | None = None) -> 'Scenario':
+        """The scenario with a recorder in the graph: one more subscriber to await per topic.
+
+        The simulator's lockstep start gate (``juggler_sim.wait_for_subscribers``, TOPIC:COUNT)
+        counts subscribers, and a recorder subscribes to every topic it records: without the
+        bump it stands in for a chain node that has not matched yet, and the chain's first frame
+        goes to the recorder only (seen: a run stalled at t = 2 ms). ``recorded``: the topics the
+        recorder takes (None: all).
+        """
+        wanted = None if recorded is None else {t.lstrip('/') for t in recorded}
+        gate = self.parameter('juggler_sim', 'wait_for_subscribers')
+        if not gate:
+            return self
+        bumped = []
+        for item in gate:
+            topic, _, count = str(item).rpartition(':')
+            if wanted is None or topic.lstrip('/') in wanted:
+                item = f'{topic}:{int(count) + 1}'
+            bumped.append(item)
+        params = copy.deepcopy(self.parameters)
+        params.setdefault('juggler_sim', {}).setdefault('ros__parameters', {})[
+            'wait_for_subscribers'] = bumped
+        return Scenario(self.name, self.description, list(self.nodes), params)
+
     def parameter(self, node: str, name: str, default: Any = None) -> Any:
         for key in (node, '/**'):
             section = self.parameters.get(key, {}).get('ros__parameters', {})

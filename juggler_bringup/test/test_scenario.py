@@ -44,3 +44,18 @@ def test_shipped_scenarios_load():
     for name in scenario.available():
         sc = scenario.load(name)
         assert sc.nodes, name
+
+
+def test_recorder_adds_one_subscriber_per_recorded_topic_to_the_start_gate():
+    sc = scenario.load('one_ball')
+    gate = dict(item.rsplit(':', 1) for item in sc.parameter('juggler_sim', 'wait_for_subscribers'))
+    everything = dict(item.rsplit(':', 1) for item in sc.with_recorder().parameter(
+        'juggler_sim', 'wait_for_subscribers'))
+    assert {t: int(c) + 1 for t, c in gate.items()} == {t: int(c) for t, c in everything.items()}
+    some = dict(item.rsplit(':', 1) for item in sc.with_recorder(['/ball/states']).parameter(
+        'juggler_sim', 'wait_for_subscribers'))
+    assert int(some['ball/states']) == int(gate['ball/states']) + 1
+    assert int(some['joint_states']) == int(gate['joint_states'])
+    # the scenario itself is unchanged
+    assert sc.parameter('juggler_sim', 'wait_for_subscribers') == \
+        scenario.load('one_ball').parameter('juggler_sim', 'wait_for_subscribers')
