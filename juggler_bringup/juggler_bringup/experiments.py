@@ -236,14 +236,9 @@ def seed_overrides(seed: int) -> list[str]:
     return [f'juggler_sim.seed={seed}', f'stereo_camera.seed={seed}']
 
 
-#: lockstep start waits for the recorder and the probe too (else the bag misses the drop) and
-#: for every hop of the vision chain (a start with an unmatched image topic stalled for minutes)
-START_OVERRIDE = ("juggler_sim.wait_for_subscribers=['joint_states:1', 'sim/ball_truth:2', "
-                  "'sim/exposure/joint_states:1', 'sim/exposure/ball_truth:1', "
-                  "'sim/impacts:3', 'stereo/left/image_raw:1', "
-                  "'stereo/right/image_raw:1', 'stereo/left/camera_info:1', "
-                  "'stereo/right/camera_info:1', 'ball/measurements:2', 'ball/states:2', "
-                  "'joint_reference:1']")
+#: the start gate also awaits this process's probe (sim/ball_truth, sim/impacts) and the
+#: launcher's run monitor (sim/impacts), else the bag and the scores miss the drop
+PROBE_SUBSCRIBERS = {'sim/ball_truth': 1, 'sim/impacts': 2}
 #: wall seconds without sim progress after which a run counts as stalled
 STALL_S = 90.0
 
@@ -279,7 +274,8 @@ class GraphRun:
                  respawn_on_drop: bool = False, scenario: str = SCENARIO,
                  record_topics: Sequence[str] = RECORD_TOPICS) -> None:
         self.name = name
-        self.scenario = scenarios.load(scenario).with_overrides([START_OVERRIDE, *overrides])
+        self.scenario = scenarios.load(scenario).with_overrides(list(overrides)).with_recorder(
+            record_topics).with_start_gate(PROBE_SUBSCRIBERS)
         self.record_topics = tuple(record_topics)
         self.bag = out_dir / 'bags' / name
         self.log_dir = out_dir / 'logs' / name

@@ -21,7 +21,7 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping, Sequence
 
 import yaml
 
@@ -68,29 +68,35 @@ class Scenario:
             section[pname] = yaml.safe_load(value)
         return Scenario(self.name, self.description, list(self.nodes), params)
 
-    def with_recorder(self, recorded: list[str] | None = None) -> 'Scenario':
-        """The scenario with a recorder in the graph: one more subscriber to await per topic.
+    def with_start_gate(self, extra: Mapping[str, int]) -> 'Scenario':
+        """The scenario with ``extra[topic]`` more subscribers to await in the lockstep start gate.
 
-        The simulator's lockstep start gate (``juggler_sim.wait_for_subscribers``, TOPIC:COUNT)
-        counts subscribers, and a recorder subscribes to every topic it records: without the
-        bump it stands in for a chain node that has not matched yet, and the chain's first frame
-        goes to the recorder only (seen: a run stalled at t = 2 ms). ``recorded``: the topics the
-        recorder takes (None: all).
+        The simulator starts (``juggler_sim.wait_for_subscribers``, TOPIC:COUNT) once each topic
+        has COUNT subscribers in the graph. Every extra subscriber (a recorder, a probe) must be
+        counted: otherwise it stands in for a chain node that has not matched yet, and a message
+        the chain waits for goes to it alone (seen: a run stalled at t = 2 ms).
         """
-        wanted = None if recorded is None else {t.lstrip('/') for t in recorded}
-        gate = self.parameter('juggler_sim', 'wait_for_subscribers')
-        if not gate:
-            return self
-        bumped = []
-        for item in gate:
+        gate: dict[str, int] = {}
+        for item in self.parameter('juggler_sim', 'wait_for_subscribers') or []:
             topic, _, count = str(item).rpartition(':')
-            if wanted is None or topic.lstrip('/') in wanted:
-                item = f'{topic}:{int(count) + 1}'
-            bumped.append(item)
+            gate[topic.lstrip('/')] = int(count)
+        for topic, count in extra.items():
+            gate[topic.lstrip('/')] = gate.get(topic.lstrip('/'), 0) + int(count)
         params = copy.deepcopy(self.parameters)
         params.setdefault('juggler_sim', {}).setdefault('ros__parameters', {})[
-            'wait_for_subscribers'] = bumped
+            'wait_for_subscribers'] = [f'{t}:{c}' for t, c in gate.items()]
         return Scenario(self.name, self.description, list(self.nodes), params)
+
+    def with_recorder(self, recorded: Sequence[str] | None = None) -> 'Scenario':
+        """The start gate with a recorder in the graph: one more subscriber per recorded topic.
+
+        ``recorded``: the topics the recorder takes (awaited too, so the bag has the start of
+        the run); None: all topics (the gate's own topics get one more).
+        """
+        if recorded is None:
+            recorded = [str(item).rpartition(':')[0] for item in
+                        self.parameter('juggler_sim', 'wait_for_subscribers') or []]
+        return self.with_start_gate({topic: 1 for topic in recorded})
 
     def parameter(self, node: str, name: str, default: Any = None) -> Any:
         for key in (node, '/**'):

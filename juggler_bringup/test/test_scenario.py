@@ -46,16 +46,18 @@ def test_shipped_scenarios_load():
         assert sc.nodes, name
 
 
+def _gate(sc):
+    return {t: int(c) for t, c in (item.rsplit(':', 1) for item in
+                                   sc.parameter('juggler_sim', 'wait_for_subscribers'))}
+
+
 def test_recorder_adds_one_subscriber_per_recorded_topic_to_the_start_gate():
     sc = scenario.load('one_ball')
-    gate = dict(item.rsplit(':', 1) for item in sc.parameter('juggler_sim', 'wait_for_subscribers'))
-    everything = dict(item.rsplit(':', 1) for item in sc.with_recorder().parameter(
-        'juggler_sim', 'wait_for_subscribers'))
-    assert {t: int(c) + 1 for t, c in gate.items()} == {t: int(c) for t, c in everything.items()}
-    some = dict(item.rsplit(':', 1) for item in sc.with_recorder(['/ball/states']).parameter(
-        'juggler_sim', 'wait_for_subscribers'))
-    assert int(some['ball/states']) == int(gate['ball/states']) + 1
-    assert int(some['joint_states']) == int(gate['joint_states'])
-    # the scenario itself is unchanged
-    assert sc.parameter('juggler_sim', 'wait_for_subscribers') == \
-        scenario.load('one_ball').parameter('juggler_sim', 'wait_for_subscribers')
+    gate = _gate(sc)
+    assert _gate(sc.with_recorder()) == {t: c + 1 for t, c in gate.items()}
+    some = _gate(sc.with_recorder(['/ball/states', '/sim/ball_truth']))
+    assert some['ball/states'] == gate['ball/states'] + 1
+    assert some['joint_states'] == gate['joint_states']
+    assert some['sim/ball_truth'] == 1          # recorded, so awaited: the bag has the start
+    assert _gate(sc.with_start_gate({'sim/impacts': 2}))['sim/impacts'] == 2
+    assert _gate(scenario.load('one_ball')) == gate     # the scenario itself is unchanged
