@@ -98,8 +98,11 @@ class BallObserverNode(Node):
             self.joint_names = list(model.joint_names)
             self.contact = StrikerContact(model.surface, len(model.joint_names), model.static, radius)
             # Not spun by any executor: its reader's history (2 s) is drained once a frame.
-            self._joints_node = Node(f'{self.get_name()}_joints', namespace=self.get_namespace(),
-                                     context=self.context)
+            # Its own __node remap: a command line's global `-r __node:=ball_observer` would
+            # otherwise give both nodes one name (topic remaps still apply to it).
+            name = f'{self.get_name()}_joints'
+            self._joints_node = Node(name, namespace=self.get_namespace(), context=self.context,
+                                     cli_args=['--ros-args', '-r', f'__node:={name}'])
             self._joints_sub = self._joints_node.create_subscription(
                 JointState, topics.JOINT_STATES, lambda _msg: None, qos.SENSOR)
 
