@@ -22,7 +22,12 @@ Per control tick, from the ball state (p_b, v_b) at time t:
    for the model errors left (eq. (20)'s loop is proportional, so any leaves a steady offset). After
    every flight that met the wall the aim moves against the error of the estimated hit point (the
    last x_hat, y_hat before the hit) and of the flight's apex: aim -= trim_gain (measured - target),
-   each error clipped to +-trim_step, the aim kept within +-trim_limit of the target.
+   each error clipped to +-trim_step, the aim kept within +-trim_limit of the target. The estimate
+   used is the last one of a ball *past the wall and falling* (no wall ahead, v_z < 0), and each is
+   used once: right after a hit the observer's first post-impact states can make the predicted time
+   to the hit jump more than once (a second "new flight" 10-25 ms after the hit), and a trim from
+   those states (ball still rising toward the wall, its estimate unsettled) kicked the aim by up to
+   trim_gain x trim_step, on average toward -x and a higher apex.
 
 The result is a PoseReference; :meth:`WallReference.joint` converts it to a joint reference (IK warm
 started from the previous solution, eq. 3). With no ball (or a ball that fell below the hitting plane)
@@ -156,7 +161,8 @@ class WallReference:
                 cmd = self.law.command(p_b, v_b)
                 self._met_wall |= pred.wall_ahead
                 self.command, self._time_to_hit = cmd, pred.time
-                self._last = (pred, apex_height(p_b, v_b, p.gravity))
+                if self._met_wall and not pred.wall_ahead and v_b[2] < 0.0:
+                    self._last = (pred, apex_height(p_b, v_b, p.gravity))   # past the wall, falling
         except Unreachable:
             pass
         if self.command is None:
@@ -185,6 +191,7 @@ class WallReference:
         if c.trim_gain <= 0.0 or self._last is None or not (self._met_wall and self.law.wall_phase):
             return
         pred, apex = self._last
+        self._last = None                  # one trim per flight that reached the racket from the wall
         err = np.array([pred.position[0] - target.x_bd, pred.position[1] - target.y_bd,
                         0.0 if target.apex_height is None else apex - target.apex_height])
         self.trim = np.clip(self.trim - c.trim_gain * np.clip(err, -c.trim_step, c.trim_step),
@@ -212,7 +219,9 @@ class WallReference:
     def _reset(self) -> None:
         if self.tracking:
             self.ramp = FlightRamp(self.config.ramp_time, [self.law.params.x_bd, 0.0, 0.0])
-        self.command, self._time_to_hit, self.tracking, self._last = None, None, False, None
+        # (the flight's last estimate stays: right after a hit the observer still extrapolates the
+        # ball below the plane for a vision delay, and that flight's trim is still due)
+        self.command, self._time_to_hit, self.tracking = None, None, False
 
     # --- joints -------------------------------------------------------------------------------------
     def joint(self, t: float, p_b: Array | None, v_b: Array | None) -> tuple[JointReference, PoseReference]:

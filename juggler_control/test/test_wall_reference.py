@@ -111,3 +111,42 @@ def test_racket_recoil_effective_restitution():
 def test_pose_reference_type():
     ref = WallReference(WallLaw(P))
     assert isinstance(ref.pose(0.0, None, None), PoseReference)
+
+
+def _wall_flight_state(t: float, vx: float, vz: float, x0: float = 0.65, y0: float = -0.25):
+    """A ball leaving the hitting plane at (x0, y0) toward the wall (met by the centre at l - r)."""
+    t_wall = (P.l - P.ball_radius - x0) / vx
+    if t < t_wall:
+        x, dx = x0 + vx * t, vx
+    else:
+        x, dx = P.l - P.ball_radius - P.e_w * vx * (t - t_wall), -P.e_w * vx
+    return (np.array([x, y0, P.p_h + vz * t - 0.5 * P.gravity * t * t]),
+            np.array([dx, 0.0, vz - P.gravity * t]))
+
+
+def test_trim_once_per_wall_flight_from_the_ball_past_the_wall():
+    """The trim measures the hit point and apex from the last estimate of the ball past the wall and
+    falling, once per flight: unsettled post-impact estimates that make the predicted time to the hit
+    jump twice (two "new flights" within 4 ms of a hit) must not trim again."""
+    from juggler_control.wall_law import apex_height, predict_hit
+    gain, step = 0.3, 0.02
+    ref = WallReference(WallLaw(P, wall_phase=True),
+                        config=ReferenceConfig(trim_gain=gain, trim_step=step, ball_mass=0.0))
+    vx, vz = 0.8, math.sqrt(2 * P.gravity * (0.80 - P.p_h))
+    T = 2 * vz / P.gravity
+    for t in np.arange(0.002, T - 0.003, 0.002):
+        p_b, v_b = _wall_flight_state(t, vx, vz)
+        ref.pose(t, p_b, v_b)
+    expected_pred = predict_hit(p_b, v_b, ref.law.params)
+    err = np.array([expected_pred.position[0] - P.x_bd, expected_pred.position[1] - P.y_bd,
+                    apex_height(p_b, v_b, P.gravity) - P.apex_height])
+    # after the hit: one unsettled estimate (rising too slowly: the wall ahead, a hit 0.42 s away at
+    # x = 0.78, reachable), then good ones (0.60 s away: a second "new flight")
+    p_b, v_b = _wall_flight_state(0.004, vx, vz)
+    ref.pose(T + 0.004, p_b, v_b * np.array([1.0, 1.0, 0.7]))
+    trim_after_first = ref.trim.copy()
+    np.testing.assert_allclose(trim_after_first, -gain * np.clip(err, -step, step), atol=1e-12)
+    for k, t in enumerate(np.arange(0.006, 0.1, 0.002)):
+        p_b, v_b = _wall_flight_state(t, vx, vz)
+        ref.pose(T + t, p_b, v_b)
+    np.testing.assert_array_equal(ref.trim, trim_after_first)
