@@ -91,6 +91,9 @@ class SimNode(Node):
                                ).value)
         self.startup_delay = p('startup_delay', 1.0,
                                _describe('lockstep start: extra wall seconds after matching')).value
+        self.resend_after = p('resend_after', 3.0,
+                              _describe('lockstep: wall seconds without the awaited command '
+                                        'before the tick is sent again')).value
         clock_rate = p('clock_rate', 0.0,
                        _describe('/clock messages per sim second, Hz (0: every control tick)')
                        ).value
@@ -137,6 +140,7 @@ class SimNode(Node):
         self.create_service(ResetBalls, topics.SIM_RESET_BALLS, self._reset)
 
         self.k = 0                        # index of the tick whose command we await
+        self._last_sent: dict[object, object] = {}   # publisher -> its newest tick message
         self.latest_cmd: tuple[int, np.ndarray] | None = None
         self._waiting_since = time.monotonic()
         self._steady = RosClock(clock_type=ClockType.STEADY_TIME)
@@ -187,11 +191,25 @@ class SimNode(Node):
         self._publish_tick()
 
     def _stall_watchdog(self) -> None:
+        """Warn about a stalled lockstep tick, and send the newest message of each topic again.
+
+        A message published before its reader had matched (discovery still going on at the
+        start: the start gate sees subscriptions in the graph, not which writers matched them)
+        is lost for good with volatile QoS, and the chain would wait for it for ever (seen: the
+        camera trigger of t = 0, a run stalled at t = 2 ms). Re-sending the newest joint state,
+        truth, clock and exposure trigger is harmless: each node takes a stamp once and counts a
+        repeat (the stereo processor as a late frame, the observer as an out-of-order one).
+        """
         waited = time.monotonic() - self._waiting_since
-        if self._start_timer.is_canceled() and waited > 5.0:
-            self.get_logger().warn(
-                f'lockstep: waiting {waited:.0f} s for {topics.JOINT_TORQUE_CMD} stamped '
-                f'{self.now_ns * 1e-9:.3f} s', throttle_duration_sec=10.0)
+        if not self._start_timer.is_canceled() or waited < self.resend_after:
+            return
+        self.get_logger().warn(
+            f'lockstep: waiting {waited:.0f} s for {topics.JOINT_TORQUE_CMD} stamped '
+            f'{self.now_ns * 1e-9:.3f} s; sending the newest message of each topic again',
+            throttle_duration_sec=10.0)
+        self.diag.count('ticks_resent')
+        for pub, msg in self._last_sent.items():
+            pub.publish(msg)
 
     def _on_command(self, msg: JointTorqueCommand) -> None:
         stamp = to_ns(msg.header.stamp)
@@ -241,18 +259,19 @@ class SimNode(Node):
     # --- publishing ---------------------------------------------------------------------
     def _publish_tick(self) -> None:
         t = self.now_ns
-        if self.clock_due.take(t):
-            self.clock_pub.publish(Clock(clock=from_ns(t)))
         js = self.world.joint_state()
         joints = conv.joint_state(t, self.joint_names, js.q, js.qd, js.tau)
-        self.joint_pub.publish(joints)
         truth = self.world.ball_states()
         balls = conv.ball_state_array(t, [conv.Ball(i, truth.positions[i], truth.velocities[i])
                                           for i in np.flatnonzero(truth.active)])
-        self.truth_pub.publish(balls)
+        out = [(self.joint_pub, joints), (self.truth_pub, balls)]
+        if self.clock_due.take(t):
+            out.insert(0, (self.clock_pub, Clock(clock=from_ns(t))))
         if self.exposure_due is not None and self.exposure_due.take(t):
-            self.exposure_joint_pub.publish(joints)
-            self.exposure_truth_pub.publish(balls)
+            out += [(self.exposure_joint_pub, joints), (self.exposure_truth_pub, balls)]
+        for pub, msg in out:
+            pub.publish(msg)
+            self._last_sent[pub] = msg
 
     def _publish_impacts(self, impacts: list[Impact]) -> None:
         for e in impacts:
