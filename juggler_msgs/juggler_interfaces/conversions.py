@@ -141,9 +141,14 @@ def joint_state(stamp_ns: int, names: Sequence[str], q: Sequence[float], qd: Seq
     return msg
 
 
+def joint_positions_from_msg(msg: JointState, joint_names: Sequence[str]) -> np.ndarray:
+    """The positions of ``joint_names``, in that order (ValueError naming what is wrong)."""
+    return _named_vector(msg.name, msg.position, 'joint_states.position', joint_names)
+
+
 def joint_state_from_msg(msg: JointState, joint_names: Sequence[str]
                          ) -> tuple[np.ndarray, np.ndarray]:
-    q = _named_vector(msg.name, msg.position, 'joint_states.position', joint_names)
+    q = joint_positions_from_msg(msg, joint_names)
     qd = _named_vector(msg.name, msg.velocity, 'joint_states.velocity', joint_names)
     return q, qd
 

@@ -148,16 +148,11 @@ class BallObserverNode(Node):
                 self._store_joints(taken[0])
 
     def _store_joints(self, msg: JointState) -> None:
-        names = self.joint_names
-        if msg.name == names and len(msg.position) == len(names):
-            q = msg.position  # in order: every node of ours sends its joints in datasheet order
-        else:
-            try:
-                q = [msg.position[list(msg.name).index(n)] for n in names]
-            except (ValueError, IndexError):
-                self.diag.reject('joint_names', f'joint_states names {list(msg.name)} with '
-                                 f'{len(msg.position)} positions; expected {names}')
-                return
+        try:
+            q = conv.joint_positions_from_msg(msg, self.joint_names)
+        except ValueError as exc:
+            self.diag.reject('bad_joint_state', str(exc))
+            return
         self.contact.add_joint_state(to_ns(msg.header.stamp) * 1e-9, q)
 
     def destroy_node(self) -> None:
