@@ -115,9 +115,14 @@ DEFAULT_IMPACTS = (
 # frictionless face changes only the normal velocity (the simulator's striker and wall are
 # condim 1); 'contact_spin': a real ball's friction and spin change the tangential one too.
 # 'contact_e3': 'contact' with eq. (3)'s restitution law as the prior on the normal speed (when
-# the surface has a restitution in FilterConfig.restitution; else its prior goes to the others).
+# the surface has a restitution in FilterConfig.restitution; else its prior goes to the others),
+# and a tangential jump of 2 mm/s only: the pre-impact flight's tangential velocity then carries
+# through the impact, so the frames of every flight keep counting in depth (the stereo's noisy
+# axis, horizontal here). The simulator's paddle changes the tangential velocity by < 0.02 mm/s
+# (one_ball bag, /sim/impacts against the FK normal); 20 mm/s here cost 0.3 mm of in-flight
+# position RMS (docs/results.md). A real ball's friction and spin fall to 'contact_spin'.
 DEFAULT_CONTACTS = (
-    ImpactHypothesis('contact_e3', None, 0.0, 0.02, 0.4, restitution_law=True),
+    ImpactHypothesis('contact_e3', None, 0.0, 0.002, 0.4, restitution_law=True),
     ImpactHypothesis('contact', None, 10.0, 0.02, 0.2),
     ImpactHypothesis('contact_spin', None, 10.0, 0.5, 0.2),
 )
@@ -132,12 +137,14 @@ def _jump_covariance(h: ImpactHypothesis, normal: np.ndarray) -> np.ndarray:
 class FilterConfig:
     """Noise and impact parameters of one ball's filter.
 
-    accel_noise_density: q of `process_noise`, m^2/s^3: unmodelled acceleration (spin, drag). 1e-4
-        (velocity random walk 1 cm/s per sqrt(s)) matches the simulator, whose balls fly exactly
+    accel_noise_density: q of `process_noise`, m^2/s^3: unmodelled acceleration (spin, drag). 1e-5
+        (velocity random walk 3 mm/s per sqrt(s)) matches the simulator, whose balls fly exactly
         by eq. (1): its MJCF sets no air density or viscosity, so MuJoCo applies no drag, and its
         semi-implicit Euler step only offsets the velocity by a constant g h / 2. A flight is then
-        one parabola and the whole flight's frames should count; 1e-3 forgot the start of a flight
-        within ~0.2 s and cost 0.2 mm / 0.1 cm/s in flight (docs/results.md). Real balls feel drag
+        one parabola, and with the tangential velocity carried through impacts ('contact_e3')
+        the frames of earlier flights count too. One_ball runs, in-flight position RMS: 1e-3
+        forgot the start of a flight within ~0.2 s; 1e-4 (8 mm/s per flight) about one flight,
+        1.78 mm; 1e-5 1.56 mm; 1e-6 1.55 mm (docs/results.md). Real balls feel drag
         (a ping-pong ball at 3 m/s decelerates ~1 m/s^2, which eq. 1 leaves out): a hardware
         scenario must raise this (ball_observer's `process_noise`) or model the drag.
     init_velocity_sigma: velocity prior of a new track, m/s (a juggled ball stays below ~8 m/s).
@@ -174,7 +181,7 @@ class FilterConfig:
         covers the racket's offset from its nominal 0.84 and leaves room for a real paddle.
     """
 
-    accel_noise_density: float = 1e-4
+    accel_noise_density: float = 1e-5
     init_velocity_sigma: float = 5.0
     gate_chi2: float = 30.0
     impact_hypotheses: tuple[ImpactHypothesis, ...] = DEFAULT_IMPACTS

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from juggler_control.striker_surface import buehgler_paddle, striker_model, wall
-from juggler_vision.ball_filter import BallFilter
+from juggler_vision.ball_filter import DEFAULT_CONTACTS, BallFilter, FilterConfig, ImpactHypothesis
 from juggler_vision.striker_contact import BALL_RADIUS, JointHistory, StrikerContact
 
 G = 9.81
@@ -69,7 +69,8 @@ def paddle_finder(t_end: float) -> StrikerContact:
     return finder
 
 
-def post_impact_errors(seed: int, impacts: int, use_striker: bool, delay_max: float = 1e-3):
+def post_impact_errors(seed: int, impacts: int, use_striker: bool, delay_max: float = 1e-3,
+                       cfg: FilterConfig = FilterConfig()):
     rng = np.random.default_rng(seed)
     out: dict[int, list[np.ndarray]] = {n: [] for n in (1, 2, 3, 4, 5)}
     cov = SIGMA**2 * np.eye(3)
@@ -77,7 +78,7 @@ def post_impact_errors(seed: int, impacts: int, use_striker: bool, delay_max: fl
         times, pos, vel, _, t_i = struck_flight(rng, delay_max)
         z = pos + rng.normal(0.0, SIGMA, pos.shape)
         finder = paddle_finder(times[-1]) if use_striker else None
-        f = BallFilter(times[0], z[0], cov)
+        f = BallFilter(times[0], z[0], cov, cfg)
         for k in range(1, len(times)):
             f.update(times[k], z[k], cov, finder)
             n = int(np.sum(times[: k + 1] > t_i))
@@ -170,6 +171,21 @@ def test_striker_prior_beats_the_vision_only_bound():
     assert rms(with_s[3]) < 0.75 * rms(without[3])
     for n in (2, 4, 5):
         assert rms(with_s[n]) < rms(without[n])
+
+
+def test_tangential_velocity_carries_through_the_contact():
+    """Eq. (3) changes only the normal velocity: with the contact's normal known, the tangential
+    velocity after the impact is the pre-impact flight's (39 frames of it), not a fit of the
+    few post-impact frames. A 20 mm/s tangential jump prior throws that away."""
+    def tangential(e: np.ndarray) -> float:
+        return rms(e - np.outer(e @ NORMAL, NORMAL))
+
+    wide = FilterConfig(contact_hypotheses=(
+        ImpactHypothesis('contact_e3', None, 0.0, 0.02, 0.4, restitution_law=True), *DEFAULT_CONTACTS[1:]))
+    tight, loose = post_impact_errors(11, 40, True), post_impact_errors(11, 40, True, cfg=wide)
+    for n in (3, 5):
+        assert tangential(tight[n]) < 0.7e-2           # m/s (0.47 / 0.41 cm/s measured)
+        assert tangential(tight[n]) < 0.5 * tangential(loose[n])
 
 
 def test_wrong_contact_falls_back_on_vision():
