@@ -311,7 +311,8 @@ class BallFilter:
         r = np.asarray(r, dtype=float)
         nis = self.nis(t, z, r)
         rec = _Record(t, z, r, self.x, self.p, self.t)
-        if self._refit is None and (nis <= self.cfg.gate_chi2 or self.n_updates < 3):
+        if self._refit is None and (nis <= self.cfg.gate_chi2 or self.n_updates < 3) \
+                and not self._contact_before(t, z, r, contact):
             self.x, self.p, _ = _kf_step(self.x, self.p, self.t, t, z, r, self.cfg.accel_noise_density)
             self.t = t
             self.n_updates += 1
@@ -336,6 +337,46 @@ class BallFilter:
             self._history = deque(self._map_kept, maxlen=self.cfg.impact_lookback)
             self._refit = None
         return UpdateResult(nis, True, impact, done)
+
+    def _contact_before(self, t: float, z: np.ndarray, r: np.ndarray,
+                        finder: ContactFinder | None) -> bool:
+        """Should frame (t, z) open an impact re-fit although its innovation is inside the gate?
+
+        A frame exposed just after an impact shows the ball only (jump x delay) off the
+        pre-impact parabola: 1 ms after a 6.5 m/s paddle jump that is 6.5 mm, inside the gate,
+        and the frame would be taken as flight (its state off by the whole jump until the next
+        frame flags). When the joint states put a contact with a surface of known restitution
+        between the last frame and this one, the frame is weighed under both explanations: the
+        flight carried on (prior `no_impact_prior`), or eq. (3)'s jump dv at the turn, uniform
+        over [touch, touch + contact_duration] (its mean, and dv dv^T x the variance of that
+        uniform added to the covariance; prior: the contact hypotheses' share). The jump opens
+        the re-fit if it is the more probable. A face that is not where the ball turned thus
+        does not open a re-fit long before the real impact (the re-fit looks for the impact
+        time before the frame that opened it).
+        """
+        cfg = self.cfg
+        if finder is None or self.n_updates < 3 or cfg.restitution_sigma <= 0.0:
+            return False
+        c = finder.first_contact(self.x, self.t, self.t, t)
+        e = dict(cfg.restitution).get(c.surface) if c is not None else None
+        if e is None:
+            return False
+        t_turn = c.time + 0.5 * cfg.contact_duration
+        if t_turn >= t:
+            return False
+        x_c, p_c = self.predict(t_turn)
+        x_jump = flight_batch.restitution_jump(x_c[None], p_c[None], c.normal, e, c.surface_speed, 0.0)[0][0]
+        dv = x_jump[3:] - x_c[3:]
+        a, b = flight_transition(t - t_turn)
+        x_on, p_on = self.predict(t)
+        s_on = p_on[:3, :3] + r
+        s_jump = s_on + (cfg.contact_duration**2 / 12.0) * np.outer(dv, dv)
+
+        def log_density(d: np.ndarray, s: np.ndarray) -> float:
+            s_inv, det = _inv3(s)
+            return -0.5 * (float(d @ s_inv @ d) + math.log(det))
+
+        return log_density(z - (a @ x_jump + b)[:3], s_jump) > log_density(z - x_on[:3], s_on)
 
     def _anchor(self, t_i: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """The contact's plane measurement for impact times t_i: (n, targets of n . b, variance).

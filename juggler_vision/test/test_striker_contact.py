@@ -41,8 +41,11 @@ def moving_paddle(q) -> Plane:
     return Plane('paddle', q[0] * NORMAL, NORMAL, AXES, (0.2, 0.1))
 
 
-def struck_flight(rng, delay_max: float, frames_after: int = 5):
-    """Frame times, true positions and velocities, and the turn time of one paddle impact."""
+def struck_flight(rng, delay_max: float, frames_after: int = 5, first_frame_after: float | None = None):
+    """Frame times, true positions and velocities, and the turn time of one paddle impact.
+
+    first_frame_after: the first post-impact frame this long (s) after the turn (else uniform).
+    """
     g = np.array([0.0, 0.0, -G])
     p0, v0 = np.array([0.01, 0.02, 0.55 + BALL_RADIUS]), np.array([0.05, -0.03, 0.0])
     # touch: n . b(t) - R = U t (the plane's offset), a quadratic in t
@@ -51,7 +54,7 @@ def struck_flight(rng, delay_max: float, frames_after: int = 5):
     t_i = t_touch + rng.uniform(0.0, delay_max)
     p_i, v_i = p0 + v0 * t_i + 0.5 * g * t_i**2, v0 + g * t_i
     v_plus = v_i + (1 + ALPHA) * NORMAL * (NORMAL @ (U * NORMAL - v_i))  # eq. (3)
-    phase = rng.uniform(0.0, 1.0 / FPS)
+    phase = rng.uniform(0.0, 1.0 / FPS) if first_frame_after is None else 1.0 / FPS - first_frame_after
     times = t_i - phase + np.arange(-39, frames_after + 1) / FPS
     times = times[times > 0.0]
     s = times - t_i
@@ -186,6 +189,30 @@ def test_tangential_velocity_carries_through_the_contact():
     for n in (3, 5):
         assert tangential(tight[n]) < 0.7e-2           # m/s (0.47 / 0.41 cm/s measured)
         assert tangential(tight[n]) < 0.5 * tangential(loose[n])
+
+
+def test_frame_just_after_the_turn_opens_the_refit():
+    """A frame 1..2 ms after the turn is only jump x delay (6..12 mm) off the pre-impact
+    flight, often inside the innovation gate: without the joint states the state after it then
+    keeps the pre-impact velocity (off by the whole ~6 m/s jump); with them the predicted
+    contact opens the re-fit. (Within ~0.8 ms of the turn the frame cannot tell which side of
+    it it is, and is taken as flight: the next one flags.)"""
+    rng = np.random.default_rng(7)
+    cov = SIGMA**2 * np.eye(3)
+    errs: dict[bool, list[float]] = {True: [], False: []}
+    for _ in range(20):
+        delay = rng.uniform(1e-3, 2e-3)
+        times, pos, vel, _, t_i = struck_flight(rng, 1e-3, first_frame_after=delay)
+        z = pos + rng.normal(0.0, SIGMA, pos.shape)
+        k_first = int(np.argmax(times > t_i))
+        for use_striker in (True, False):
+            finder = paddle_finder(times[-1]) if use_striker else None
+            f = BallFilter(times[0], z[0], cov)
+            for k in range(1, k_first + 1):
+                f.update(times[k], z[k], cov, finder)
+            errs[use_striker].append(float(np.linalg.norm(f.x[3:] - vel[k_first])))
+    assert np.sum(np.array(errs[False]) > 3.0) >= 5  # m/s: the jump, not seen
+    assert max(errs[True]) < 2.0 and np.sqrt(np.mean(np.square(errs[True]))) < 0.5
 
 
 def test_wrong_contact_falls_back_on_vision():
