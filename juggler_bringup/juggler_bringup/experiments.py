@@ -6,7 +6,7 @@
     setpoints   [--impacts N]              apex errors over set points; a set-point change mid-run
     kicks       [--trials N]               0.3 m/s horizontal kicks while rising; recovered/total
     bifurcation [--values K1 ...]          kappa1 sweep: apex levels, Fig. 4 diagram, return maps
-    observer    [--duration S]             observer errors; then 10 % dropped frames: tracks kept?
+    observer    [--duration S] [--param N.P=V]  observer errors; then 10 % dropped frames: tracks kept?
     wall        [--hits N] [--seed S]      wall juggling (``wall`` scenario): N wall hits in a row?
 
 Every run is the ``one_ball`` scenario's six processes (launcher.GraphProcesses) in their own
@@ -636,10 +636,11 @@ def _return_map_values(values: Sequence[float], measured: dict[float, list[float
 # -- experiment 5: observer -----------------------------------------------------------------
 def exp_observer(args: argparse.Namespace) -> int:
     sp = DEFAULT_SET_POINT
-    clean = juggle_run('observer', sp, args.out, args.seed, 10 ** 6, max_sim=args.duration)
+    clean = juggle_run('observer', sp, args.out, args.seed, 10 ** 6, max_sim=args.duration,
+                       extra=args.param)
     _print_observer('observer, no dropped frames', clean)
     lossy = juggle_run('observer_drops', sp, args.out, args.seed, 10 ** 6, max_sim=args.duration,
-                       extra=[f'stereo_camera.drop_probability={args.drop_probability}'])
+                       extra=[*args.param, f'stereo_camera.drop_probability={args.drop_probability}'])
     _print_observer(f'observer, drop_probability {args.drop_probability}', lossy)
     from juggler_bringup.bag_plots import write_plots
     for name, result in (('observer', clean), ('observer_drops', lossy)):
@@ -785,6 +786,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = add('observer', 'observer errors; dropped frames and track loss', exp_observer)
     p.add_argument('--duration', type=float, default=20.0, help='sim s per run (20)')
     p.add_argument('--drop-probability', type=float, default=0.1)
+    p.add_argument('--param', action='append', default=[], metavar='NODE.NAME=VALUE',
+                   help='parameter override for both runs (repeatable), e.g. '
+                        'ball_observer.process_noise=1e-4')
 
     p = add('wall', 'wall juggling: consecutive wall hits, hit points, apex (Fig. 8)', exp_wall)
     p.add_argument('--hits', type=int, default=500, help='wall hits in a row (500)')
