@@ -50,11 +50,12 @@ def test_juggles_thirty_impacts_within_two_cm(juggle):
 
 def test_observer_tracks_the_ball_in_flight_and_after_impacts(juggle):
     [track] = [o for o in juggle.observer if o.truth_id == 0 and o.samples > 1000]
-    assert track.in_flight_position_rms < 0.004          # issue: 2 mm over long runs
-    assert track.in_flight_velocity_rms < 0.04           # issue: 2 cm/s over long runs
+    # The issue's goals themselves (the 20 s experiment run: 1.54 mm, 1.03 cm/s, 1.8 cm/s).
+    assert track.in_flight_position_rms <= 0.002
+    assert track.in_flight_velocity_rms <= 0.02
     assert track.impacts_evaluated >= 25
-    assert track.post_impact_velocity_rms[2] < 0.12      # 3 frames after the impact
-    assert track.post_impact_velocity_rms[4] < 0.08      # 5 frames
+    assert track.post_impact_velocity_rms[2] < 0.05      # within 3 frames after the impact
+    assert track.post_impact_velocity_rms[4] < 0.05      # and it stays there
 
 
 def test_ten_percent_dropped_frames_lose_no_track(tmp_path: Path):
