@@ -338,6 +338,57 @@ class BallFilter:
             self._refit = None
         return UpdateResult(nis, True, impact, done)
 
+    def _restitution(self, c: Contact | None) -> float | None:
+        """Eq. (3)'s e for the surface of contact c (None: no contact, or no law for it)."""
+        if c is None or self.cfg.restitution_sigma <= 0.0:
+            return None
+        return dict(self.cfg.restitution).get(c.surface)
+
+    def _turned(self, c: Contact, e: float) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """Eq. (3) at contact c: (turn time, state just before, state and covariance just after).
+
+        The velocity turns uniformly over [touch, touch + contact_duration] (the simulator's
+        first physics step after the touch): taken at the window's mean, not before the last
+        measurement, with the law's spread along n ((restitution_sigma x closing speed)^2) and
+        the turn time's variance x dv dv^T on the position (a later turn leaves the ball on the
+        pre-impact flight for longer: d position / d t_turn = -dv).
+        """
+        t_turn = max(c.time + 0.5 * self.cfg.contact_duration, self.t)
+        x_c, p_c = self.predict(t_turn)
+        xs, ps = flight_batch.restitution_jump(x_c[None], p_c[None], c.normal, e, c.surface_speed,
+                                               (self.cfg.restitution_sigma * c.closing_speed) ** 2)
+        dv = xs[0, 3:] - x_c[3:]
+        p_after = ps[0].copy()
+        p_after[:3, :3] += (self.cfg.contact_duration**2 / 12.0) * np.outer(dv, dv)
+        return t_turn, x_c, xs[0], p_after
+
+    def predict_through(self, t: float, finder: ContactFinder | None = None,
+                        horizon: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """`predict`, with eq. (3)'s jump where the flight meets a striking surface on the way.
+
+        The latency correction carries a state from its last frame (vision_delay and up to a
+        frame old) to the time it is for; across an impact eq. (2) alone carries the ball on
+        through the paddle, the whole jump off, until a post-impact frame is in (one_ball run:
+        28 ms median). The joint states (extrapolated up to `horizon` s past the newest,
+        `JointHistory.span_ahead`) say when the flight meets the face, and eq. (3) with the
+        surface's restitution and the face's normal speed gives the velocity after (`_turned`).
+        The first contact only, and not during a re-fit (the frames are deciding the impact).
+        A contact back to contact_duration before the last frame counts: a frame that close
+        after the touch may still show the ball before its turn.
+        """
+        x, p = self.predict(t)
+        if finder is None or self._refit is not None or not t > self.t:
+            return x, p
+        c = finder.first_contact(self.x, self.t, self.t - self.cfg.contact_duration, t, horizon)
+        e = self._restitution(c)
+        if e is None:
+            return x, p
+        t_turn, _, x_after, p_after = self._turned(c, e)
+        if t_turn >= t:
+            return x, p
+        a, b = flight_transition(t - t_turn)
+        return a @ x_after + b, a @ p_after @ a.T + process_noise(t - t_turn, self.cfg.accel_noise_density)
+
     def _contact_before(self, t: float, z: np.ndarray, r: np.ndarray,
                         finder: ContactFinder | None) -> bool:
         """Should frame (t, z) open an impact re-fit although its innovation is inside the gate?
@@ -346,37 +397,31 @@ class BallFilter:
         pre-impact parabola: 1 ms after a 6.5 m/s paddle jump that is 6.5 mm, inside the gate,
         and the frame would be taken as flight (its state off by the whole jump until the next
         frame flags). When the joint states put a contact with a surface of known restitution
-        between the last frame and this one, the frame is weighed under both explanations: the
-        flight carried on (prior `no_impact_prior`), or eq. (3)'s jump dv at the turn, uniform
-        over [touch, touch + contact_duration] (its mean, and dv dv^T x the variance of that
-        uniform added to the covariance; prior: the contact hypotheses' share). The jump opens
-        the re-fit if it is the more probable. A face that is not where the ball turned thus
-        does not open a re-fit long before the real impact (the re-fit looks for the impact
-        time before the frame that opened it).
+        between the last frame and this one, the frame is compared with both predictions, the
+        flight carried on and eq. (3)'s jump at the turn (`_turned`), and opens the re-fit if
+        the jump has the larger likelihood. A face that is not where the ball turned thus does
+        not open a re-fit long before the real impact (the re-fit looks for the impact time
+        before the frame that opened it).
         """
-        cfg = self.cfg
-        if finder is None or self.n_updates < 3 or cfg.restitution_sigma <= 0.0:
+        if finder is None or self.n_updates < 3:
             return False
         c = finder.first_contact(self.x, self.t, self.t, t)
-        e = dict(cfg.restitution).get(c.surface) if c is not None else None
+        e = self._restitution(c)
         if e is None:
             return False
-        t_turn = c.time + 0.5 * cfg.contact_duration
+        t_turn, _, x_after, p_after = self._turned(c, e)
         if t_turn >= t:
             return False
-        x_c, p_c = self.predict(t_turn)
-        x_jump = flight_batch.restitution_jump(x_c[None], p_c[None], c.normal, e, c.surface_speed, 0.0)[0][0]
-        dv = x_jump[3:] - x_c[3:]
         a, b = flight_transition(t - t_turn)
         x_on, p_on = self.predict(t)
-        s_on = p_on[:3, :3] + r
-        s_jump = s_on + (cfg.contact_duration**2 / 12.0) * np.outer(dv, dv)
+        p_jump = a @ p_after @ a.T + process_noise(t - t_turn, self.cfg.accel_noise_density)
 
         def log_density(d: np.ndarray, s: np.ndarray) -> float:
             s_inv, det = _inv3(s)
             return -0.5 * (float(d @ s_inv @ d) + math.log(det))
 
-        return log_density(z - (a @ x_jump + b)[:3], s_jump) > log_density(z - x_on[:3], s_on)
+        return (log_density(z - (a @ x_after + b)[:3], p_jump[:3, :3] + r)
+                > log_density(z - x_on[:3], p_on[:3, :3] + r))
 
     def _anchor(self, t_i: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """The contact's plane measurement for impact times t_i: (n, targets of n . b, variance).
@@ -416,8 +461,7 @@ class BallFilter:
         v_ball = (a @ x + b)[3:]
         p_pos = (a @ p @ a.T + process_noise(c.time - t, self.cfg.accel_noise_density))[:3, :3]
         sigma_t = math.sqrt(float(c.normal @ p_pos @ c.normal)) / c.closing_speed
-        e = dict(self.cfg.restitution).get(c.surface) if self.cfg.restitution_sigma > 0.0 else None
-        return _ContactPrior(c, sigma_t, c.surface_speed, e,
+        return _ContactPrior(c, sigma_t, c.surface_speed, self._restitution(c),
                              (self.cfg.restitution_sigma * c.closing_speed) ** 2)
 
     def _law_jump(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

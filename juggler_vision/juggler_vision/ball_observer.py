@@ -62,6 +62,9 @@ class TrackerConfig:
     impact_radius: a confirmed track also accepts a measurement this far (m) from its
         prediction per 1/60 s since its last measurement (a struck ball: |dv| <= ~10 m/s).
     floor_z: a track whose predicted ball centre is below this height (m) dies (None: off).
+    striker_horizon: how far (s) past the newest joint state `states_at` may extrapolate the
+        striker to predict an impact (lockstep: a tick's state is computed vision_delay ahead of
+        the joint states the observer has, up to ~37 ms at 60 Hz and 20 ms delay).
     filter: the per-ball filter's noise and impact parameters.
     """
 
@@ -71,6 +74,7 @@ class TrackerConfig:
     max_unseen: float = 0.3
     impact_radius: float = 0.17
     floor_z: float | None = None
+    striker_horizon: float = 0.05
     filter: FilterConfig = field(default_factory=FilterConfig)
 
 
@@ -215,11 +219,15 @@ class BallTracker:
                 rep.died.append((tr.id, reason))
         self._tracks = keep
 
-    def states_at(self, t: float) -> list[TrackState]:
-        """Confirmed tracks predicted by eq. (2) to time t (latency correction), id order."""
+    def states_at(self, t: float, contact: ContactFinder | None = None) -> list[TrackState]:
+        """Confirmed tracks predicted by eq. (2) to time t (latency correction), id order.
+
+        contact: where the striker is; a flight that meets it before t is carried through the
+        impact by eq. (3) (`BallFilter.predict_through`). None: eq. (2) alone.
+        """
         out = []
         for tr in sorted((tr for tr in self._tracks if tr.id >= 0), key=lambda tr: tr.id):
-            x, p = tr.filt.predict(t)
+            x, p = tr.filt.predict_through(t, contact, self.cfg.striker_horizon)
             out.append(TrackState(tr.id, x[:3], x[3:], p, tr.status, tr.last_t))
         return out
 

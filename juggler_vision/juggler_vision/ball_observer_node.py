@@ -22,6 +22,10 @@ once a frame (a subscription on a helper node that no executor spins, drained wi
 the controller's forward kinematics of ``robot``'s striker (juggler_control.striker_surface),
 when the pre-impact flight met the paddle / racket (or the wall): the post-impact velocity is
 then fitted from a known impact point. Off, or with no joint states, the re-fit is vision-only.
+The published states are carried through a contact the joint states predict (``predict_impacts``,
+default on): eq. (3) at the touch instead of a ball flying on through the paddle until a
+post-impact frame is in (vision_delay + up to a frame); in lockstep the striker is extrapolated
+at constant joint velocity past the newest joint state (TrackerConfig.striker_horizon).
 At such a contact, eq. (3) with ``restitution`` (the paddle / racket) or ``wall_restitution``
 and the face's normal speed from the joint states predicts the post-impact normal speed: a
 Gaussian prior of ``restitution_sigma`` on e (<= 0: none) next to the flat-prior hypotheses.
@@ -69,6 +73,9 @@ class BallObserverNode(Node):
                                            'states move')).value
         use_striker = p('striker_impact_time', True,
                         _d('impact time from the joint states and the striker kinematics')).value
+        self.predict_impacts = p('predict_impacts', True,
+                                 _d('carry published states through a predicted striker '
+                                    'contact by eq. (3) (needs striker_impact_time)')).value
         radius = p('ball_radius', BALL_RADIUS, _d('ball radius, m')).value
         e_striker = p('restitution', 0.8, _d('eq. (3) e of the ball on the paddle / racket '
                                              '(prior on the post-impact normal speed)')).value
@@ -137,6 +144,8 @@ class BallObserverNode(Node):
 
     # --- real time ---------------------------------------------------------------------
     def _realtime_tick(self) -> None:
+        if self.contact is not None and self.predict_impacts:
+            self._drain_joint_states()  # the striker as of now, for the impact prediction
         self._publish(self.get_clock().now().nanoseconds)
 
     # --- the striker's joint states -----------------------------------------------------
@@ -192,7 +201,8 @@ class BallObserverNode(Node):
     def _publish(self, t_ns: int) -> None:
         balls = [conv.Ball(s.id, s.position, s.velocity, s.covariance, int(s.status),
                            sec_to_ns(s.last_measurement_time))
-                 for s in self.tracker.states_at(t_ns * 1e-9)]
+                 for s in self.tracker.states_at(t_ns * 1e-9,
+                                                 self.contact if self.predict_impacts else None)]
         balls += self.lost
         self.lost = []
         self.pub.publish(conv.ball_state_array(t_ns, balls))

@@ -56,7 +56,8 @@ class Contact:
 class ContactFinder(Protocol):
     """What the ball filter asks at an impact re-fit (plain arguments, no ROS types)."""
 
-    def first_contact(self, x: np.ndarray, t: float, lo: float, hi: float) -> Contact | None:
+    def first_contact(self, x: np.ndarray, t: float, lo: float, hi: float,
+                      horizon: float = 0.0) -> Contact | None:
         ...
 
 
@@ -101,6 +102,32 @@ class JointHistory:
         b = int(np.searchsorted(ts, hi, side='left'))
         return ts[a : b + 1], self.q[order[a : b + 1]]
 
+    def span_ahead(self, lo: float, hi: float, horizon: float) -> tuple[np.ndarray, np.ndarray]:
+        """`span`, continued past the newest tick toward hi (at most `horizon` s) at the last
+        two ticks' constant joint velocity, on their tick interval.
+
+        For a prediction of where the striker will be: in lockstep the ball states for tick t are
+        computed before the joint states of t exist (the observer is vision_delay behind). On a
+        one_ball run, contacts predicted from joint states 17 ms old were 0.09 ms RMS off
+        (0.20 at 25 ms) and the face's normal speed 3.0 cm/s (docs/results.md); a quadratic did
+        better on the simulator but would amplify encoder noise by 1/h^2.
+        """
+        ts, qs = self.span(lo, hi)
+        if horizon <= 0.0 or len(self) < 2 or (len(ts) and ts[-1] >= hi):
+            return ts, qs
+        cap = len(self.t)
+        i1, i0 = (self._n - 1) % cap, (self._n - 2) % cap
+        t_new = float(self.t[i1])
+        if len(ts) == 0:
+            if not lo - horizon < t_new <= lo:
+                return ts, qs  # the history does not reach back to lo, or ends too long before
+            ts, qs = np.array([t_new]), self.q[i1][None].copy()  # all of [lo, hi] is ahead
+        h = t_new - float(self.t[i0])
+        qd = (self.q[i1] - self.q[i0]) / h
+        steps = np.arange(1, int(math.ceil(min(hi - t_new, horizon) / h)) + 1) * h
+        return (np.concatenate([ts, t_new + steps]),
+                np.concatenate([qs, self.q[i1] + steps[:, None] * qd]))
+
 
 class StrikerContact:
     """`ContactFinder` from the robot's joint history, its face kinematics and fixed planes.
@@ -123,9 +150,14 @@ class StrikerContact:
     def add_joint_state(self, t: float, q: Sequence[float]) -> None:
         self.history.append(t, q)
 
-    def first_contact(self, x: np.ndarray, t: float, lo: float, hi: float) -> Contact | None:
-        """Earliest contact in [lo, hi] of the flight through state x at time t, or None."""
-        found = [c for c in (self._striker_contact(x, t, lo, hi),
+    def first_contact(self, x: np.ndarray, t: float, lo: float, hi: float,
+                      horizon: float = 0.0) -> Contact | None:
+        """Earliest contact in [lo, hi] of the flight through state x at time t, or None.
+
+        horizon: how far (s) past the newest joint state the striker may be extrapolated
+        (`JointHistory.span_ahead`); 0: only where the joint states reach.
+        """
+        found = [c for c in (self._striker_contact(x, t, lo, hi, horizon),
                              *(self._static_contact(s, x, t, lo, hi) for s in self.static)) if c]
         return min(found, key=lambda c: c.time) if found else None
 
@@ -138,8 +170,9 @@ class StrikerContact:
         return abs(float(u[0])) <= surf.half_size[0] + self.margin and \
             abs(float(u[1])) <= surf.half_size[1] + self.margin
 
-    def _striker_contact(self, x: np.ndarray, t0: float, lo: float, hi: float) -> Contact | None:
-        ts, qs = self.history.span(lo, hi)
+    def _striker_contact(self, x: np.ndarray, t0: float, lo: float, hi: float,
+                         horizon: float = 0.0) -> Contact | None:
+        ts, qs = self.history.span_ahead(lo, hi, horizon)
         if len(ts) < 2:
             return None
         cache: dict[int, tuple[SurfaceLike, float]] = {}

@@ -142,6 +142,51 @@ def test_joint_history_ring_buffer():
     assert len(h.span(0.0, 0.03)[0]) == 0  # older than the buffer
 
 
+def test_joint_history_extrapolates_at_the_last_velocity():
+    h = JointHistory(2, capacity=8)
+    for k in range(6):
+        h.append(0.002 * k, [3.0 * 0.002 * k, 1.0])
+    ts, qs = h.span_ahead(0.004, 0.0175, horizon=0.05)
+    np.testing.assert_allclose(ts, 0.002 * np.arange(2, 10))      # ticks 2..5, then 6..9 ahead
+    np.testing.assert_allclose(qs[:, 0], 3.0 * ts)
+    np.testing.assert_allclose(qs[:, 1], 1.0)
+    assert h.span_ahead(0.004, 0.03, horizon=0.004)[0][-1] == pytest.approx(0.014)  # horizon caps it
+    np.testing.assert_allclose(h.span_ahead(0.004, 0.0175, horizon=0.0)[0], h.span(0.004, 0.0175)[0])
+    ts, qs = h.span_ahead(0.013, 0.0175, horizon=0.05)       # all of it past the newest tick (0.010)
+    np.testing.assert_allclose(ts, 0.002 * np.arange(5, 10))
+    np.testing.assert_allclose(qs[:, 0], 3.0 * ts)
+    assert len(h.span_ahead(0.013, 0.0175, horizon=0.002)[0]) == 0  # ends too long before lo
+
+
+def test_published_state_is_carried_through_the_predicted_impact():
+    """The latency correction across an impact: a state whose last frame is before the touch,
+    asked for 5..20 ms after it, by eq. (3) at the predicted contact; the joint states end 20 ms
+    before the asked time (lockstep: the observer is vision_delay behind), so the paddle is
+    extrapolated. Without the finder the ball flies on through the paddle."""
+    rng = np.random.default_rng(5)
+    cov = SIGMA**2 * np.eye(3)
+    with_f, without = [], []
+    for _ in range(20):
+        times, pos, vel, t_touch, t_i = struck_flight(rng, 1e-3)
+        z = pos + rng.normal(0.0, SIGMA, pos.shape)
+        f = BallFilter(times[0], z[0], cov)
+        k_last = int(np.argmax(times > t_i)) - 1              # the last pre-impact frame
+        for k in range(1, k_last + 1):
+            f.update(times[k], z[k], cov)
+        t_ask = t_i + rng.uniform(0.005, 0.02)
+        finder = paddle_finder(t_ask - 0.03)                   # ticks up to t_ask - 0.02
+        s = t_ask - t_i
+        v_true = vel[k_last + 1] + np.array([0.0, 0.0, -G]) * (s - (times[k_last + 1] - t_i))
+        with_f.append(f.predict_through(t_ask, finder, horizon=0.05)[0][3:] - v_true)
+        without.append(f.predict(t_ask)[0][3:] - v_true)
+    assert rms(np.array(without)) > 4.0                      # m/s: the whole jump
+    assert rms(np.array(with_f)) < 0.05                      # the restitution prior's size
+    # joint states ending before the touch and no horizon: no contact found, eq. (2) alone
+    early = paddle_finder(t_touch - 0.015)                    # ticks up to 5 ms before the touch
+    np.testing.assert_allclose(f.predict_through(t_ask, early, horizon=0.0)[0], f.predict(t_ask)[0])
+    assert np.linalg.norm(f.predict_through(t_ask, early, horizon=0.05)[0][3:] - v_true) < 0.1
+
+
 def test_striker_surfaces_from_the_controller_datasheets():
     s = buehgler_paddle(np.array([0.0, -np.pi / 2, 0.0]))  # paddle level, facing up
     np.testing.assert_allclose(s.normal, [0.0, 0.0, 1.0], atol=1e-12)
