@@ -132,6 +132,10 @@ class StereoCameraNode(Node):
         for ball in truth.balls:
             if 0 <= ball.id < len(positions):
                 positions[ball.id] = conv.xyz(ball.position)
+            else:  # not rendered: the cameras would silently miss a ball the simulator has
+                self.diag.reject('ball_without_slot', f'ball {ball.id} is in the exposure state but '
+                                 f'the camera scene has {len(positions)} ball slot(s); set '
+                                 f'stereo_camera ball_count as the simulator\'s')
         frame = self.renderer.render_pair(q, positions)
         out = [(pub, camera_info_msg(cam, stamp)) for pub, cam in zip(self.info_pubs,
                                                                           self.cameras)]
