@@ -118,6 +118,7 @@ class BallObserverNode(Node):
         self.create_subscription(BallMeasurementArray, topics.BALL_MEASUREMENTS,
                                  self._on_measurements, qos.SENSOR)
         self.frames: deque[BallMeasurementArray] = deque()
+        self._joints_pending: deque[JointState] = deque()  # taken, not yet in the history
         self.watermark = -1           # newest frame stamp received (ns)
         self.lost: list[conv.Ball] = []
         if not self.lockstep:
@@ -149,12 +150,23 @@ class BallObserverNode(Node):
         self._publish(self.get_clock().now().nanoseconds)
 
     # --- the striker's joint states -----------------------------------------------------
-    def _drain_joint_states(self) -> None:
-        """Move every joint state received since the last frame into the striker history."""
+    def _drain_joint_states(self, until_ns: int | None = None) -> None:
+        """Move the joint states received so far into the striker history; lockstep: only
+        those stamped at or before ``until_ns`` (the frame being fed).
+
+        In lockstep the joint states of the ticks after a frame arrive while the frame is on
+        its way, more or fewer of them depending on the machine's timing; the published states
+        (the striker extrapolated past the newest joint state, `predict_impacts`) must not
+        depend on how many. Up to the frame's own stamp they are in: they are one hop from
+        the simulator, the frame three (camera, processor).
+        """
         sub = self._joints_sub
         with sub.handle:
             while (taken := sub.handle.take_message(JointState, False)) is not None:
-                self._store_joints(taken[0])
+                self._joints_pending.append(taken[0])
+        pending = self._joints_pending
+        while pending and (until_ns is None or to_ns(pending[0].header.stamp) <= until_ns):
+            self._store_joints(pending.popleft())
 
     def _store_joints(self, msg: JointState) -> None:
         try:
@@ -172,11 +184,12 @@ class BallObserverNode(Node):
     # --- the observer -------------------------------------------------------------------
     def _feed(self, until_ns: int) -> None:
         """Give the tracker every buffered frame exposed at or before ``until_ns``."""
-        if self.contact is not None and self.frames and to_ns(self.frames[0].header.stamp) <= until_ns:
-            self._drain_joint_states()
         while self.frames and to_ns(self.frames[0].header.stamp) <= until_ns:
             msg = self.frames.popleft()
-            t = to_ns(msg.header.stamp) * 1e-9
+            stamp = to_ns(msg.header.stamp)
+            if self.contact is not None:
+                self._drain_joint_states(stamp if self.lockstep else None)
+            t = stamp * 1e-9
             if msg.frame_dropped:
                 self.diag.count('frames_dropped')
             try:
