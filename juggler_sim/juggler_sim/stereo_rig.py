@@ -319,8 +319,12 @@ class StereoRenderer:
         self._renderer = mujoco.Renderer(m, self.config.height, self.config.width)
         # The floor is black and lies below every ball the cameras must see, so it is left out
         # of the render: as MuJoCo draws a plane as a grid, it cost ~3.5 of the ~5 ms per image.
+        # The wall plane likewise: black, and behind every ball (the optical centres and the
+        # balls are on the same side of it); 6.1 -> 4.4 ms CPU per wall-scene pair.
         self._vopt = mujoco.MjvOption()
-        m.geom_group[m.geom(robot.floor_geom).id] = _HIDDEN_GROUP
+        for name in (robot.floor_geom, robot.wall_geom):
+            if name is not None:
+                m.geom_group[m.geom(name).id] = _HIDDEN_GROUP
         self._vopt.geomgroup[_HIDDEN_GROUP] = 0
         scn = self._renderer.scene
         for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,

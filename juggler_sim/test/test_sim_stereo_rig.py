@@ -120,3 +120,25 @@ def test_frame_drops_and_seeded_noise():
         assert np.array_equal(a.jitter, b.jitter)
         if not a.dropped:
             assert np.array_equal(a.left, b.left)
+
+
+def test_planes_left_out_of_the_render_change_no_pixel():
+    """The floor and the wall (black planes behind every ball the cameras see) are not drawn,
+    for speed: the images of balls across the wall-juggling volume are the same as with them."""
+    from juggler_sim.scene import WALL_ARM
+    from juggler_sim.stereo_rig import _HIDDEN_GROUP
+    r = StereoRenderer(SceneOptions(robot='wall_arm', n_balls=1), noise=NO_NOISE)
+    try:
+        rng = np.random.default_rng(0)
+        pos = np.column_stack([rng.uniform(0.45, 0.86, 8), rng.uniform(-0.45, -0.05, 8),
+                               rng.uniform(0.3, 1.2, 8)])
+        q = np.array(WALL_ARM.home_q)
+        hidden = [r.render_pair(q, p[None]) for p in pos]
+        r._vopt.geomgroup[_HIDDEN_GROUP] = 1
+        shown = [r.render_pair(q, p[None]) for p in pos]
+    finally:
+        r.close()
+    for a, b in zip(hidden, shown):
+        assert (a.left > 128).sum() > 50                   # the ball is in view
+        np.testing.assert_array_equal(a.left, b.left)
+        np.testing.assert_array_equal(a.right, b.right)
