@@ -172,7 +172,9 @@ class ObserverError:
     position_max: float
     #: RMS errors over the states predicted from frames of the current flight only: no impact
     #: between the third frame before the last one used and the state time (the issue's
-    #: "in-flight" errors; around an impact the estimate necessarily lags the camera).
+    #: "in-flight" errors; around an impact the estimate necessarily lags the camera), and none
+    #: within IMPACT_GUARD after it (the observer turns a state at the touch it predicts, the
+    #: simulator's velocity 0..1 ms later: a state that close describes the contact).
     in_flight_samples: int = 0
     in_flight_position_rms: float | None = None
     in_flight_velocity_rms: float | None = None
@@ -470,6 +472,8 @@ def _interp(t_query: np.ndarray, t: np.ndarray, values: np.ndarray) -> np.ndarra
 
 #: frames after an impact over which the post-impact velocity error is reported
 POST_IMPACT_FRAMES = 5
+#: states this close before an impact (s) are about the contact, not in flight (ObserverError)
+IMPACT_GUARD = 2e-3
 
 
 def _accuracy(error: ObserverError, ts: np.ndarray, lm: np.ndarray, ep: np.ndarray,
@@ -484,7 +488,10 @@ def _accuracy(error: ObserverError, ts: np.ndarray, lm: np.ndarray, ep: np.ndarr
     # (no impact at all: a ball that fell past the paddle; every k is then -1)
     previous = impact_times[np.maximum(k, 0)] if impact_times.size else np.zeros(ts.shape)
     last_impact = np.where(k >= 0, previous, -np.inf)
-    in_flight = (lm > 0) & (last_impact < lm - 3 * period)
+    following = impact_times[np.minimum(k + 1, impact_times.size - 1)] if impact_times.size \
+        else np.full(ts.shape, np.inf)
+    next_impact = np.where(k + 1 < impact_times.size, following, np.inf)
+    in_flight = (lm > 0) & (last_impact < lm - 3 * period) & (next_impact > ts + IMPACT_GUARD)
     if in_flight.any():
         error.in_flight_samples = int(in_flight.sum())
         error.in_flight_position_rms = float(np.sqrt(np.mean(ep[in_flight] ** 2)))

@@ -116,6 +116,25 @@ def test_observer_accuracy_of_a_ball_that_never_met_an_impact() -> None:
     assert error.impacts_evaluated == 0
 
 
+def test_states_at_an_impact_are_not_in_flight() -> None:
+    """A state within IMPACT_GUARD before an impact describes the contact; those within 3 frames
+    after it lag the camera. Only the others are in flight."""
+    import numpy as np
+
+    from juggler_bringup.bag_analysis import IMPACT_GUARD, ObserverError, _accuracy
+    error = ObserverError(0, 0, 0, 0.0, 0.0, 0.0)
+    ts = np.arange(0.0, 1.0, 0.002)
+    frames = np.floor((ts - 0.02) * 60.0) / 60.0
+    t_impact = 0.5011
+    guard = (ts < t_impact) & (ts >= t_impact - IMPACT_GUARD)
+    after = (ts > t_impact) & (np.where(frames > 0, frames, 0.0) - 3 / 60 <= t_impact)
+    ep = np.where(guard | after, 1.0, 0.003)     # wrong only where the state is not in flight
+    _accuracy(error, ts, np.where(frames > 0, frames, 0.0), ep, np.full(ts.shape, 0.02),
+              np.array([t_impact]))
+    assert guard.sum() == 1 and after.sum() > 30
+    assert error.in_flight_position_rms == pytest.approx(0.003)
+
+
 def test_orbit_period_of_noisy_period_one_two_and_chaos() -> None:
     from juggler_bringup.bag_analysis import orbit_period
     noise = [0.004 * math.sin(3.1 * k) for k in range(15)]
