@@ -50,7 +50,7 @@ def test_juggles_thirty_impacts_within_two_cm(juggle):
 
 def test_observer_tracks_the_ball_in_flight_and_after_impacts(juggle):
     [track] = [o for o in juggle.observer if o.truth_id == 0 and o.samples > 1000]
-    # The goals themselves (the 20 s experiment run: 1.56 mm, 1.02 cm/s, 1.7 cm/s).
+    # The goals themselves (the 20 s experiment run: 1.57 mm, 1.02 cm/s, 1.7 cm/s).
     assert track.in_flight_position_rms <= 0.002
     assert track.in_flight_velocity_rms <= 0.02
     assert track.impacts_evaluated >= 25
