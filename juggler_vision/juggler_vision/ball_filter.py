@@ -289,8 +289,12 @@ class BallFilter:
 
     def predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """State and covariance at time t by eq. (2), without changing the filter."""
-        a, b = flight_transition(t - self.t)
-        return a @ self.x + b, a @ self.p @ a.T + process_noise(t - self.t, self.cfg.accel_noise_density)
+        return self._carry(self.x, self.p, t - self.t)
+
+    def _carry(self, x: np.ndarray, p: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
+        """State x, covariance p carried over s seconds by eq. (2), with the process noise."""
+        a, b = flight_transition(s)
+        return a @ x + b, a @ p @ a.T + process_noise(s, self.cfg.accel_noise_density)
 
     def nis(self, t: float, z: np.ndarray, r: np.ndarray) -> float:
         """Normalised innovation squared of a candidate measurement (for gating/association)."""
@@ -344,8 +348,8 @@ class BallFilter:
             return None
         return dict(self.cfg.restitution).get(c.surface)
 
-    def _turned(self, c: Contact, e: float) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-        """Eq. (3) at contact c: (turn time, state just before, state and covariance just after).
+    def _turned(self, c: Contact, e: float) -> tuple[float, np.ndarray, np.ndarray]:
+        """Eq. (3) at contact c: (turn time, state and covariance just after the turn).
 
         The velocity turns uniformly over [touch, touch + contact_duration] (the simulator's
         first physics step after the touch): taken at the window's mean, not before the last
@@ -360,7 +364,7 @@ class BallFilter:
         dv = xs[0, 3:] - x_c[3:]
         p_after = ps[0].copy()
         p_after[:3, :3] += (self.cfg.contact_duration**2 / 12.0) * np.outer(dv, dv)
-        return t_turn, x_c, xs[0], p_after
+        return t_turn, xs[0], p_after
 
     def predict_through(self, t: float, finder: ContactFinder | None = None,
                         horizon: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -383,11 +387,8 @@ class BallFilter:
         e = self._restitution(c)
         if e is None:
             return x, p
-        t_turn, _, x_after, p_after = self._turned(c, e)
-        if t_turn >= t:
-            return x, p
-        a, b = flight_transition(t - t_turn)
-        return a @ x_after + b, a @ p_after @ a.T + process_noise(t - t_turn, self.cfg.accel_noise_density)
+        t_turn, x_after, p_after = self._turned(c, e)
+        return self._carry(x_after, p_after, t - t_turn) if t_turn < t else (x, p)
 
     def _contact_before(self, t: float, z: np.ndarray, r: np.ndarray,
                         finder: ContactFinder | None) -> bool:
@@ -409,18 +410,17 @@ class BallFilter:
         e = self._restitution(c)
         if e is None:
             return False
-        t_turn, _, x_after, p_after = self._turned(c, e)
+        t_turn, x_after, p_after = self._turned(c, e)
         if t_turn >= t:
             return False
-        a, b = flight_transition(t - t_turn)
+        x_jump, p_jump = self._carry(x_after, p_after, t - t_turn)
         x_on, p_on = self.predict(t)
-        p_jump = a @ p_after @ a.T + process_noise(t - t_turn, self.cfg.accel_noise_density)
 
         def log_density(d: np.ndarray, s: np.ndarray) -> float:
             s_inv, det = _inv3(s)
             return -0.5 * (float(d @ s_inv @ d) + math.log(det))
 
-        return (log_density(z - (a @ x_after + b)[:3], p_jump[:3, :3] + r)
+        return (log_density(z - x_jump[:3], p_jump[:3, :3] + r)
                 > log_density(z - x_on[:3], p_on[:3, :3] + r))
 
     def _anchor(self, t_i: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
