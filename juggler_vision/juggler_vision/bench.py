@@ -2,7 +2,8 @@
 
 Stereo pair (640x480 mono8, one ball, synthetic rig at 2 m): window path and full-frame path of
 blob detection + pairing + triangulation. Observer: `BallTracker.update` per frame (plain
-Kalman updates and, separately, the frames of an impact re-fit) and `states_at` per call.
+Kalman updates and, separately, the frames of an impact re-fit) and `states_at` per call,
+without and with the striker (the contact search that carries a state through an impact).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 
 from .ball_observer import BallTracker
 from .stereo_matching import StereoBallDetector
+from .striker_contact import StrikerContact
 from .synthetic import bouncing_ball, make_rig, noisy_measurements, render_stereo
 
 
@@ -60,6 +62,15 @@ def bench(repeats: int = 200, balls: int = 1) -> dict[str, float]:
     out['observer_update_mean_us'] = 1e6 * float(np.mean(plain + refit))
     t_last = times[-1]
     out['observer_states_at_us'] = _median_us(lambda: tracker.states_at(t_last + 0.01), repeats)
+    # With the striker (the node's default, predict_impacts): the Buehgler paddle's forward
+    # kinematics at the ticks the contact search needs, 500 Hz joint states.
+    from juggler_control.striker_surface import striker_model
+    model = striker_model('buehgler')
+    striker = StrikerContact(model.surface, len(model.joint_names))
+    for t in np.arange(t_last - 1.0, t_last + 0.002, 0.002):
+        striker.add_joint_state(float(t), [0.0, -np.pi / 2, 0.0])
+    out['observer_states_at_striker_us'] = _median_us(
+        lambda: tracker.states_at(t_last + 0.01, striker), repeats)
     return out
 
 
