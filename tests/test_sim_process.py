@@ -111,9 +111,14 @@ def test_lockstep_exchange_with_cameras(start_node, rclpy_node):
 
 
 def test_real_time_stale_command_gives_zero_torque(start_node, rclpy_node):
-    """Real time: the newest command is applied until it is command_timeout old, then zero."""
-    start_node('juggler_sim', 'sim', 'juggler_sim', {'lockstep': False, 'command_timeout': 0.02})
+    """Real time: the newest command is applied until it is command_timeout old, then zero; and
+    /clock moves every tick whatever clock_rate says (real-time nodes read the clock itself:
+    at the scenarios' 50 Hz the observer's states were up to 20 ms stale and nothing juggled)."""
+    start_node('juggler_sim', 'sim', 'juggler_sim', {'lockstep': False, 'command_timeout': 0.02,
+                                                      'clock_rate': 50.0})
     node = rclpy_node
+    clock: list[int] = []
+    node.create_subscription(Clock, '/clock', lambda m: clock.append(to_ns(m.clock)), qos.CLOCK)
     cmd_pub = node.create_publisher(JointTorqueCommand, 'joint_torque_cmd', qos.COMMAND)
     efforts: list[tuple[int, float]] = []
     sent: list[int] = []
@@ -131,3 +136,5 @@ def test_real_time_stale_command_gives_zero_torque(start_node, rclpy_node):
     assert any(e == pytest.approx(5.0) for _, e in applied), 'the command was never applied'
     late = [e for t, e in applied if t > sent[0] + 40_000_000]
     assert late and all(e == 0.0 for e in late), 'a stale command kept its torque'
+    steps = np.diff(clock)
+    assert len(clock) > 100 and np.median(steps) == 2_000_000, 'real time: /clock every 2 ms tick'

@@ -6,7 +6,8 @@ Images come from the ``stereo_camera`` node, which renders the state this node p
 each exposure instant (``sim/exposure/joint_states`` + ``sim/exposure/ball_truth``, the
 cameras' trigger, at ``camera_rate``).
 
-``/clock`` goes out every ``1 / clock_rate`` (default: every control tick). Every node with
+``/clock`` goes out every ``1 / clock_rate`` in lockstep, every control tick in real time (and
+by default). Every node with
 ``use_sim_time`` takes every ``/clock`` message, and in lockstep no node needs it for more than
 timers and log stamps (each computes from the stamps of its inputs), so the scenarios publish it
 at 50 Hz, as Gazebo's ``publish_rate`` does: each /clock message wakes most processes of the graph
@@ -116,7 +117,9 @@ class SimNode(Node):
                              f'({control_rate})] Hz; 0 triggers no camera')
         self.steps_per_tick = int(round(physics_rate / control_rate))
         self.tick_ns = int(round(1e9 / control_rate))
-        self.clock_due = Schedule(clock_rate or control_rate)
+        # Real time: nodes read the clock itself (the observer publishes at now(), timeouts), so
+        # /clock must move every tick; clock_rate is a lockstep economy only.
+        self.clock_due = Schedule(clock_rate if clock_rate and self.lockstep else control_rate)
         self.exposure_due = Schedule(camera_rate) if camera_rate > 0 else None
         self.world = SimWorld(SceneOptions(robot=robot, n_balls=int(n_balls), alpha=float(alpha),
                                            timestep=1.0 / physics_rate, cameras=False),
