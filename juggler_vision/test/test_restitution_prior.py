@@ -15,30 +15,16 @@ import pytest
 
 from juggler_control.impact_model import impact_velocity
 from juggler_vision import flight_batch
-from juggler_vision.ball_filter import BallFilter, FilterConfig
-from test_striker_contact import ALPHA, NORMAL, SIGMA, U, paddle_finder, rms, struck_flight
+from juggler_vision.ball_filter import FilterConfig
+from test_striker_contact import ALPHA, NORMAL, U, paddle_finder, post_impact_errors, rms, struck_flight
 
 E_SIGMA = FilterConfig().restitution_sigma
 
 
 def errors(cfg: FilterConfig, seed: int = 7, impacts: int = 100):
     """Velocity error (3,) after 1..5 post-impact frames, and the committed impacts' hypotheses."""
-    rng = np.random.default_rng(seed)
-    out: dict[int, list[np.ndarray]] = {n: [] for n in (1, 2, 3, 4, 5)}
-    names = []
-    cov = SIGMA**2 * np.eye(3)
-    for _ in range(impacts):
-        times, pos, vel, _, t_i = struck_flight(rng, 1e-3)
-        z = pos + rng.normal(0.0, SIGMA, pos.shape)
-        finder = paddle_finder(times[-1])
-        f = BallFilter(times[0], z[0], cov, cfg)
-        for k in range(1, len(times)):
-            f.update(times[k], z[k], cov, finder)
-            n = int(np.sum(times[: k + 1] > t_i))
-            if n in out:
-                out[n].append(f.x[3:] - vel[k])
-        names.append(f.impacts[-1].hypothesis if f.impacts else '')
-    return {n: np.array(e) for n, e in out.items()}, names
+    names: list[str] = []
+    return post_impact_errors(seed, impacts, True, cfg=cfg, hypotheses=names), names
 
 
 def with_e(e: float, sigma: float = E_SIGMA) -> FilterConfig:

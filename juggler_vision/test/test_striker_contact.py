@@ -73,7 +73,9 @@ def paddle_finder(t_end: float) -> StrikerContact:
 
 
 def post_impact_errors(seed: int, impacts: int, use_striker: bool, delay_max: float = 1e-3,
-                       cfg: FilterConfig = FilterConfig()):
+                       cfg: FilterConfig = FilterConfig(), hypotheses: list[str] | None = None):
+    """Velocity error (3,) after 1..5 post-impact frames; `hypotheses` gets each impact's
+    committed hypothesis ('' if none committed)."""
     rng = np.random.default_rng(seed)
     out: dict[int, list[np.ndarray]] = {n: [] for n in (1, 2, 3, 4, 5)}
     cov = SIGMA**2 * np.eye(3)
@@ -87,6 +89,8 @@ def post_impact_errors(seed: int, impacts: int, use_striker: bool, delay_max: fl
             n = int(np.sum(times[: k + 1] > t_i))
             if n in out:
                 out[n].append(f.x[3:] - vel[k])
+        if hypotheses is not None:
+            hypotheses.append(f.impacts[-1].hypothesis if f.impacts else '')
     return {n: np.array(e) for n, e in out.items()}
 
 
