@@ -225,15 +225,12 @@ class _Record:
 
 @dataclass(frozen=True)
 class _ContactPrior:
-    """A predicted striker contact, its time's standard deviation (s), the face's normal speed
-    (m/s), and eq. (3)'s restitution there with the variance (m^2/s^2) of the v_n+ it predicts
-    (None: no restitution law for this surface)."""
+    """A predicted striker contact, its time's standard deviation (s), and eq. (3)'s
+    restitution there (None: no restitution law for this surface)."""
 
     contact: Contact
     sigma_t: float
-    surface_speed: float
     restitution: float | None = None
-    law_var: float = 0.0
 
 
 @dataclass
@@ -359,8 +356,7 @@ class BallFilter:
         """
         t_turn = max(c.time + 0.5 * self.cfg.contact_duration, self.t)
         x_c, p_c = self.predict(t_turn)
-        xs, ps = flight_batch.restitution_jump(x_c[None], p_c[None], c.normal, e, c.surface_speed,
-                                               (self.cfg.restitution_sigma * c.closing_speed) ** 2)
+        xs, ps = self._eq3(x_c[None], p_c[None], c, e)
         dv = xs[0, 3:] - x_c[3:]
         p_after = ps[0].copy()
         p_after[:3, :3] += (self.cfg.contact_duration**2 / 12.0) * np.outer(dv, dv)
@@ -431,10 +427,9 @@ class BallFilter:
         [0, contact_duration] (mean and variance of that uniform; eq. 3's impact is where the
         pre- and post-impact flights meet). The face moves with its normal speed meanwhile.
         """
-        cp, cfg = self._contact, self.cfg
-        c = cp.contact
+        cfg, c = self.cfg, self._contact.contact
         closing_len = c.closing_speed * cfg.contact_duration
-        target = (float(c.normal @ c.position) + cp.surface_speed * (t_i - c.time) - 0.5 * closing_len)
+        target = (float(c.normal @ c.position) + c.surface_speed * (t_i - c.time) - 0.5 * closing_len)
         return c.normal, target, closing_len**2 / 12.0 + cfg.contact_surface_sigma**2
 
     def _find_contact(self, finder: ContactFinder) -> _ContactPrior | None:
@@ -457,18 +452,19 @@ class BallFilter:
             c = finder.first_contact(x, t, t, hi) or c
         if c is None or not c.closing_speed > 0.0:
             return None
-        a, b = flight_transition(c.time - t)
-        v_ball = (a @ x + b)[3:]
-        p_pos = (a @ p @ a.T + process_noise(c.time - t, self.cfg.accel_noise_density))[:3, :3]
+        p_pos = self._carry(x, p, c.time - t)[1][:3, :3]
         sigma_t = math.sqrt(float(c.normal @ p_pos @ c.normal)) / c.closing_speed
-        return _ContactPrior(c, sigma_t, c.surface_speed, self._restitution(c),
-                             (self.cfg.restitution_sigma * c.closing_speed) ** 2)
+        return _ContactPrior(c, sigma_t, self._restitution(c))
+
+    def _eq3(self, x: np.ndarray, p: np.ndarray, c: Contact, e: float) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. (3) at contact c with restitution e on candidates (K, 6) / (K, 6, 6); the law's
+        own spread on v_n+ is restitution_sigma x the closing speed."""
+        return flight_batch.restitution_jump(x, p, c.normal, e, c.surface_speed,
+                                             (self.cfg.restitution_sigma * c.closing_speed) ** 2)
 
     def _law_jump(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Eq. (3) with the contact's restitution and face speed on candidates (K, 6) / (K, 6, 6)."""
-        cp = self._contact
-        return flight_batch.restitution_jump(x, p, cp.contact.normal, cp.restitution,
-                                             cp.surface_speed, cp.law_var)
+        return self._eq3(x, p, self._contact.contact, self._contact.restitution)
 
     def _replay(self, jump_cov: np.ndarray | None, t_i: float, skip: int = -1, keep: bool = False,
                 anchored: bool = False, law: bool = False):
