@@ -68,23 +68,37 @@ def _flight(x: np.ndarray, t0: float, t: float) -> np.ndarray:
 
 
 class JointHistory:
-    """Ring buffer of joint positions per control tick (times strictly increasing)."""
+    """The last `capacity` joint positions per control tick (times strictly increasing).
+
+    A linear buffer of twice the capacity, compacted when full, so the history is always one
+    contiguous, sorted slice: `span` is two binary searches and two slices, no reordering
+    (it runs for every published ball state).
+    """
 
     def __init__(self, dof: int, capacity: int = 1024) -> None:
-        self.t = np.full(capacity, -math.inf)
-        self.q = np.zeros((capacity, dof))
-        self._n = 0  # ticks stored in all
+        self.capacity = capacity
+        self._t = np.full(2 * capacity, -math.inf)
+        self._q = np.zeros((2 * capacity, dof))
+        self._end = 0  # the history is rows [max(0, _end - capacity), _end)
 
     def __len__(self) -> int:
-        return min(self._n, len(self.t))
+        return min(self._end, self.capacity)
 
     def append(self, t: float, q: Sequence[float]) -> None:
-        i = self._n % len(self.t)
-        if self._n and not t > self.t[(self._n - 1) % len(self.t)]:
+        if self._end and not t > self._t[self._end - 1]:
             return  # a repeated or older tick adds nothing (and would break the ordering)
-        self.t[i] = t
-        self.q[i] = q
-        self._n += 1
+        if self._end == len(self._t):  # full: move the newest capacity - 1 rows to the front
+            keep = self.capacity - 1
+            self._t[:keep] = self._t[self._end - keep:self._end]
+            self._q[:keep] = self._q[self._end - keep:self._end]
+            self._end = keep
+        self._t[self._end] = t
+        self._q[self._end] = q
+        self._end += 1
+
+    def _rows(self) -> tuple[np.ndarray, np.ndarray]:
+        start = max(0, self._end - self.capacity)
+        return self._t[start:self._end], self._q[start:self._end]
 
     def span(self, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
         """Ticks (times, q rows) from the last one at or before lo to the first at or after hi.
@@ -92,15 +106,14 @@ class JointHistory:
         Empty when the history does not reach back to lo; it ends at the newest tick when
         that is before hi (joint states and frames come on different topics, so the last
         ticks may still be on their way: a contact they would show is then not found).
+        Views into the buffer: valid until the next `append`.
         """
-        n, cap = len(self), len(self.t)
-        order = (np.arange(self._n - n, self._n)) % cap
-        ts = self.t[order]
-        if n < 2 or ts[0] > lo or ts[-1] <= lo:
-            return ts[:0], self.q[:0]
+        ts, qs = self._rows()
+        if len(ts) < 2 or ts[0] > lo or ts[-1] <= lo:
+            return ts[:0], qs[:0]
         a = int(np.searchsorted(ts, lo, side='right')) - 1
         b = int(np.searchsorted(ts, hi, side='left'))
-        return ts[a : b + 1], self.q[order[a : b + 1]]
+        return ts[a : b + 1], qs[a : b + 1]
 
     def span_ahead(self, lo: float, hi: float, horizon: float) -> tuple[np.ndarray, np.ndarray]:
         """`span`, continued past the newest tick toward hi (at most `horizon` s) at the last
@@ -115,18 +128,16 @@ class JointHistory:
         ts, qs = self.span(lo, hi)
         if horizon <= 0.0 or len(self) < 2 or (len(ts) and ts[-1] >= hi):
             return ts, qs
-        cap = len(self.t)
-        i1, i0 = (self._n - 1) % cap, (self._n - 2) % cap
-        t_new = float(self.t[i1])
+        t_new, q_new = float(self._t[self._end - 1]), self._q[self._end - 1]
         if len(ts) == 0:
             if not lo - horizon < t_new <= lo:
                 return ts, qs  # the history does not reach back to lo, or ends too long before
-            ts, qs = np.array([t_new]), self.q[i1][None].copy()  # all of [lo, hi] is ahead
-        h = t_new - float(self.t[i0])
-        qd = (self.q[i1] - self.q[i0]) / h
+            ts, qs = np.array([t_new]), q_new[None]  # all of [lo, hi] is ahead
+        h = t_new - float(self._t[self._end - 2])
+        qd = (q_new - self._q[self._end - 2]) / h
         steps = np.arange(1, int(math.ceil(min(hi - t_new, horizon) / h)) + 1) * h
         return (np.concatenate([ts, t_new + steps]),
-                np.concatenate([qs, self.q[i1] + steps[:, None] * qd]))
+                np.concatenate([qs, q_new + steps[:, None] * qd]))
 
 
 class StrikerContact:
