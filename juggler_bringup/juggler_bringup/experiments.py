@@ -384,22 +384,31 @@ def juggle_run(name: str, set_point: SetPoint, out_dir: Path, seed: int, strikes
     overrides = [*seed_overrides(seed), *set_point.law_overrides(), *set_point.drop_overrides(),
                  *extra]
     limit = max_sim if max_sim is not None else 5.0 + 1.5 * strikes
-    for attempt in range(1, START_ATTEMPTS + 1):
-        try:
-            with GraphRun(name, overrides, out_dir, respawn_on_drop=not stop_on_drop) as run:
-                run.until(lambda: run.probe.strikes >= strikes
-                          or (stop_on_drop and run.probe.drops > 0),
-                          max_sim=limit, max_wall=max_wall)
-                return run.finish(set_point)
-        except RunStalled as exc:
-            if attempt == START_ATTEMPTS:
-                raise
-            print(f'{exc}; starting the run again ({attempt + 1}/{START_ATTEMPTS})', flush=True)
-    raise AssertionError('not reached')
+
+    def attempt() -> RunResult:
+        with GraphRun(name, overrides, out_dir, respawn_on_drop=not stop_on_drop) as run:
+            run.until(lambda: run.probe.strikes >= strikes
+                      or (stop_on_drop and run.probe.drops > 0),
+                      max_sim=limit, max_wall=max_wall)
+            return run.finish(set_point)
+
+    return run_retrying(attempt)
 
 
 #: a stalled run (a DDS match that never came) is started again this often in all
 START_ATTEMPTS = 3
+
+
+def run_retrying(attempt: Callable[[], RunResult]) -> RunResult:
+    """``attempt()``, started again (START_ATTEMPTS in all) while the graph stalls at its start."""
+    for k in range(1, START_ATTEMPTS + 1):
+        try:
+            return attempt()
+        except RunStalled as exc:
+            if k == START_ATTEMPTS:
+                raise
+            print(f'{exc}; starting the run again ({k + 1}/{START_ATTEMPTS})', flush=True)
+    raise AssertionError('not reached')
 
 
 # -- formatting -----------------------------------------------------------------------------
@@ -693,19 +702,16 @@ def exp_wall(args: argparse.Namespace) -> int:
           f'seed {args.seed}')
     racket_hits = args.hits + WALL_PADDLE_HITS + 1
     max_wall = args.max_wall * 60 if args.max_wall else None
-    for attempt in range(1, START_ATTEMPTS + 1):
-        try:
-            with GraphRun('wall', seed_overrides(args.seed), args.out, scenario='wall',
-                          record_topics=WALL_RECORD_TOPICS) as run:
-                run.until(lambda: run.probe.strikes >= racket_hits or run.probe.drops > 0,
-                          max_sim=WALL_START_S + WALL_FLIGHT_S * racket_hits + 5.0,
-                          max_wall=max_wall)
-                result = run.finish(None)
-            break
-        except RunStalled as exc:
-            if attempt == START_ATTEMPTS:
-                raise
-            print(f'{exc}; starting the run again ({attempt + 1}/{START_ATTEMPTS})', flush=True)
+
+    def attempt() -> RunResult:
+        with GraphRun('wall', seed_overrides(args.seed), args.out, scenario='wall',
+                      record_topics=WALL_RECORD_TOPICS) as run:
+            run.until(lambda: run.probe.strikes >= racket_hits or run.probe.drops > 0,
+                      max_sim=WALL_START_S + WALL_FLIGHT_S * racket_hits + 5.0,
+                      max_wall=max_wall)
+            return run.finish(None)
+
+    result = run_retrying(attempt)
     ball = result.ball
     wall = ball.wall if ball else None
     if wall is None:
