@@ -4,7 +4,6 @@ and `from conftest import` would pick whichever was imported first)."""
 from __future__ import annotations
 
 import os
-import random
 import subprocess
 import sys
 from pathlib import Path
@@ -16,7 +15,8 @@ PACKAGE_ROOT = HERE.parent
 def make_ros_env(tmp_path: Path) -> dict[str, str]:
     """Environment for node subprocesses: own domain id, localhost discovery, our modules."""
     env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(random.Random(f'{os.getpid()} {tmp_path}').randint(1, 100))
+    from juggler_bringup.launcher import free_domain_id
+    env['ROS_DOMAIN_ID'] = str(free_domain_id())   # no other run on this host uses it
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['PYTHONPATH'] = os.pathsep.join(
         [str(PACKAGE_ROOT)] + ([env['PYTHONPATH']] if env.get('PYTHONPATH') else []))
