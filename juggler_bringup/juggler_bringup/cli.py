@@ -36,7 +36,9 @@ def _run(args: argparse.Namespace) -> int:
         return 2
     try:
         sc = scenarios.load(args.scenario)
-        overrides = list(args.param)
+        # the lockstep simulator holds at the tick t = duration: every run ends there
+        overrides = [] if args.realtime else [f'juggler_sim.end_time={args.duration}']
+        overrides += args.param
         if args.seed is not None:
             overrides.append(f'juggler_sim.seed={args.seed}')
         if args.realtime:
@@ -64,11 +66,16 @@ def _run(args: argparse.Namespace) -> int:
     try:
         with graph:
             if args.record:
-                graph.add('recorder', recorder_command(Path(args.record), run_custom_data(sc),
-                                                       args.record_topics))
+                graph.add('recorder', recorder_command(
+                    Path(args.record), run_custom_data(sc), args.record_topics,
+                    end_time=args.duration, drain_quiet=RECORDER_DRAIN_QUIET_S))
             dead = launcher.watch(
                 graph, done=lambda: monitor.node.sim_time >= args.duration,
                 progress=monitor.node.progress)
+            if args.record and not dead:
+                # first the recorder, which takes what is still in flight for stamps up to
+                # the end (the graph holds there in lockstep), then the graph
+                graph.stop(grace_s=RECORDER_DRAIN_QUIET_S + 30.0, only=('recorder',))
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -104,15 +111,25 @@ def run_custom_data(sc: scenarios.Scenario) -> dict[str, str]:
     return data
 
 
+#: the recorder of a run stops once no message came for this long after the run's end
+RECORDER_DRAIN_QUIET_S = 1.0
+
+
 def recorder_command(bag_dir: Path, custom_data: dict[str, str],
-                     topics: list[str] | None = None) -> list[str]:
-    """The recorder of a run: every topic, or only ``topics`` when given."""
+                     topics: list[str] | None = None, end_time: float = 0.0,
+                     drain_quiet: float = 0.0) -> list[str]:
+    """The recorder of a run: every topic, or only ``topics`` when given.
+
+    ``end_time`` (s, 0: none): nothing stamped later is written; ``drain_quiet`` (s): on stop,
+    record on until no message came for this long.
+    """
     custom = '[' + ', '.join(f"'{k}={v}'" for k, v in custom_data.items()) + ']'
     selection = (['-p', 'all:=false', '-p', 'topics:=[' + ', '.join(f"'{t}'" for t in topics)
                   + ']'] if topics else ['-p', 'all:=true'])
     return [str(executable_path('juggler_bringup', 'recorder')), '--ros-args',
             '-p', f'bag_dir:={bag_dir}', *selection, '-p', 'use_sim_time:=true',
-            '-p', f'custom_data:={custom}']
+            '-p', f'custom_data:={custom}', '-p', f'end_time:={float(end_time)}',
+            '-p', f'drain_quiet:={float(drain_quiet)}']
 
 
 def _record(args: argparse.Namespace) -> int:

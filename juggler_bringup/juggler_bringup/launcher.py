@@ -130,14 +130,16 @@ class GraphProcesses:
     def dead(self) -> list[NodeProcess]:
         return [p for p in self.processes if p.process.poll() is not None]
 
-    def stop(self, grace_s: float = 5.0) -> None:
-        """SIGINT every process group, then SIGTERM, then SIGKILL.
+    def stop(self, grace_s: float = 5.0, only: tuple[str, ...] = ()) -> None:
+        """SIGINT every process group (or those of the processes named ``only``), then
+        SIGTERM, then SIGKILL.
 
         A group is signalled while any process of it lives, even when its node has already
         exited: a node that died leaves its own children (helpers it started) behind in its
         group, and they must not outlive the run.
         """
-        groups = [p.process.pid for p in reversed(self.processes)]  # each node leads its group
+        groups = [p.process.pid for p in reversed(self.processes)  # each node leads its group
+                  if not only or p.name in only]
         for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
             alive = self._alive_groups(groups)
             if not alive:

@@ -7,7 +7,12 @@ Run::
 
 Parameters: ``bag_dir`` (default ``rosbag2_<date>-<time>``), ``topics`` (list), ``all``
 (record every topic, default true when ``topics`` is empty), ``exclude`` (list),
-``discovery_period`` (s), ``custom_data`` (list of ``key=value``), ``use_sim_time``.
+``discovery_period`` (s), ``custom_data`` (list of ``key=value``), ``use_sim_time``,
+``end_time`` (s, 0: none; stamped messages stamped later are not written) and ``drain_quiet``
+(s: on SIGINT/SIGTERM, keep recording until no message came for this long, at most 30 s).
+
+A stamped message identical to the one recorded last on its topic (a lockstep resend) and one
+stamped after ``end_time`` are counted, not written (:mod:`juggler_bringup.recorded_stream`).
 
 Subscriptions are raw (CDR bytes, never deserialized), reliable with a deep history when every
 publisher is reliable, and created as topics appear (graph polled every ``discovery_period``).
@@ -37,6 +42,7 @@ from rclpy.parameter import Parameter
 
 from .bag_metadata import QosProfile
 from .bag_writer import BagWriter
+from .recorded_stream import StreamFilter, is_stamped
 from juggler_interfaces.dds_profile import ensure_fastdds_profile
 from juggler_interfaces.node_main import init
 from .ros_bag_support import bag_qos_from_rclpy, message_class, subscription_qos
@@ -51,9 +57,12 @@ _STRINGS = Parameter.Type.STRING_ARRAY  # declared typed, without a default valu
 class RecorderStats:
     """Per-topic counts: received by callbacks, written to the bag; queue high-water mark."""
 
+
     received: dict[str, int]
     written: dict[str, int]
     max_queue: int
+    left_out: dict[tuple[str, str], int]
+    """(topic, 'repeat' | 'after_end') -> messages received but not written, by rule"""
 
 
 class _BagThread(threading.Thread):
@@ -98,6 +107,8 @@ class Recorder(Node):
         self.declare_parameter('exclude', _STRINGS)
         self.declare_parameter('discovery_period', 0.5)
         self.declare_parameter('custom_data', _STRINGS)
+        self.declare_parameter('end_time', 0.0)
+        self.declare_parameter('drain_quiet', 0.0)
         self.bag_dir = Path(self.get_parameter('bag_dir').value)
         self.wanted = set(self._strings('topics'))
         self.record_all = bool(self.get_parameter('all').value) or not self.wanted
@@ -111,6 +122,9 @@ class Recorder(Node):
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
         self._thread = _BagThread(BagWriter(self.bag_dir, custom_data=data))
         self._thread.start()
+        end_s = float(self.get_parameter('end_time').value)
+        self.stream = StreamFilter(int(round(end_s * 1e9)) if end_s > 0 else None)
+        self.drain_quiet = float(self.get_parameter('drain_quiet').value)
         self.received: dict[str, int] = {}
         self._subs: dict[str, Any] = {}
         self._warned: set[str] = set()
@@ -159,6 +173,7 @@ class Recorder(Node):
             self._warn_once(name, f'not recording {name}: {exc}')
             return
         self._thread.items.put(('topic', name, type_name, offered))
+        self.stream.add_topic(name, is_stamped(cls.get_fields_and_field_types().values()))
         self.received[name] = 0
         self._subs[name] = self.create_subscription(
             cls, name, self._callback_for(name), subscription_qos(offered), raw=True)
@@ -169,15 +184,18 @@ class Recorder(Node):
         received = self.received
         clock = self.get_clock()
         sim_time = self._sim_time
+        keep = self.stream.keep
 
         def callback(data: bytes, info: dict[str, int]) -> None:
+            received[topic] += 1
+            if not keep(topic, data):
+                return
             sent = info.get('source_timestamp', 0)
             stamp = info.get('received_timestamp', 0)
             if sim_time or not stamp:
                 stamp = clock.now().nanoseconds
                 sent = stamp if sim_time else sent
             put(('msg', topic, data, stamp, sent or stamp))
-            received[topic] += 1
 
         return callback
 
@@ -200,7 +218,8 @@ class Recorder(Node):
             raise RuntimeError(f'writing {self.bag_dir} failed: {self._thread.error!r}') \
                 from self._thread.error
         written = {n: t.message_count for n, t in self._thread.writer.topics.items()}
-        return RecorderStats(dict(self.received), written, self._thread.max_queue)
+        return RecorderStats(dict(self.received), written, self._thread.max_queue,
+                             dict(self.stream.dropped))
 
 
 def _run(node: Recorder, stop: threading.Event, duration: float | None) -> RecorderStats:
@@ -210,16 +229,40 @@ def _run(node: Recorder, stop: threading.Event, duration: float | None) -> Recor
     try:
         while not stop.is_set() and rclpy.ok() and (end is None or time.monotonic() < end):
             executor.spin_once(timeout_sec=0.1)
+        if stop.is_set() and node.drain_quiet > 0:
+            _drain(executor, node)
     finally:
         stats = node.stop()
         executor.remove_node(node)
-    lost = {t: n - stats.written.get(t, 0) for t, n in stats.received.items()
-            if n != stats.written.get(t, 0)}
+    left_out = {t: 0 for t in stats.received}
+    for (t, _), n in stats.left_out.items():
+        left_out[t] += n
+    lost = {t: n - left_out[t] - stats.written.get(t, 0) for t, n in stats.received.items()
+            if n - left_out[t] != stats.written.get(t, 0)}
     node.get_logger().info(
         f'closed {node.bag_dir}: {sum(stats.written.values())} messages on '
-        f'{len(stats.written)} topics, queue high-water {stats.max_queue}'
-        + (f', NOT WRITTEN {lost}' if lost else ''))
+        f'{len(stats.written)} topics, queue high-water {stats.max_queue}, not written by '
+        f'rule: {node.stream.summary()}' + (f', NOT WRITTEN {lost}' if lost else ''))
     return stats
+
+
+def _drain(executor: SingleThreadedExecutor, node: Recorder, max_s: float = 30.0) -> None:
+    """Keep recording after a stop request until ``drain_quiet`` s pass without a message.
+
+    ``juggler run`` stops the recorder before the graph once the simulator has ended at its
+    last tick: what the nodes still publish for stamps up to it (the last frames' ball states,
+    the last command) is in flight then, and goes into the bag instead of depending on how far
+    the load let it get.
+    """
+    deadline = time.monotonic() + max_s
+    total, quiet_since = sum(node.received.values()), time.monotonic()
+    while rclpy.ok() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+        now_total = sum(node.received.values())
+        if now_total != total:
+            total, quiet_since = now_total, time.monotonic()
+        elif time.monotonic() - quiet_since >= node.drain_quiet:
+            return
 
 
 def record(bag_dir: str | Path, topics: Sequence[str] = (), *, all_topics: bool | None = None,

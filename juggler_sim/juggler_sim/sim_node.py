@@ -47,6 +47,10 @@ from juggler_sim.scene import SceneOptions, get_robot
 from juggler_sim.world import ImpactEvent as Impact, SimWorld
 
 
+#: lockstep start: wall seconds to wait for the tick writers to match the graph's readers
+MATCH_WAIT_S = 10.0
+
+
 def _describe(text: str) -> ParameterDescriptor:
     return ParameterDescriptor(description=text)
 
@@ -95,6 +99,10 @@ class SimNode(Node):
         self.resend_after = p('resend_after', 3.0,
                               _describe('lockstep: wall seconds without the awaited command '
                                         'before the tick is sent again')).value
+        end_time = p('end_time', 0.0,
+                     _describe('lockstep: the last tick, s (0: none); the simulator holds '
+                               'there, so a run of a given duration always ends at one tick')
+                     ).value
         clock_rate = p('clock_rate', 0.0,
                        _describe('/clock messages per sim second, Hz (0: every control tick)')
                        ).value
@@ -117,6 +125,8 @@ class SimNode(Node):
                              f'({control_rate})] Hz; 0 triggers no camera')
         self.steps_per_tick = int(round(physics_rate / control_rate))
         self.tick_ns = int(round(1e9 / control_rate))
+        self.end_ns = (-(-sec_to_ns(end_time) // self.tick_ns) * self.tick_ns
+                       if end_time > 0 and self.lockstep else None)
         # Real time: nodes read the clock itself (the observer publishes at now(), timeouts), so
         # /clock must move every tick; clock_rate is a lockstep economy only.
         self.clock_due = Schedule(clock_rate if clock_rate and self.lockstep else control_rate)
@@ -185,6 +195,8 @@ class SimNode(Node):
             topic, _, count = item.rpartition(':')
             if self.count_subscribers(topic) < int(count):
                 return
+        if not self._tick_writers_matched():
+            return
         if not hasattr(self, '_matched_at'):
             self._matched_at = time.monotonic()
         if time.monotonic() - self._matched_at < self.startup_delay:
@@ -192,6 +204,30 @@ class SimNode(Node):
         self._start_timer.cancel()
         self.get_logger().info('all subscribers matched: starting lockstep')
         self._publish_tick()
+
+    def _tick_writers_matched(self) -> bool:
+        """Whether each tick publisher's writer has matched every reader the graph shows.
+
+        The graph (``count_subscribers``) lists a subscription as soon as its node announces
+        it; a message published before *this writer* has matched that reader is lost to it
+        with volatile QoS. A reliable writer delivers (and repairs) every sample it wrote after
+        matching, so once the matched counts reach the graph's counts nothing is lost to
+        discovery. Bounded by ``MATCH_WAIT_S`` of waiting (a reader that can never match,
+        incompatible QoS say, must not hold the start for ever: the resend covers it).
+        """
+        if not hasattr(self, '_gate_since'):
+            self._gate_since = time.monotonic()
+        pubs = [self.clock_pub, self.joint_pub, self.truth_pub, self.exposure_joint_pub,
+                self.exposure_truth_pub, self.impact_pub]
+        short = [pub.topic_name for pub in pubs
+                 if pub.get_subscription_count() < self.count_subscribers(pub.topic_name)]
+        if short and time.monotonic() - self._gate_since < MATCH_WAIT_S:
+            return False
+        if short:
+            self.get_logger().warn(f'lockstep start: writers of {short} have not matched every '
+                                   f'reader in the graph after {MATCH_WAIT_S:g} s; '
+                                   'starting anyway')
+        return True
 
     def _stall_watchdog(self) -> None:
         """Warn about a stalled lockstep tick, and send the newest message of each topic again.
@@ -204,7 +240,7 @@ class SimNode(Node):
         repeat (the stereo processor as a late frame, the observer as an out-of-order one).
         """
         waited = time.monotonic() - self._waiting_since
-        if not self._start_timer.is_canceled() or waited < self.resend_after:
+        if not self._start_timer.is_canceled() or waited < self.resend_after or self._ended:
             return
         self.get_logger().warn(
             f'lockstep: waiting {waited:.0f} s for {topics.JOINT_TORQUE_CMD} stamped '
@@ -232,11 +268,18 @@ class SimNode(Node):
             self.diag.reject('late_command', f'command stamped {stamp * 1e-9:.4f} s arrived '
                              f'after that tick; expected {self.now_ns * 1e-9:.4f} s')
             return
+        if self._ended:
+            self.diag.count('commands_after_end')
+            return
         if stamp > self.now_ns:
             self.diag.reject('future_command', f'command stamped {stamp * 1e-9:.4f} s but the '
                              f'simulator is at {self.now_ns * 1e-9:.4f} s')
             return
         self._advance(tau if tau is not None else self._braking())
+
+    @property
+    def _ended(self) -> bool:
+        return self.end_ns is not None and self.now_ns >= self.end_ns
 
     def _braking(self) -> np.ndarray:
         return -self.safe_damping * self.world.joint_state().qd
@@ -268,7 +311,7 @@ class SimNode(Node):
         balls = conv.ball_state_array(t, [conv.Ball(i, truth.positions[i], truth.velocities[i])
                                           for i in np.flatnonzero(truth.active)])
         out = [(self.joint_pub, joints), (self.truth_pub, balls)]
-        if self.clock_due.take(t):
+        if self.clock_due.take(t) or self._ended:
             out.insert(0, (self.clock_pub, Clock(clock=from_ns(t))))
         if self.exposure_due is not None and self.exposure_due.take(t):
             out += [(self.exposure_joint_pub, joints), (self.exposure_truth_pub, balls)]

@@ -95,13 +95,25 @@ class StereoCameraNode(Node):
                                  qos.SENSOR)
         self.joints: dict[int, np.ndarray] = {}
         self.truth: dict[int, BallStateArray] = {}
+        self.last_exposed: int | None = None   # stamp of the newest frame rendered
         left, right = self.cameras
         self.get_logger().info(
             f'{config.width}x{config.height}, fx {config.fx:g} px, '
             f'baseline {config.baseline:g} m; left optical frame at {left.position.round(4)} '
             f'(xyzw {left.quaternion_xyzw().round(6)}) in world')
 
+    def _repeated(self, stamp: int, what: str) -> bool:
+        """A trigger for a frame already exposed (the lockstep simulator's resend of a stalled
+        tick): rendering it again would publish the frame twice and draw its noise again, which
+        shifts every later frame's noise (seen: a run with resends diverged at its 2nd impact)."""
+        if self.last_exposed is None or stamp > self.last_exposed:
+            return False
+        self.diag.count(f'repeated_trigger/{what}')
+        return True
+
     def _on_joints(self, msg: JointState) -> None:
+        if self._repeated(to_ns(msg.header.stamp), 'joint_states'):
+            return
         try:
             q, _ = conv.joint_state_from_msg(msg, self.joint_names)
         except ValueError as exc:
@@ -111,6 +123,8 @@ class StereoCameraNode(Node):
         self._advance()
 
     def _on_truth(self, msg: BallStateArray) -> None:
+        if self._repeated(to_ns(msg.header.stamp), 'ball_truth'):
+            return
         self.truth[to_ns(msg.header.stamp)] = msg
         self._advance()
 
@@ -118,6 +132,7 @@ class StereoCameraNode(Node):
         """Expose and publish every frame whose two trigger messages have both arrived."""
         for stamp in sorted(set(self.joints) & set(self.truth)):
             q, truth = self.joints.pop(stamp), self.truth.pop(stamp)
+            self.last_exposed = stamp
             for pub, msg in self._expose(stamp, q, truth):
                 pub.publish(msg)
         # A trigger whose partner never comes (a lost message) must not pile up.
