@@ -92,6 +92,7 @@ class TorqueControllerNode(Node):
                              f'got {self.hold.size}')
 
         self.diag = NodeDiagnostics(self)
+        self.commander_id = self.get_fully_qualified_name()
         self.cmd_pub = self.create_publisher(JointTorqueCommand, topics.JOINT_TORQUE_CMD,
                                              qos.COMMAND)
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, qos.SENSOR)
@@ -188,7 +189,9 @@ class TorqueControllerNode(Node):
             return
         self.pending = None
         tau = self._torque(q, qd, ref)
-        self.cmd_pub.publish(conv.torque_command(stamp, self.joint_names, tau))
+        cmd = conv.torque_command(stamp, self.joint_names, tau)
+        cmd.header.frame_id = self.commander_id   # the hardware boundary's commander check
+        self.cmd_pub.publish(cmd)
         self.diag.count('commands')
         # References at or before this stamp are consumed.
         for old in [s for s in self.references if s < stamp]:

@@ -19,6 +19,10 @@ advances past t_k only when the torque command stamped t_k has arrived (docs/arc
 Real time: a steady-clock timer steps at control_rate with the newest command; a command older
 than ``command_timeout`` (sim time) gives zero torque.
 
+One commander: a command whose commander id (``header.frame_id``) is not the commander's (the
+``commander`` parameter, or the first id seen) is refused and counted (``second_commander``),
+and every other node publishing on ``joint_torque_cmd`` is reported (``commander_gate``).
+
 A command with the wrong length, unknown joint names, NaN or inf is rejected: logged, counted
 on /diagnostics, and the arm gets the *dynamic braking* torque -safe_damping * qd for that
 period (what a direct-drive amplifier does when it shorts the windings: it stops the arm
@@ -43,6 +47,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from juggler_sim.commander_gate import CommanderGate, Endpoint
 from juggler_sim.scene import SceneOptions, get_robot
 from juggler_sim.world import ImpactEvent as Impact, SimWorld
 
@@ -103,6 +108,9 @@ class SimNode(Node):
                      _describe('lockstep: the last tick, s (0: none); the simulator holds '
                                'there, so a run of a given duration always ends at one tick')
                      ).value
+        commander = p('commander', '',
+                      _describe('the commander id (header.frame_id) whose torque commands are '
+                                "applied; '' = the first one seen")).value
         clock_rate = p('clock_rate', 0.0,
                        _describe('/clock messages per sim second, Hz (0: every control tick)')
                        ).value
@@ -135,6 +143,7 @@ class SimNode(Node):
                                            timestep=1.0 / physics_rate, cameras=False),
                               seed=int(seed))
         self.joint_names = list(self.world.joint_names)
+        self.commander = CommanderGate(commander or None)
         self._reset_scene()
 
         self.diag = NodeDiagnostics(self)
@@ -157,6 +166,7 @@ class SimNode(Node):
         self.latest_cmd: tuple[int, np.ndarray] | None = None
         self._waiting_since = time.monotonic()
         self._steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0, self._report_intruders, clock=self._steady)
         if self.lockstep:
             self._start_timer = self.create_timer(0.05, self._try_start, clock=self._steady)
             self.create_timer(2.0, self._stall_watchdog, clock=self._steady)
@@ -252,6 +262,10 @@ class SimNode(Node):
 
     def _on_command(self, msg: JointTorqueCommand) -> None:
         stamp = to_ns(msg.header.stamp)
+        if not self.commander.admit(msg.header.frame_id):
+            self.diag.reject('second_commander', f'command from {msg.header.frame_id!r} '
+                             f'refused: the commander is {self.commander.commander!r}')
+            return
         self.diag.count('commands')
         try:
             tau = conv.efforts_from_msg(msg, self.joint_names)
@@ -280,6 +294,19 @@ class SimNode(Node):
     @property
     def _ended(self) -> bool:
         return self.end_ns is not None and self.now_ns >= self.end_ns
+
+    def _report_intruders(self) -> None:
+        endpoints = [Endpoint(f"{i.node_namespace.rstrip('/')}/{i.node_name}",
+                              bytes(i.endpoint_gid).hex())
+                     for i in self.get_publishers_info_by_topic(topics.JOINT_TORQUE_CMD)]
+        intruders = self.commander.intruders(endpoints)
+        self.diag.counts['second_commander_publishers'] = len(intruders)
+        if intruders:
+            self.get_logger().warn(
+                f'{topics.JOINT_TORQUE_CMD}: publishers other than the commander '
+                f'{self.commander.commander}: '
+                + ', '.join(f'{e.node} (gid {e.gid})' for e in intruders),
+                throttle_duration_sec=10.0)
 
     def _braking(self) -> np.ndarray:
         return -self.safe_damping * self.world.joint_state().qd
