@@ -23,7 +23,7 @@ def frame(stamp_ns: int, encoding: str = 'mono8', width: int = 640, p_left=P_LEF
     for side, p in (('left', p_left), ('right', P_RIGHT)):
         info = CameraInfo(width=640, height=480, p=p)
         info.header.stamp = from_ns(stamp_ns)
-        channels = 3 if encoding == 'rgb8' else 1
+        channels = 2 if encoding == 'yuv422' else 1
         img = Image(width=width, height=480, encoding=encoding, step=width * channels,
                     data=bytes(width * 480 * channels))
         img.header.stamp = from_ns(stamp_ns)
@@ -58,16 +58,18 @@ def test_bad_frames_are_counted_and_the_node_keeps_running(start_node, rclpy_nod
                 pubs[(side, 'image')].publish(img)
             pubs[(side, 'info')].publish(info)
 
-    send(frame(10_000_000, encoding='rgb8'))          # wrong encoding
+    send(frame(10_000_000, encoding='yuv422'))        # an encoding it cannot read
     send(frame(20_000_000, width=320))                # size differs from camera_info
     send(frame(30_000_000, p_left=[0.0] * 12))        # zero P
     send(frame(40_000_000), image=False)              # camera_info without images...
     send(frame(50_000_000))                           # ...abandoned once a later frame completes
     assert spin_until(node, lambda: len(arrays) >= 4 and 'rejected/incomplete_frame' in rejected
-                      and int(rejected.get('rejected/bad_frame', 0)) >= 3, 20), \
+                      and int(rejected.get('rejected/bad_frame', 0)) >= 2
+                      and 'rejected/unsupported_encoding' in rejected, 20), \
         (len(arrays), rejected)
     assert proc.poll() is None, 'the processor died on bad input'
-    assert int(rejected['rejected/bad_frame']) == 3
+    assert int(rejected['rejected/bad_frame']) == 2
+    assert int(rejected['rejected/unsupported_encoding']) == 1
     # a bad frame still yields its (empty, dropped) array; the good one is processed
     assert [a.frame_dropped for a in arrays[:4]] == [True, True, True, False]
     assert arrays[3].header.stamp.nanosec == 50_000_000 and not arrays[3].measurements

@@ -27,7 +27,7 @@ from juggler_msgs.msg import (BallMeasurement, BallMeasurementArray, BallState, 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
-from juggler_interfaces.stamps import NS_PER_S, to_ns
+from juggler_interfaces.stamps import NS_PER_S, from_ns, to_ns
 from juggler_interfaces.topics import WORLD_FRAME
 
 
@@ -180,18 +180,28 @@ class Measurement:
     left_area: float = 0.0
     right_area: float = 0.0
     id: int = -1
+    #: 3x3 d(position)/d(velocity), s (cameras exposed at different times); None: zero
+    velocity_sensitivity: np.ndarray | None = None
 
 
 def measurement_array(stamp_ns: int, measurements: Sequence[Measurement],
-                      frame_dropped: bool = False) -> BallMeasurementArray:
-    msg = BallMeasurementArray(header=header(stamp_ns), frame_dropped=frame_dropped)
+                      frame_dropped: bool = False, left_stamp_ns: int | None = None,
+                      right_stamp_ns: int | None = None) -> BallMeasurementArray:
+    """The array for one stereo frame; the cameras' own stamps default to ``stamp_ns``."""
+    msg = BallMeasurementArray(
+        header=header(stamp_ns), frame_dropped=frame_dropped,
+        left_stamp=from_ns(stamp_ns if left_stamp_ns is None else left_stamp_ns),
+        right_stamp=from_ns(stamp_ns if right_stamp_ns is None else right_stamp_ns))
     for m in measurements:
+        sens = (np.zeros(9) if m.velocity_sensitivity is None
+                else np.asarray(m.velocity_sensitivity, dtype=float).reshape(9))
         msg.measurements.append(BallMeasurement(
             id=int(m.id), position=point(m.position),
             position_covariance=np.asarray(m.covariance, dtype=float).reshape(9),
             left_u=float(m.left_uv[0]), left_v=float(m.left_uv[1]),
             right_u=float(m.right_uv[0]), right_v=float(m.right_uv[1]),
-            left_area=float(m.left_area), right_area=float(m.right_area)))
+            left_area=float(m.left_area), right_area=float(m.right_area),
+            velocity_sensitivity=sens))
     return msg
 
 
@@ -201,9 +211,12 @@ def measurements_from_msg(msg: BallMeasurementArray) -> list[Measurement]:
         p = xyz(m.position)
         if not all(map(math.isfinite, p)):
             raise ValueError(f'measurement position must be finite, got {p}')
+        sens = np.asarray(m.velocity_sensitivity, dtype=float).reshape(3, 3)
+        if not np.all(np.isfinite(sens)):
+            raise ValueError(f'measurement velocity_sensitivity must be finite, got {sens.tolist()}')
         out.append(Measurement(p, np.asarray(m.position_covariance, dtype=float).reshape(3, 3),
                                (m.left_u, m.left_v), (m.right_u, m.right_v),
-                               m.left_area, m.right_area, m.id))
+                               m.left_area, m.right_area, m.id, sens if np.any(sens) else None))
     return out
 
 

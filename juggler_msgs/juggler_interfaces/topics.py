@@ -9,10 +9,14 @@ JOINT_STATES = 'joint_states'
 JOINT_TORQUE_CMD = 'joint_torque_cmd'
 JOINT_REFERENCE = 'joint_reference'
 
-LEFT_IMAGE = 'stereo/left/image_raw'
-RIGHT_IMAGE = 'stereo/right/image_raw'
-LEFT_CAMERA_INFO = 'stereo/left/camera_info'
-RIGHT_CAMERA_INFO = 'stereo/right/camera_info'
+# Camera namespaces, as stereo_image_proc's left_namespace / right_namespace: each camera
+# publishes <namespace>/image_raw and <namespace>/camera_info.
+LEFT_CAMERA_NAMESPACE = 'stereo/left'
+RIGHT_CAMERA_NAMESPACE = 'stereo/right'
+LEFT_IMAGE = f'{LEFT_CAMERA_NAMESPACE}/image_raw'
+RIGHT_IMAGE = f'{RIGHT_CAMERA_NAMESPACE}/image_raw'
+LEFT_CAMERA_INFO = f'{LEFT_CAMERA_NAMESPACE}/camera_info'
+RIGHT_CAMERA_INFO = f'{RIGHT_CAMERA_NAMESPACE}/camera_info'
 
 BALL_MEASUREMENTS = 'ball/measurements'
 BALL_STATES = 'ball/states'

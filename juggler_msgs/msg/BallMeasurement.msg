@@ -20,3 +20,9 @@ float64 right_v
 # Blob areas, pixels, in each image.
 float64 left_area
 float64 right_area
+
+# d(position)/d(ball velocity), row-major 3x3, seconds. The two cameras may expose at different
+# times (free-running cameras, left_stamp != right_stamp of the array): then the triangulated
+# point is, to first order, x(stamp) + velocity_sensitivity * v(stamp), and the observer removes
+# that with its own velocity estimate. All zero for a synchronized pair.
+float64[9] velocity_sensitivity

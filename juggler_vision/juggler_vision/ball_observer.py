@@ -14,6 +14,21 @@ ball that may have been struck, by a distance that covers the largest velocity j
 tentative tracks take what is left; what is still left starts tentative tracks. A tentative
 track is confirmed after `birth_hits` consistent measurements, coasts through missed frames and
 dies after `max_unseen` seconds without a measurement.
+
+Free-running cameras (frame_pairing.py) expose the two images at different times t_l, t_r. The
+frame is stamped with their mean t_m and each measurement carries B = velocity_sensitivity
+(triangulation.StereoRig.velocity_sensitivity): the triangulated point is x(t_m) + B v(t_m) to
+first order (gravity adds g dt^2 / 2 ~ 20 um at dt = 2 ms). Each track removes that bias with
+its own predicted velocity, z' = z - B v_pred, R' = R + B P_vv B^T, before gating and before
+its filter update. Why this and not a per-camera ray update (two 2-D pixel updates at t_l and
+t_r): it is the same first-order measurement model, but it keeps the filter's 3-D position
+measurement, so the impact re-fit, the flight batches and the association stay as they are and
+are tested as they are; and it keeps the stereo processor free of the observer's state, so a
+measurement does not depend on when a prior arrived (lockstep stays deterministic). What it
+gives up: the cross-correlation between z' and the state (B P_vv B^T is ~1e-4 of R for a tracked
+ball 4 ms apart, test_camera_conventions.py's flight), and at
+an impact the first post-impact frame is corrected with the pre-impact velocity, an error of
+B dv that the re-fit's gate sees as part of the jump.
 """
 
 from __future__ import annotations
@@ -49,6 +64,18 @@ class Measurement:
     position: np.ndarray
     covariance: np.ndarray
     id_hint: int = -1  # id the camera processing gave (informational; association decides)
+    #: (3, 3) s: the position is x(t) + B v(t) (cameras exposed at different times); None: zero
+    velocity_sensitivity: np.ndarray | None = None
+
+
+def compensated(filt: BallFilter, t: float, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
+    """Measurement position and covariance with the exposure-offset bias B v removed by the
+    filter's predicted velocity at t (see the module docstring)."""
+    b = m.velocity_sensitivity
+    if b is None:
+        return m.position, m.covariance
+    x, p = filt.predict(t)
+    return m.position - b @ x[3:], m.covariance + b @ p[3:, 3:] @ b.T
 
 
 @dataclass(frozen=True)
@@ -133,10 +160,11 @@ class BallTracker:
             x_pred = tr.filt.predict(t)[0][:3] if radius else None
             reach = self.cfg.impact_radius * max(1.0, (t - tr.last_t) * 60.0)
             for j, m in enumerate(meas):
-                d2 = tr.filt.nis(t, m.position, m.covariance)
+                z, r = compensated(tr.filt, t, m)
+                d2 = tr.filt.nis(t, z, r)
                 if d2 <= gate:
                     cost[i, j] = d2
-                elif radius and np.linalg.norm(m.position - x_pred) <= reach:
+                elif radius and np.linalg.norm(z - x_pred) <= reach:
                     cost[i, j] = gate + 1.0 + math.log1p(d2)  # admissible, dearer than any gated pair
         return cost
 
@@ -158,10 +186,12 @@ class BallTracker:
         meas = [_as_measurement(m) for m in measurements]
         free = []
         for j, m in enumerate(meas):
+            b = m.velocity_sensitivity
             if m.position.shape != (3,) or m.covariance.shape != (3, 3) or not (
                 np.all(np.isfinite(m.position)) and np.all(np.isfinite(m.covariance))
-            ):
-                rep.rejected.append((j, 'expected a finite 3-vector position and 3x3 covariance'))
+            ) or (b is not None and (np.shape(b) != (3, 3) or not np.all(np.isfinite(b)))):
+                rep.rejected.append((j, 'expected a finite 3-vector position, 3x3 covariance and '
+                                        '3x3 velocity_sensitivity (or None)'))
             else:
                 free.append(j)
         gate = self.cfg.filter.gate_chi2
@@ -177,7 +207,7 @@ class BallTracker:
                     continue
                 j = free[c]
                 taken.add(j)
-                res = tr.filt.update(t, meas[j].position, meas[j].covariance, contact)
+                res = tr.filt.update(t, *compensated(tr.filt, t, meas[j]), contact)
                 tr.hits += 1
                 tr.last_t = t
                 tr.status = TrackStatus.TRACKING

@@ -197,7 +197,8 @@ class BallObserverNode(Node):
             except ValueError as exc:
                 self.diag.reject('bad_measurement', str(exc))
                 ms = []
-            report = self.tracker.update(t, [Measurement(m.position, m.covariance, m.id)
+            report = self.tracker.update(t, [Measurement(m.position, m.covariance, m.id,
+                                                         m.velocity_sensitivity)
                                              for m in ms], self.contact)
             if report.rejected_frame:
                 self.diag.reject('rejected_frame', report.rejected_frame)

@@ -10,17 +10,20 @@ Blobs no track claims are paired among themselves by the epipolar cost and repor
 
 `StereoBallDetector` runs one stereo frame: windowed detection around every prior (the cheap
 path), full-frame detection when a window misses, when there is no prior, and every
-`full_frame_every` frames (to acquire new balls).
+`full_frame_every` frames (to acquire new balls). With lens models (lens_distortion.py) the blobs
+are found in the raw (distorted) images and only their centroids are mapped to the rectified
+images that P describes; the windows are placed at the prior's raw-image pixel.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .blob_detection import Blob, BlobConfig, Detections, detect_full_frame, detect_in_window
+from .lens_distortion import LensModel
 from .track_association import assign
 from .triangulation import StereoRig
 
@@ -185,18 +188,34 @@ def _dedupe(blobs: list[Blob]) -> list[Blob]:
 class StereoBallDetector:
     """One stereo frame -> ball measurements: window path around priors, full frame otherwise."""
 
-    def __init__(self, rig: StereoRig, blob_cfg: BlobConfig = BlobConfig(), cfg: StereoConfig = StereoConfig()) -> None:
+    def __init__(self, rig: StereoRig, blob_cfg: BlobConfig = BlobConfig(), cfg: StereoConfig = StereoConfig(),
+                 lenses: tuple[LensModel, LensModel] | None = None) -> None:
+        """lenses: (left, right) raw -> rectified mappings; None: the images are rectified."""
         self.rig, self.blob_cfg, self.cfg = rig, blob_cfg, cfg
+        self.lenses = lenses if lenses and not all(lens.identity for lens in lenses) else None
         self._frames_since_full = math.inf
 
-    def _windows(self, image: np.ndarray, pmat: np.ndarray, priors) -> tuple[list[Blob], list[str], bool]:
+    def _rectified(self, blobs: list[Blob], side: int) -> list[Blob]:
+        """Blobs with their raw-image centroids mapped to the rectified image (bbox stays raw)."""
+        if self.lenses is None or not blobs:
+            return blobs
+        uv = self.lenses[side].rectified_pixels(np.array([(b.u, b.v) for b in blobs]))
+        return [replace(b, u=float(p[0]), v=float(p[1])) for b, p in zip(blobs, uv)]
+
+    def _windows(self, image: np.ndarray, pmat: np.ndarray, priors, side: int) -> tuple[list[Blob], list[str], bool]:
         blobs, rejected, all_found = [], [], True
         for _, x in priors:
             h = pmat[:, :3] @ np.asarray(x, dtype=float) + pmat[:, 3]
             if h[2] <= 0:
                 all_found = False
                 continue
-            det: Detections = detect_in_window(image, (h[0] / h[2], h[1] / h[2]), self.blob_cfg, self.rig.fx * BALL_RADIUS / h[2])
+            centre = (h[0] / h[2], h[1] / h[2])
+            if self.lenses is not None:
+                centre = self.lenses[side].raw_pixel(centre)
+                if centre is None:
+                    all_found = False
+                    continue
+            det: Detections = detect_in_window(image, centre, self.blob_cfg, self.rig.fx * BALL_RADIUS / h[2])
             all_found &= bool(det.blobs)
             blobs += det.blobs
             rejected += [f'{r.reason} at ({r.u:.1f}, {r.v:.1f})' for r in det.rejected]
@@ -207,8 +226,8 @@ class StereoBallDetector:
         rej: list[str] = []
         full = not priors or self._frames_since_full + 1 >= self.cfg.full_frame_every
         if not full:
-            bl, rl, ok_l = self._windows(left, self.rig.p_left, priors)
-            br, rr, ok_r = self._windows(right, self.rig.p_right, priors)
+            bl, rl, ok_l = self._windows(left, self.rig.p_left, priors, 0)
+            br, rr, ok_r = self._windows(right, self.rig.p_right, priors, 1)
             rej = rl + rr
             full = not (ok_l and ok_r)  # a window missed: the ball moved (impact) or is new
         if full:
@@ -218,7 +237,7 @@ class StereoBallDetector:
             self._frames_since_full = 0
         else:
             self._frames_since_full += 1
-        frame = pair_blobs(self.rig, bl, br, self.cfg, priors)
+        frame = pair_blobs(self.rig, self._rectified(bl, 0), self._rectified(br, 1), self.cfg, priors)
         frame.rejected = rej + frame.rejected
         frame.full_frame = full
         return frame

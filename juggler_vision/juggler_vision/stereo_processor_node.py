@@ -1,10 +1,18 @@
 """stereo_processor: stereo images -> triangulated ball measurements (section 2.3).
 
-Subscribes ``stereo/{left,right}/image_raw`` and ``stereo/{left,right}/camera_info`` (never
-simulator ground truth), pairs the four by identical stamp, thresholds, takes first-order moments
-in a window around each tracked ball's predicted pixel position (full-frame search to acquire),
+Subscribes ``<left_namespace>/image_raw`` and ``<left_namespace>/camera_info`` and the same
+under ``right_namespace`` (defaults ``stereo/left``, ``stereo/right``; like stereo_image_proc's
+launch arguments, so a pair of camera drivers in their own namespaces, e.g. ``/cam0`` and
+``/cam1``, needs no remapping; ``--ros-args -r`` of each topic works as well). Never simulator
+ground truth. It pairs the four (frame_pairing.py: identical stamps, or the nearest within
+``pair_tolerance`` seconds for free-running cameras), converts each image to grey from the
+driver's encoding (image_encoding.py: mono8, mono16, rgb8, bgr8, rgba8, bgra8, bayer_*8/16),
+thresholds, takes first-order moments in a window around each tracked ball's predicted pixel
+position (full-frame search to acquire) in the raw image, maps the centroids through each
+camera_info's distortion and rectification (lens_distortion.py: plumb_bob, rational_polynomial),
 triangulates through the two P matrices and publishes one ``ball/measurements`` array per frame,
-stamped with the exposure time, empty when nothing is seen.
+stamped with the exposure time (the mean of the two when they differ, both in the array, and
+each measurement's velocity_sensitivity for the observer), empty when nothing is seen.
 
 One node for the pair rather than one per camera: a measurement needs both images of a frame,
 so splitting would only add a hop and a second pairing step; the CYCLOPS split was forced by
@@ -17,8 +25,10 @@ so the measurement does not depend on when the prior arrived (lockstep stays det
 ``camera_pose`` is the extrinsic calibration: the pose of the left optical frame in the world,
 [x, y, z, qx, qy, qz, qw] (the default is the simulator's default rig).
 
-Bad input (wrong encoding or size, zero or missing P, an image whose camera_info never came) is
-logged, counted on /diagnostics and skipped; an empty (0 x 0) image is a dropped frame and gives
+Bad input (an unsupported encoding, counted as ``unsupported_encoding``; a wrong size, zero or
+missing P, an unknown distortion model: ``bad_frame``; an image whose camera_info never came:
+``incomplete_frame``; a camera frame without a partner: ``unpaired_frame``) is logged, counted on
+/diagnostics and skipped; an empty (0 x 0) image is a dropped frame and gives
 an empty array with ``frame_dropped`` set.
 """
 
@@ -38,6 +48,8 @@ from sensor_msgs.msg import CameraInfo, Image
 
 from juggler_vision.blob_detection import BlobConfig
 from juggler_vision.frame_pairing import FrameAssembler, StereoInputs, validate_frame
+from juggler_vision.image_encoding import UnsupportedEncoding
+from juggler_vision.lens_distortion import lens_from_camera_info
 from juggler_vision.stereo_matching import StereoBallDetector, StereoConfig
 from juggler_vision.triangulation import StereoRig
 
@@ -58,6 +70,14 @@ class StereoProcessorNode(Node):
         self.sigma_px = p('pixel_sigma', 0.5, _d('centroid noise per coordinate, px')).value
         threshold = p('threshold', 128, _d('mono8 grey level of a ball pixel')).value
         distance = p('distance_range', [1.0, 5.0], _d('ball distances from the cameras, m')).value
+        tolerance = p('pair_tolerance', 0.0,
+                      _d('largest left/right stamp difference paired, s (0: identical stamps; '
+                         'free-running cameras: under half the frame period)')).value
+        defaults = {'left': topics.LEFT_CAMERA_NAMESPACE, 'right': topics.RIGHT_CAMERA_NAMESPACE}
+        namespaces = {side: p(f'{side}_namespace', default,
+                              _d(f'namespace of the {side} camera\'s image_raw and camera_info')
+                              ).value.rstrip('/')
+                      for side, default in defaults.items()}
         self.camera_to_world = conv.pose_matrix(pose)
         self.blob_cfg = BlobConfig.from_geometry(distance_m=tuple(distance),
                                                  threshold=int(threshold))
@@ -67,12 +87,12 @@ class StereoProcessorNode(Node):
         self.priors: BallStateArray | None = None
 
         self.diag = NodeDiagnostics(self)
-        self.assembler = FrameAssembler(self._on_frame, self.diag.reject)
+        self.assembler = FrameAssembler(self._on_frame, self.diag.reject,
+                                        int(round(float(tolerance) * 1e9)))
         self.pub = self.create_publisher(BallMeasurementArray, topics.BALL_MEASUREMENTS,
                                          qos.SENSOR)
-        for side, image_topic, info_topic in (('left', topics.LEFT_IMAGE, topics.LEFT_CAMERA_INFO),
-                                              ('right', topics.RIGHT_IMAGE,
-                                               topics.RIGHT_CAMERA_INFO)):
+        for side, ns in namespaces.items():
+            image_topic, info_topic = f'{ns}/image_raw', f'{ns}/camera_info'
             self.create_subscription(Image, image_topic,
                                      lambda m, s=side: self.assembler.add(s, 'image', m),
                                      qos.IMAGE)
@@ -86,10 +106,13 @@ class StereoProcessorNode(Node):
         self.priors = msg
 
     def _rig(self, frame: StereoInputs) -> StereoBallDetector:
-        key = (tuple(frame.left_info.p), tuple(frame.right_info.p))
+        key = tuple((tuple(i.p), tuple(i.k), tuple(i.d), tuple(i.r), i.distortion_model)
+                    for i in (frame.left_info, frame.right_info))
         if key != self._rig_key:
-            rig = StereoRig(np.array(key[0]), np.array(key[1]), self.camera_to_world)
-            self.detector = StereoBallDetector(rig, self.blob_cfg, self.stereo_cfg)
+            rig = StereoRig(np.array(key[0][0]), np.array(key[1][0]), self.camera_to_world)
+            lenses = (lens_from_camera_info(frame.left_info, 'left'),
+                      lens_from_camera_info(frame.right_info, 'right'))
+            self.detector = StereoBallDetector(rig, self.blob_cfg, self.stereo_cfg, lenses)
             self._rig_key = key
         return self.detector
 
@@ -104,25 +127,35 @@ class StereoProcessorNode(Node):
     def _on_frame(self, frame: StereoInputs) -> None:
         """A complete frame (both images and both camera_info with one stamp), in stamp order."""
         stamp = frame.stamp_ns
+        stamps = {'left_stamp_ns': frame.left_stamp_ns, 'right_stamp_ns': frame.right_stamp_ns}
         if frame.dropped:
             self.diag.count('frames_dropped')
-            self.pub.publish(conv.measurement_array(stamp, [], frame_dropped=True))
+            self.pub.publish(conv.measurement_array(stamp, [], True, **stamps))
             return
         try:
             left, right = validate_frame(frame)
             detector = self._rig(frame)
+        except UnsupportedEncoding as exc:
+            self.diag.reject('unsupported_encoding', str(exc))
+            self.pub.publish(conv.measurement_array(stamp, [], True, **stamps))
+            return
         except ValueError as exc:
             self.diag.reject('bad_frame', str(exc))
-            self.pub.publish(conv.measurement_array(stamp, [], frame_dropped=True))
+            self.pub.publish(conv.measurement_array(stamp, [], True, **stamps))
             return
         result = detector.process(left, right, self._priors_at(stamp))
+        dt_left = (frame.left_stamp_ns - stamp) * 1e-9
+        dt_right = (frame.right_stamp_ns - stamp) * 1e-9
+        offset = dt_left != 0.0 or dt_right != 0.0
         self.diag.count('frames')
         self.diag.count('full_frame_searches', int(result.full_frame))
         self.diag.count('rejected_blobs', len(result.rejected))
-        measurements = [conv.Measurement(m.position, m.covariance, (m.left.u, m.left.v),
-                                         (m.right.u, m.right.v), m.left.area, m.right.area,
-                                         m.id) for m in result.measurements]
-        self.pub.publish(conv.measurement_array(stamp, measurements))
+        measurements = [conv.Measurement(
+            m.position, m.covariance, (m.left.u, m.left.v), (m.right.u, m.right.v), m.left.area,
+            m.right.area, m.id,
+            detector.rig.velocity_sensitivity(m.position, dt_left, dt_right) if offset else None)
+            for m in result.measurements]
+        self.pub.publish(conv.measurement_array(stamp, measurements, **stamps))
 
 
 NODE_CLASS = StereoProcessorNode

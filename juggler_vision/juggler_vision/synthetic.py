@@ -46,19 +46,37 @@ def render_discs(
     shape: tuple[int, int] = (480, 640),
     supersample: int = 4,
     level: int = 255,
+    lens=None,
 ) -> np.ndarray:
-    """mono8 image of filled discs; each pixel's grey level is its covered fraction x level."""
+    """mono8 image of filled discs; each pixel's grey level is its covered fraction x level.
+
+    lens: a lens_distortion.LensModel: then the discs are given in *rectified* pixels and the
+    image is the raw (distorted) one: each raw sub-pixel is mapped to the rectified image
+    (lens.rectified_pixels) and lit when it falls in a disc there, the exact image a distorting
+    lens makes of the rectified scene.
+    """
     img = np.zeros(shape, dtype=np.float32)
     n = supersample
     offs = (np.arange(n) + 0.5) / n - 0.5  # sub-sample offsets around each pixel centre
     for (u, v), r in zip(centers_uv, radii_px):
-        x0, x1 = max(0, int(np.floor(u - r - 1))), min(shape[1], int(np.ceil(u + r + 2)))
-        y0, y1 = max(0, int(np.floor(v - r - 1))), min(shape[0], int(np.ceil(v + r + 2)))
+        cu, cv, reach = u, v, r + 1.0
+        if lens is not None:
+            raw = lens.raw_pixel((u, v))
+            if raw is None:
+                continue
+            cu, cv, reach = raw[0], raw[1], 2.0 * r + 4.0  # the lens scales a disc by < 2
+        x0, x1 = max(0, int(np.floor(cu - reach))), min(shape[1], int(np.ceil(cu + reach + 1)))
+        y0, y1 = max(0, int(np.floor(cv - reach))), min(shape[0], int(np.ceil(cv + reach + 1)))
         if x1 <= x0 or y1 <= y0:
             continue
         xs = (np.arange(x0, x1)[:, None] + offs[None, :]).ravel()
         ys = (np.arange(y0, y1)[:, None] + offs[None, :]).ravel()
-        inside = ((xs[None, :] - u) ** 2 + (ys[:, None] - v) ** 2) <= r * r
+        if lens is None:
+            inside = ((xs[None, :] - u) ** 2 + (ys[:, None] - v) ** 2) <= r * r
+        else:
+            gx, gy = np.meshgrid(xs, ys)
+            rect = lens.rectified_pixels(np.stack([gx.ravel(), gy.ravel()], axis=1))
+            inside = ((rect[:, 0] - u) ** 2 + (rect[:, 1] - v) ** 2 <= r * r).reshape(gy.shape)
         cover = inside.reshape(y1 - y0, n, x1 - x0, n).mean(axis=(1, 3))
         img[y0:y1, x0:x1] = np.maximum(img[y0:y1, x0:x1], cover * level)
     return np.clip(np.rint(img), 0, 255).astype(np.uint8)
@@ -133,3 +151,4 @@ def noisy_measurements(
         sp = rig.triangulate(uvl, uvr, sigma_px)
         out.append((sp.position, sp.covariance))
     return out
+

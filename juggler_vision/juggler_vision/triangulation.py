@@ -155,6 +155,19 @@ class StereoRig:
             raise ValueError('disparity_range needs a rectified pair (same left 3x3 and rows)')
         return self.fx_baseline / depth_max, self.fx_baseline / depth_min
 
+    def velocity_sensitivity(self, x: np.ndarray, dt_left: float, dt_right: float) -> np.ndarray:
+        """B (3x3, seconds): the point triangulated from exposures at t + dt_left and t + dt_right.
+
+        Free-running cameras expose a moving ball at two places. To first order each camera sees
+        x(t) + v dt_cam, so its pixels move by J_cam v dt_cam, and the maximum-likelihood point
+        moves by (J^T J)^-1 J^T diag(dt) J v: the triangulated point is x(t) + B v. For a
+        rectified pair the depth part is large (a lateral speed changes the disparity), which is
+        why the observer must take it into account. Zero when dt_left = dt_right = 0.
+        """
+        j = self.jacobian(np.asarray(x, dtype=float))
+        offsets = np.array([dt_left, dt_left, dt_right, dt_right])[:, None]
+        return inv3(j.T @ j)[0] @ j.T @ (offsets * j)
+
     def triangulate(self, uv_left, uv_right, sigma_px: float = 0.5, refine: bool = True) -> StereoPoint:
         """3-D point, its covariance for pixel noise sigma_px per coordinate, reprojection error."""
         x = triangulate_dlt(self.p_left, self.p_right, uv_left, uv_right)
