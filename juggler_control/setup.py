@@ -23,6 +23,7 @@ setup(
     entry_points={
         'console_scripts': [
             'mirror_law = juggler_control.mirror_law_node:main',
+            'ros2_control_bridge = juggler_control.ros2_control_bridge_node:main',
             'torque_controller = juggler_control.torque_controller_node:main',
             'wall_law = juggler_control.wall_law_node:main',
         ],
