@@ -9,6 +9,7 @@
                     [--video-fps F] [--video-start S] [--video-duration S] [--video-size WxH]
                     [--robot NAME]]
     juggler repair BAG_DIR
+    juggler check-driver [--robot buehgler|wall_arm] [--listen S] [--pair-tolerance S] ...
     juggler bench
     juggler experiment {juggle,setpoints,kicks,bifurcation,observer,wall} [options]
 """
@@ -243,6 +244,25 @@ def _bench(args: argparse.Namespace) -> int:
     return graph_bench.main(['--repeats', str(args.repeats), *extra])
 
 
+def _check_driver(args: argparse.Namespace) -> int:
+    from juggler_bringup.driver_check import Limits, table
+    from juggler_bringup.driver_check_node import check_driver
+    if args.domain_id is not None:
+        env = launcher.isolated_ros_env(args.domain_id)
+        os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    limits = Limits(min_joint_rate=args.min_joint_rate, min_camera_rate=args.min_camera_rate,
+                    pair_tolerance=args.pair_tolerance, command_timeout=args.command_timeout,
+                    hold_tolerance=args.hold_tolerance)
+    print(f'juggler check-driver: {args.robot} on ROS_DOMAIN_ID='
+          f'{os.environ.get("ROS_DOMAIN_ID", "0")}, holding for {args.listen:g} s', flush=True)
+    checks = check_driver(args.robot, limits, args.listen, args.left_namespace,
+                          args.right_namespace)
+    print(table(checks))
+    failed = [c for c in checks if not c.passed]
+    print(f'{len(checks) - len(failed)} of {len(checks)} checks passed')
+    return 1 if failed else 0
+
+
 def _node(args: argparse.Namespace, rest: list[str]) -> int:
     try:
         path = executable_path(args.package, args.executable)
@@ -315,6 +335,23 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument('--graph', default='', help='also time this scenario, e.g. one_ball')
     bench.add_argument('--graph-seconds', type=float, default=10.0)
 
+    check = sub.add_parser('check-driver', help='check a running driver against the hardware '
+                           'contract (run it alone, in real time)')
+    check.add_argument('--robot', choices=['buehgler', 'wall_arm'], default='buehgler')
+    check.add_argument('--listen', type=float, default=3.0, metavar='S',
+                       help='seconds of hold and recording (default 3)')
+    check.add_argument('--pair-tolerance', type=float, default=0.0, metavar='S',
+                       help='largest left/right stamp offset accepted (stereo_processor '
+                            'pair_tolerance; default 0: identical stamps)')
+    check.add_argument('--command-timeout', type=float, default=0.02, metavar='S',
+                       help='a stale command must give zero effort within this (default 0.02)')
+    check.add_argument('--min-joint-rate', type=float, default=200.0, metavar='HZ')
+    check.add_argument('--min-camera-rate', type=float, default=30.0, metavar='HZ')
+    check.add_argument('--hold-tolerance', type=float, default=0.05, metavar='RAD')
+    check.add_argument('--left-namespace', default='stereo/left')
+    check.add_argument('--right-namespace', default='stereo/right')
+    check.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID of the driver')
+
     experiment = sub.add_parser('experiment', add_help=False,
                                 help='the issue\'s experiments through the graph (see '
                                      'juggler experiment --help)')
@@ -335,7 +372,7 @@ def main(argv: list[str] | None = None) -> int:
         return experiments.main(argv[1:])
     args = parser.parse_args(argv)
     handlers = {'run': _run, 'record': _record, 'replay': _replay, 'analyze': _analyze,
-                'repair': _repair, 'bench': _bench}
+                'repair': _repair, 'bench': _bench, 'check-driver': _check_driver}
     if args.command in handlers:
         return handlers[args.command](args)
     parser.error(f'unknown command {args.command}')

@@ -1,0 +1,42 @@
+"""``juggler check-driver`` against juggler_sim (real time) as real processes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+pytestmark = pytest.mark.integration
+
+SIM = {'lockstep': False, 'use_sim_time': True, 'control_rate': 500.0, 'camera_rate': 60.0,
+       'initial_joint_positions': [-1.3009, -1.5708, 0.0], 'ball_count': 1,
+       'initial_balls': [0.0, 0.45, 0.62, 0.0, 0.0, 0.0]}
+CAMERA = {'lockstep': False, 'use_sim_time': True}
+
+
+def _check(ros_domain, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, '-m', 'juggler_bringup.cli', 'check-driver', *args],
+                          env=ros_domain, capture_output=True, text=True, timeout=120)
+
+
+def test_juggler_sim_passes_check_driver(start_node, ros_domain):
+    start_node('juggler_sim', 'sim', 'juggler_sim', SIM)
+    start_node('juggler_sim', 'stereo_camera', 'stereo_camera', CAMERA)
+    # a loaded 2-core machine paces the real-time sim unevenly: the rate bound is what the
+    # torque loop needs, the jitter bound generous
+    res = _check(ros_domain, '--robot', 'buehgler', '--listen', '3', '--min-joint-rate', '200')
+    print(res.stdout, res.stderr)
+    lines = res.stdout.splitlines()
+    for name in ('joint names', 'joint_states rate', 'efforts present', 'left encoding',
+                 'right camera_info K D R P', 'stereo pair stamps', 'hold tracked',
+                 'refuses NaN', 'refuses wrong names', 'refuses wrong length',
+                 'stale command -> zero effort'):
+        assert any(line.startswith('PASS') and name in line for line in lines), (name, res.stdout)
+    assert res.returncode == 0, res.stdout
+
+
+def test_check_driver_fails_without_a_driver(ros_domain):
+    res = _check(ros_domain, '--listen', '0.5')
+    assert res.returncode == 1
+    assert 'FAIL  joint_states' in res.stdout and 'nothing received' in res.stdout
