@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import os
+import signal
+import time
 
 import numpy as np
 import pytest
@@ -110,31 +113,56 @@ def test_lockstep_exchange_with_cameras(start_node, rclpy_node):
         assert pixels.max() == 255 and (pixels > 128).sum() > 20   # the ball is in view
 
 
-def test_real_time_stale_command_gives_zero_torque(start_node, rclpy_node):
-    """Real time: the newest command is applied until it is command_timeout old, then zero; and
-    /clock moves every tick whatever clock_rate says (real-time nodes read the clock itself:
-    at the scenarios' 50 Hz the observer's states were up to 20 ms stale and nothing juggled)."""
-    start_node('juggler_sim', 'sim', 'juggler_sim', {'lockstep': False, 'command_timeout': 0.02,
-                                                      'clock_rate': 50.0})
+def test_real_time_is_hardware_like(start_node, rclpy_node):
+    """Real time: joint states stamped with the wall clock on one tick grid, no /clock at all,
+    the newest command applied until it is command_timeout old (then zero torque), and a tick
+    the simulator wakes too late for is a missed cycle: skipped, counted, not waited for (the
+    process is frozen with SIGSTOP for 0.3 s, 150 ticks)."""
+    sim = start_node('juggler_sim', 'sim', 'juggler_sim', {
+        'lockstep': False, 'use_sim_time': False, 'command_timeout': 0.02, 'startup_delay': 0.2})
     node = rclpy_node
-    clock: list[int] = []
-    node.create_subscription(Clock, '/clock', lambda m: clock.append(to_ns(m.clock)), qos.CLOCK)
     cmd_pub = node.create_publisher(JointTorqueCommand, 'joint_torque_cmd', qos.COMMAND)
     efforts: list[tuple[int, float]] = []
+    received_wall: list[int] = []
     sent: list[int] = []
+    diag: dict[str, str] = {}
 
     def on_state(msg: JointState) -> None:
         stamp = to_ns(msg.header.stamp)
+        received_wall.append(time.time_ns())
         efforts.append((stamp, msg.effort[0]))
-        if not sent and stamp > 100_000_000:       # one command, then silence
+        if not sent and len(efforts) > 50:       # one command, then silence
             sent.append(stamp)
             cmd_pub.publish(conv.torque_command(stamp, msg.name, [5.0, 0.0, 0.0]))
 
+    def on_diag(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name.endswith('juggler_sim'):
+                diag.update({v.key: v.value for v in status.values})
+
     node.create_subscription(JointState, 'joint_states', on_state, qos.SENSOR)
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, qos.EVENTS)
     assert spin_until(node, lambda: bool(sent) and efforts[-1][0] > sent[0] + 300_000_000, 30)
+    assert node.count_publishers('/clock') == 0, 'real time publishes no /clock'
+    stamps = np.array([t for t, _ in efforts])
+    lag = np.array(received_wall) - stamps
+    assert np.median(lag) >= 0 and np.median(lag) < 200_000_000, \
+        f'stamps are not the wall clock: median receive - stamp {np.median(lag) * 1e-6:.1f} ms'
+    assert np.all((stamps - stamps[0]) % 2_000_000 == 0), 'stamps off the 2 ms tick grid'
     applied = [(t, e) for t, e in efforts if t > sent[0]]
     assert any(e == pytest.approx(5.0) for _, e in applied), 'the command was never applied'
     late = [e for t, e in applied if t > sent[0] + 40_000_000]
     assert late and all(e == 0.0 for e in late), 'a stale command kept its torque'
-    steps = np.diff(clock)
-    assert len(clock) > 100 and np.median(steps) == 2_000_000, 'real time: /clock every 2 ms tick'
+
+    n_before = len(efforts)
+    os.kill(sim.pid, signal.SIGSTOP)
+    time.sleep(0.3)
+    os.kill(sim.pid, signal.SIGCONT)
+    resumed = time.monotonic()
+    assert spin_until(node, lambda: len(efforts) > n_before + 100
+                      and int(diag.get('missed_cycles', 0)) > 0
+                      and time.monotonic() - resumed > 1.5, 30)
+    gaps = np.diff([t for t, _ in efforts[n_before - 1:]])
+    assert gaps.max() >= 250_000_000, 'the frozen ticks were published late instead of skipped'
+    assert int(diag['missed_cycles']) >= 100, diag
+    assert int(diag['stale_command_zero_torque']) > 0, diag

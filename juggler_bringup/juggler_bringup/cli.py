@@ -11,7 +11,7 @@
     juggler repair BAG_DIR
     juggler check-driver [--robot buehgler|wall_arm] [--listen S] [--pair-tolerance S] ...
     juggler bench
-    juggler experiment {juggle,setpoints,kicks,bifurcation,observer,wall} [options]
+    juggler experiment {juggle,setpoints,kicks,bifurcation,observer,wall,realtime} [options]
 """
 
 from __future__ import annotations
@@ -42,8 +42,8 @@ def _run(args: argparse.Namespace) -> int:
         overrides += args.param
         if args.seed is not None:
             overrides.append(f'juggler_sim.seed={args.seed}')
-        if args.realtime:
-            overrides.append('/**.lockstep=false')
+        if args.realtime:   # hardware-like: wall-clock stamps, no /clock, no waiting
+            overrides += ['/**.lockstep=false', '/**.use_sim_time=false']
         sc = sc.with_overrides(overrides)
         if args.record:
             sc = sc.with_recorder(args.record_topics or None)
@@ -60,7 +60,8 @@ def _run(args: argparse.Namespace) -> int:
     # SIGTERM (a CI timeout, `kill`) stops the graph as Ctrl-C does.
     signal.signal(signal.SIGTERM, _interrupt)
     monitor = MonitorThread()
-    graph = launcher.GraphProcesses(sc, log_dir, env, composed=args.composed)
+    graph = launcher.GraphProcesses(sc, log_dir, env, composed=args.composed,
+                                    rt_priority=args.rt_priority)
     dead: list[launcher.NodeProcess] = []
     interrupted = False
     wall0 = time.monotonic()
@@ -69,7 +70,8 @@ def _run(args: argparse.Namespace) -> int:
             if args.record:
                 graph.add('recorder', recorder_command(
                     Path(args.record), run_custom_data(sc), args.record_topics,
-                    end_time=args.duration, drain_quiet=RECORDER_DRAIN_QUIET_S))
+                    end_time=0.0 if args.realtime else args.duration,
+                    drain_quiet=RECORDER_DRAIN_QUIET_S, use_sim_time=not args.realtime))
             dead = launcher.watch(
                 graph, done=lambda: monitor.node.sim_time >= args.duration,
                 progress=monitor.node.progress)
@@ -118,17 +120,18 @@ RECORDER_DRAIN_QUIET_S = 1.0
 
 def recorder_command(bag_dir: Path, custom_data: dict[str, str],
                      topics: list[str] | None = None, end_time: float = 0.0,
-                     drain_quiet: float = 0.0) -> list[str]:
+                     drain_quiet: float = 0.0, use_sim_time: bool = True) -> list[str]:
     """The recorder of a run: every topic, or only ``topics`` when given.
 
     ``end_time`` (s, 0: none): nothing stamped later is written; ``drain_quiet`` (s): on stop,
-    record on until no message came for this long.
+    record on until no message came for this long. ``use_sim_time``: false in real time.
     """
     custom = '[' + ', '.join(f"'{k}={v}'" for k, v in custom_data.items()) + ']'
     selection = (['-p', 'all:=false', '-p', 'topics:=[' + ', '.join(f"'{t}'" for t in topics)
                   + ']'] if topics else ['-p', 'all:=true'])
     return [str(executable_path('juggler_bringup', 'recorder')), '--ros-args',
-            '-p', f'bag_dir:={bag_dir}', *selection, '-p', 'use_sim_time:=true',
+            '-p', f'bag_dir:={bag_dir}', *selection,
+            '-p', f'use_sim_time:={str(use_sim_time).lower()}',
             '-p', f'custom_data:={custom}', '-p', f'end_time:={float(end_time)}',
             '-p', f'drain_quiet:={float(drain_quiet)}']
 
@@ -199,11 +202,14 @@ def format_summary(run) -> str:
 
 def _analyze(args: argparse.Namespace) -> int:
     from juggler_bringup.bag_analysis import analyze_bag
+    from juggler_bringup.realtime_analysis import analyze_realtime, format_realtime
     run = analyze_bag(args.bag_dir, apex_set_point=args.set_point)
+    timing = analyze_realtime(args.bag_dir)
     if args.json:
-        print(run.to_json())
+        import json
+        print(json.dumps({**json.loads(run.to_json()), 'timing': timing.to_dict()}))
     else:
-        print(format_summary(run))
+        print('\n'.join([format_summary(run), *format_realtime(timing)]))
     if args.plots:
         from juggler_bringup.bag_plots import write_plots
         for path in write_plots(run, args.plots):
@@ -287,8 +293,14 @@ def build_parser() -> argparse.ArgumentParser:
                      help='with --record: only these topics (e.g. leave out the images)')
     run.add_argument('--param', action='append', default=[], metavar='NODE.NAME=VALUE',
                      help='parameter override (repeatable); NODE may be /** for all')
-    run.add_argument('--realtime', action='store_true', help='pace to the wall clock')
+    run.add_argument('--realtime', action='store_true',
+                     help='hardware-like real time: wall-clock stamps, no /clock, missed '
+                          'cycles skipped (--duration counts the simulator\'s seconds)')
     run.add_argument('--composed', action='store_true', help='all nodes in one process')
+    run.add_argument('--rt-priority', type=int, default=0, metavar='P',
+                     help='run the nodes under SCHED_FIFO priority P (1-99), as a hardware '
+                          'driver on a real-time kernel (needs CAP_SYS_NICE; the kernel\'s RT '
+                          'throttling leaves other processes 5%% of each core)')
     run.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: picked per run)')
     run.add_argument('--log-dir', help='where node logs and the params file go')
 

@@ -740,6 +740,7 @@ QUICK = {
     'bifurcation': {'values': [0.04, 0.09, 0.12, 0.14], 'impacts': 24, 'last': 10},
     'observer': {'duration': 10.0},
     'wall': {'hits': 20},
+    'realtime': {'duration': 30.0},
 }
 
 
@@ -799,6 +800,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = add('wall', 'wall juggling: consecutive wall hits, hit points, apex (Fig. 8)', exp_wall)
     p.add_argument('--hits', type=int, default=500, help='wall hits in a row (500)')
     p.add_argument('--max-wall', type=float, help='stop after this many wall minutes')
+
+    from juggler_bringup.realtime_experiment import add_parser as add_realtime
+    add_realtime(add)
     return parser
 
 

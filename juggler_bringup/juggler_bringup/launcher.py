@@ -88,6 +88,10 @@ class NodeProcess:
             return ''
 
 
+#: with ``rt_priority``, these nodes (the hardware's cycle and its controller) run one above
+TORQUE_LOOP_EXECUTABLES = ('sim', 'torque_controller')
+
+
 @dataclass
 class GraphProcesses:
     """The running processes of one graph; a context manager that always stops them."""
@@ -96,6 +100,9 @@ class GraphProcesses:
     log_dir: Path
     env: dict[str, str]
     composed: bool = False
+    #: > 0: the graph's nodes run under SCHED_FIFO at this priority (as a hardware driver's
+    #: control loop does on a real-time kernel); 0: the default scheduler
+    rt_priority: int = 0
     processes: list[NodeProcess] = field(default_factory=list)
 
     def __enter__(self) -> 'GraphProcesses':
@@ -104,28 +111,40 @@ class GraphProcesses:
         if self.composed:
             spec = ','.join(f'{n.package}/{n.executable}/{n.name}' for n in self.scenario.nodes)
             exe = executable_path('juggler_bringup', 'composed')
-            self._start('composed', [str(exe), '--nodes', spec, '--params-file', str(params)])
+            self._start('composed', [str(exe), '--nodes', spec, '--params-file', str(params)],
+                        self.rt_priority)
         else:
             for node in self.scenario.nodes:
-                self._start(node.name, node_command(node, params))
+                self._start(node.name, node_command(node, params), self._priority_of(node))
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
 
-    def _start(self, name: str, command: list[str]) -> None:
+    def _priority_of(self, node: NodeSpec) -> int:
+        """The torque loop's two hops (driver, controller) one level above the rest."""
+        if self.rt_priority <= 0:
+            return 0
+        return self.rt_priority + (node.executable in TORQUE_LOOP_EXECUTABLES)
+
+    def _start(self, name: str, command: list[str], rt_priority: int = 0) -> None:
         log_path = self.log_dir / f'{name}.log'
         log = open(log_path, 'wb')
+
+        def before_exec() -> None:
+            die_with_parent()
+            if rt_priority > 0:   # PermissionError (no CAP_SYS_NICE) fails the start loudly
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
         # Own session: Ctrl-C in the terminal reaches the launcher only, which then stops the
         # nodes in order instead of all of them racing.
         proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=self.env,
-                                start_new_session=True, preexec_fn=die_with_parent)
+                                start_new_session=True, preexec_fn=before_exec)
         log.close()
         self.processes.append(NodeProcess(name, command, proc, log_path))
 
     def add(self, name: str, command: list[str]) -> None:
         """Start one more process (a recorder, say) that is stopped with the graph."""
-        self._start(name, command)
+        self._start(name, command, self.rt_priority)
 
     def dead(self) -> list[NodeProcess]:
         return [p for p in self.processes if p.process.poll() is not None]

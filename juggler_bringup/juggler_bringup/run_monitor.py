@@ -9,6 +9,7 @@ from collections import Counter
 import rclpy
 from juggler_interfaces import qos, topics
 from juggler_interfaces.stamps import to_ns
+from diagnostic_msgs.msg import DiagnosticArray
 from juggler_msgs.msg import ImpactEvent
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -25,9 +26,25 @@ class RunMonitor(Node):
         self._first_wall: float | None = None
         self.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
         self.create_subscription(ImpactEvent, topics.SIM_IMPACTS, self._on_impact, qos.EVENTS)
+        # Real time has no /clock: the simulator's time since start comes with its diagnostics.
+        self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics,
+                                 qos.EVENTS)
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name.rsplit('/', 1)[-1] != 'juggler_sim':
+                continue
+            for kv in status.values:
+                if kv.key == 'sim_time':
+                    sim_ns = int(float(kv.value) * 1e9)
+                    if sim_ns > self.sim_ns:
+                        self._set_sim_ns(sim_ns)
 
     def _on_clock(self, msg: Clock) -> None:
-        self.sim_ns = to_ns(msg.clock)
+        self._set_sim_ns(to_ns(msg.clock))
+
+    def _set_sim_ns(self, sim_ns: int) -> None:
+        self.sim_ns = sim_ns
         if self._first_sim_ns is None:
             self._first_sim_ns, self._first_wall = self.sim_ns, time.monotonic()
 

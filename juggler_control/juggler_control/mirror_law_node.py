@@ -97,8 +97,10 @@ class MirrorLawNode(Node):
             return
         tracked = [b for b in balls if b.status != BallState.STATUS_LOST]
         dt = self.delay_ns * 1e-9
+        exposure = 0          # the frame behind the reference (latency is measured from it)
         if tracked:
             ball = min(tracked, key=lambda b: b.id)
+            exposure = ball.last_measurement_ns
             w = predict_ball(np.concatenate([ball.position, ball.velocity]), dt)
             try:
                 q, qd, qdd = self.law.reference(w)
@@ -114,7 +116,7 @@ class MirrorLawNode(Node):
             q, qd, qdd = self.ready_pose(), np.zeros(3), np.zeros(3)
             self.diag.count('references_waiting')
         self.ref_pub.publish(conv.joint_reference(stamp + self.delay_ns, self.joint_names,
-                                                  q, qd, qdd))
+                                                  q, qd, qdd, exposure))
 
 
 NODE_CLASS = MirrorLawNode

@@ -16,8 +16,10 @@ node waits for both. References cannot exist before ``reference_delay`` (the law
 period ahead), so until then it holds the measured start position. ``reference_source: hold``
 holds ``hold_position`` for good (bring-up, the drop scenario).
 
-Real time: latest data wins; a reference older than ``reference_timeout`` is replaced by a
-hold of the current position (a safe stop); a joint state older than ``state_timeout``
+Real time: the reference stamped with the joint state's time if there is one (the observer
+publishes each frame's states ahead on the tick grid, and a newer frame's reference of the same
+tick replaces the older), else the newest one before it; one older than ``reference_timeout`` is
+replaced by a hold of the current position (a safe stop); a joint state older than ``state_timeout``
 (checked by a steady-clock watchdog) stops publishing, so the driver's own command timeout
 zeroes the torque.
 """
@@ -99,6 +101,7 @@ class TorqueControllerNode(Node):
         self.create_subscription(JointReference, topics.JOINT_REFERENCE, self._on_reference,
                                  qos.COMMAND)
         self.references: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.exposures: dict[int, int] = {}      # reference stamp -> its source_exposure (ns)
         self.pending: tuple[int, np.ndarray, np.ndarray] | None = None
         self.start_q: np.ndarray | None = None
         self._last_state_wall = time.monotonic()
@@ -154,7 +157,9 @@ class TorqueControllerNode(Node):
         except ValueError as exc:
             self.diag.reject('bad_reference', str(exc))
             return
-        self.references[to_ns(msg.header.stamp)] = ref
+        stamp = to_ns(msg.header.stamp)
+        self.references[stamp] = ref
+        self.exposures[stamp] = to_ns(msg.source_exposure)
         self._try_command()
 
     # --- the control law ----------------------------------------------------------------
@@ -163,39 +168,45 @@ class TorqueControllerNode(Node):
         return q, zero, zero
 
     def _reference_for(self, stamp: int, q: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """The reference to track at ``stamp``, or None when lockstep must wait for it."""
+                       ) -> tuple[int, tuple[np.ndarray, np.ndarray, np.ndarray]] | None:
+        """(reference stamp or -1, reference) to track at ``stamp``; None: lockstep waits."""
         if self.source == 'hold':
-            return self._hold(self.hold)
-        if stamp < self.reference_delay_ns:
-            return self._hold(self.start_q)
+            return -1, self._hold(self.hold)
         if self.lockstep:
-            return self.references.get(stamp)
-        if not self.references:
+            if stamp < self.reference_delay_ns:
+                return -1, self._hold(self.start_q)
+            ref = self.references.get(stamp)
+            return None if ref is None else (stamp, ref)
+        if stamp in self.references:
+            return stamp, self.references[stamp]
+        older = [s for s in self.references if s < stamp]
+        if not older:
             self.diag.count('no_reference_hold')
-            return self._hold(q)
-        newest = max(self.references)
+            return -1, self._hold(q)
+        newest = max(older)
         if stamp - newest > self.reference_timeout_ns:
             self.diag.count('stale_reference_hold')
-            return self._hold(q)
-        return self.references[newest]
+            return -1, self._hold(q)
+        return newest, self.references[newest]
 
     def _try_command(self) -> None:
         if self.pending is None or self.stopped:
             return
         stamp, q, qd = self.pending
-        ref = self._reference_for(stamp, q)
-        if ref is None:
+        chosen = self._reference_for(stamp, q)
+        if chosen is None:
             return
+        ref_stamp, ref = chosen
         self.pending = None
         tau = self._torque(q, qd, ref)
-        cmd = conv.torque_command(stamp, self.joint_names, tau)
+        cmd = conv.torque_command(stamp, self.joint_names, tau, self.exposures.get(ref_stamp, 0))
         cmd.header.frame_id = self.commander_id   # the hardware boundary's commander check
         self.cmd_pub.publish(cmd)
         self.diag.count('commands')
-        # References at or before this stamp are consumed.
+        # References before this stamp are consumed.
         for old in [s for s in self.references if s < stamp]:
             del self.references[old]
+            del self.exposures[old]
 
     def _watchdog(self) -> None:
         if time.monotonic() - self._last_state_wall > self.state_timeout and not self.stopped:

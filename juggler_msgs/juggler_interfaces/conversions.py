@@ -122,10 +122,11 @@ def _named_vector(names: Sequence[str], values: Sequence[float], what: str,
     return out
 
 
-def torque_command(stamp_ns: int, names: Sequence[str], effort: Sequence[float]
-                   ) -> JointTorqueCommand:
+def torque_command(stamp_ns: int, names: Sequence[str], effort: Sequence[float],
+                   source_exposure_ns: int = 0) -> JointTorqueCommand:
     msg = JointTorqueCommand(name=list(names), effort=[float(e) for e in effort])
     set_stamp(msg.header.stamp, stamp_ns)
+    set_stamp(msg.source_exposure, int(source_exposure_ns))
     return msg
 
 
@@ -154,10 +155,12 @@ def joint_state_from_msg(msg: JointState, joint_names: Sequence[str]
 
 
 def joint_reference(stamp_ns: int, names: Sequence[str], q: Sequence[float],
-                    qd: Sequence[float], qdd: Sequence[float]) -> JointReference:
+                    qd: Sequence[float], qdd: Sequence[float],
+                    source_exposure_ns: int = 0) -> JointReference:
     msg = JointReference(name=list(names), position=[float(x) for x in q],
                          velocity=[float(x) for x in qd], acceleration=[float(x) for x in qdd])
     set_stamp(msg.header.stamp, stamp_ns)
+    set_stamp(msg.source_exposure, int(source_exposure_ns))
     return msg
 
 

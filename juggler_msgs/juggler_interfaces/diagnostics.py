@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import time
 from collections import Counter
+from typing import Callable
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -21,11 +23,17 @@ class NodeDiagnostics:
         self._node = node
         self.counts: Counter[str] = Counter()
         self.rejected: Counter[str] = Counter()
+        # The process's CPU seconds (all threads): CPU per node from a bag, in any time mode.
+        self._gauges: dict[str, Callable[[], str]] = {'cpu_s': lambda: f'{time.process_time():.3f}'}
         self._pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.EVENTS)
         self._timer = node.create_timer(period_s, self.publish)
 
     def count(self, key: str, n: int = 1) -> None:
         self.counts[key] += n
+
+    def add_gauge(self, key: str, read: Callable[[], str]) -> None:
+        """A value read when the status is published (e.g. the simulator's time since start)."""
+        self._gauges[key] = read
 
     def reject(self, reason: str, detail: str) -> None:
         """Record a rejected input: ``reason`` is a short key, ``detail`` the full explanation."""
@@ -37,6 +45,7 @@ class NodeDiagnostics:
     def status(self) -> DiagnosticStatus:
         level = DiagnosticStatus.WARN if self.rejected else DiagnosticStatus.OK
         values = [KeyValue(key=k, value=str(v)) for k, v in sorted(self.counts.items())]
+        values += [KeyValue(key=k, value=read()) for k, read in self._gauges.items()]
         values += [KeyValue(key=f'rejected/{k}', value=str(v))
                    for k, v in sorted(self.rejected.items())]
         message = (f'{sum(self.rejected.values())} inputs rejected' if self.rejected else 'ok')

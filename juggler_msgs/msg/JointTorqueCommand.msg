@@ -5,3 +5,6 @@
 std_msgs/Header header
 string[] name
 float64[] effort
+# Exposure stamp of the newest camera frame behind this command (its reference's
+# source_exposure; zero: none). A driver may ignore it; bags use it for latency.
+builtin_interfaces/Time source_exposure

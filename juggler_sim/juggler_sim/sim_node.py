@@ -6,8 +6,8 @@ Images come from the ``stereo_camera`` node, which renders the state this node p
 each exposure instant (``sim/exposure/joint_states`` + ``sim/exposure/ball_truth``, the
 cameras' trigger, at ``camera_rate``).
 
-``/clock`` goes out every ``1 / clock_rate`` in lockstep, every control tick in real time (and
-by default). Every node with
+``/clock`` goes out every ``1 / clock_rate`` in lockstep (every control tick by default), never
+in real time. Every node with
 ``use_sim_time`` takes every ``/clock`` message, and in lockstep no node needs it for more than
 timers and log stamps (each computes from the stamps of its inputs), so the scenarios publish it
 at 50 Hz, as Gazebo's ``publish_rate`` does: each /clock message wakes most processes of the graph
@@ -16,8 +16,15 @@ log times in 20 ms steps (replays keep that timing).
 
 Lockstep (default): tick k publishes the state at t_k = k / control_rate and the simulator
 advances past t_k only when the torque command stamped t_k has arrived (docs/architecture.md).
-Real time: a steady-clock timer steps at control_rate with the newest command; a command older
-than ``command_timeout`` (sim time) gives zero torque.
+Real time (``lockstep`` false, every node with ``use_sim_time`` false): the simulator behaves as
+a hardware driver. Once the start gate is met, tick k is for the wall-clock instant
+t0 + k / control_rate and every message is stamped with the wall-clock instant its content is
+for (joint states at their tick, impacts when they happen, the exposure trigger at its tick);
+there is no ``/clock``. A steady-clock timer serves the newest due tick: a tick whose time passed
+before the timer woke is a *missed cycle* (physics runs through it with the command valid then,
+its state is never published, it is counted as ``missed_cycles`` on /diagnostics; nothing waits
+for it: juggler_sim.tick_pacer). Each tick applies the newest command unless it is older than
+``command_timeout`` (zero torque, counted as ``stale_command_zero_torque``).
 
 One commander: a command whose commander id (``header.frame_id``) is not the commander's (the
 ``commander`` parameter, or the first id seen) is refused and counted (``second_commander``),
@@ -49,6 +56,7 @@ from sensor_msgs.msg import JointState
 
 from juggler_sim.commander_gate import CommanderGate, Endpoint
 from juggler_sim.scene import SceneOptions, get_robot
+from juggler_sim.tick_pacer import TickPacer
 from juggler_sim.world import ImpactEvent as Impact, SimWorld
 
 
@@ -135,9 +143,7 @@ class SimNode(Node):
         self.tick_ns = int(round(1e9 / control_rate))
         self.end_ns = (-(-sec_to_ns(end_time) // self.tick_ns) * self.tick_ns
                        if end_time > 0 and self.lockstep else None)
-        # Real time: nodes read the clock itself (the observer publishes at now(), timeouts), so
-        # /clock must move every tick; clock_rate is a lockstep economy only.
-        self.clock_due = Schedule(clock_rate if clock_rate and self.lockstep else control_rate)
+        self.clock_due = Schedule(clock_rate or control_rate)
         self.exposure_due = Schedule(camera_rate) if camera_rate > 0 else None
         self.world = SimWorld(SceneOptions(robot=robot, n_balls=int(n_balls), alpha=float(alpha),
                                            timestep=1.0 / physics_rate, cameras=False),
@@ -147,7 +153,10 @@ class SimNode(Node):
         self._reset_scene()
 
         self.diag = NodeDiagnostics(self)
-        self.clock_pub = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK)
+        # Real time has no /clock at all (a hardware driver has none either).
+        self.clock_pub = (self.create_publisher(Clock, topics.CLOCK, qos.CLOCK)
+                          if self.lockstep else None)
+        self.diag.add_gauge('sim_time', lambda: f'{self.now_ns * 1e-9:.3f}')
         self.joint_pub = self.create_publisher(JointState, topics.JOINT_STATES, qos.SENSOR)
         self.truth_pub = self.create_publisher(BallStateArray, topics.SIM_BALL_TRUTH, qos.SENSOR)
         self.exposure_joint_pub = self.create_publisher(
@@ -167,12 +176,11 @@ class SimNode(Node):
         self._waiting_since = time.monotonic()
         self._steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._report_intruders, clock=self._steady)
+        self.t0_wall_ns = 0                # real time: the wall-clock instant of tick 0
+        self.pacer: TickPacer | None = None
+        self._start_timer = self.create_timer(0.05, self._try_start, clock=self._steady)
         if self.lockstep:
-            self._start_timer = self.create_timer(0.05, self._try_start, clock=self._steady)
             self.create_timer(2.0, self._stall_watchdog, clock=self._steady)
-        else:
-            self._publish_tick()
-            self.create_timer(1.0 / control_rate, self._realtime_tick, clock=self._steady)
         self.get_logger().info(
             f'{robot} at {control_rate:g} Hz control / {physics_rate:g} Hz physics, '
             f'{"lockstep" if self.lockstep else "real time"}, '
@@ -197,7 +205,13 @@ class SimNode(Node):
 
     @property
     def now_ns(self) -> int:
+        """Time since tick 0 (the simulation's own time; lockstep: the sim time)."""
         return self.k * self.tick_ns
+
+    @property
+    def stamp_ns(self) -> int:
+        """The stamp of the current tick: sim time in lockstep, the wall clock in real time."""
+        return self.t0_wall_ns + self.now_ns
 
     # --- lockstep -----------------------------------------------------------------------
     def _try_start(self) -> None:
@@ -212,6 +226,9 @@ class SimNode(Node):
         if time.monotonic() - self._matched_at < self.startup_delay:
             return
         self._start_timer.cancel()
+        if not self.lockstep:
+            self._start_realtime()
+            return
         self.get_logger().info('all subscribers matched: starting lockstep')
         self._publish_tick()
 
@@ -229,8 +246,8 @@ class SimNode(Node):
             self._gate_since = time.monotonic()
         pubs = [self.clock_pub, self.joint_pub, self.truth_pub, self.exposure_joint_pub,
                 self.exposure_truth_pub, self.impact_pub]
-        short = [pub.topic_name for pub in pubs
-                 if pub.get_subscription_count() < self.count_subscribers(pub.topic_name)]
+        short = [pub.topic_name for pub in pubs if pub is not None     # no /clock in real time
+                 and pub.get_subscription_count() < self.count_subscribers(pub.topic_name)]
         if short and time.monotonic() - self._gate_since < MATCH_WAIT_S:
             return False
         if short:
@@ -319,28 +336,52 @@ class SimNode(Node):
         self._publish_tick()
 
     # --- real time ----------------------------------------------------------------------
+    def _start_realtime(self) -> None:
+        # Both clocks read together: the wall clock stamps, the steady clock paces.
+        self.t0_wall_ns = self.get_clock().now().nanoseconds
+        self.pacer = TickPacer(self.tick_ns, time.monotonic_ns())
+        self.get_logger().info(f'all subscribers matched: starting real time, tick 0 at '
+                               f'{self.t0_wall_ns * 1e-9:.3f} s (wall clock)')
+        self._publish_tick()
+        self.create_timer(self.tick_ns * 1e-9, self._realtime_tick, clock=self._steady)
+
+    def _realtime_torque(self) -> np.ndarray:
+        """The torque of the period starting at the current tick: the newest fresh command."""
+        if self.latest_cmd is None:
+            self.diag.count('no_command_zero_torque')
+            return np.zeros(len(self.joint_names))
+        stamp, cmd = self.latest_cmd
+        if (self.stamp_ns - stamp) * 1e-9 > self.command_timeout:
+            self.diag.count('stale_command_zero_torque')
+            return np.zeros(len(self.joint_names))
+        return cmd
+
     def _realtime_tick(self) -> None:
-        tau = np.zeros(len(self.joint_names))
-        if self.latest_cmd is not None:
-            stamp, cmd = self.latest_cmd
-            if (self.now_ns - stamp) * 1e-9 <= self.command_timeout:
-                tau = cmd
-            else:
-                self.diag.count('stale_command_zero_torque')
-        self._advance(tau)
+        ticks, missed = self.pacer.serve(time.monotonic_ns())
+        if ticks == 0:
+            return
+        impacts: list[Impact] = []
+        for _ in range(ticks):   # the world does not wait: physics runs through missed ticks
+            impacts += self.world.step(self._realtime_torque(), self.steps_per_tick)
+            self.k += 1
+        self.diag.count('cycles')
+        if missed:
+            self.diag.count('missed_cycles', missed)
+        self._publish_impacts(impacts)
+        self._publish_tick()
 
     # --- publishing ---------------------------------------------------------------------
     def _publish_tick(self) -> None:
-        t = self.now_ns
+        t = self.stamp_ns
         js = self.world.joint_state()
         joints = conv.joint_state(t, self.joint_names, js.q, js.qd, js.tau)
         truth = self.world.ball_states()
         balls = conv.ball_state_array(t, [conv.Ball(i, truth.positions[i], truth.velocities[i])
                                           for i in np.flatnonzero(truth.active)])
         out = [(self.joint_pub, joints), (self.truth_pub, balls)]
-        if self.clock_due.take(t) or self._ended:
+        if self.lockstep and (self.clock_due.take(self.now_ns) or self._ended):
             out.insert(0, (self.clock_pub, Clock(clock=from_ns(t))))
-        if self.exposure_due is not None and self.exposure_due.take(t):
+        if self.exposure_due is not None and self.exposure_due.take(self.now_ns):
             out += [(self.exposure_joint_pub, joints), (self.exposure_truth_pub, balls)]
         for pub, msg in out:
             pub.publish(msg)
@@ -349,7 +390,7 @@ class SimNode(Node):
     def _publish_impacts(self, impacts: list[Impact]) -> None:
         for e in impacts:
             self.impact_pub.publish(ImpactEvent(
-                header=conv.header(int(round(e.time * 1e9))), ball_id=int(e.ball_id),
+                header=conv.header(self.t0_wall_ns + sec_to_ns(e.time)), ball_id=int(e.ball_id),
                 body=e.body, position=conv.point(e.point),
                 ball_velocity_before=conv.vector3(e.ball_velocity_before),
                 ball_velocity_after=conv.vector3(e.ball_velocity_after),

@@ -11,6 +11,12 @@ data) with the exposure stamp: a triggered camera knows it fired, and the stereo
 that into an empty measurement array marked ``frame_dropped``, which keeps the lockstep observer
 from waiting for a frame that will never come (docs/architecture.md). A hardware driver in real
 time simply publishes nothing for a lost frame; nothing waits there.
+
+Real time (``lockstep`` false): frames are stamped at exposure (the trigger's wall-clock stamp)
+and delivered when rendered, as a camera driver delivers after read-out. A trigger that is
+already older than ``max_trigger_age`` when the renderer gets to it (the renderer fell behind)
+is skipped, as a camera drops a frame it cannot read out in time: counted as
+``frames_skipped_late``, nothing published.
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
-from juggler_interfaces.stamps import from_ns, to_ns
+from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
@@ -28,6 +34,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from juggler_sim.scene import SceneOptions, get_robot
 from juggler_sim.stereo_rig import CameraModel, CameraNoise, StereoConfig, StereoRenderer
+from juggler_sim.window_render import DEFAULT_WINDOW, WindowedStereoRenderer
 
 
 def _d(text: str) -> ParameterDescriptor:
@@ -57,6 +64,9 @@ class StereoCameraNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('stereo_camera', **kwargs)
         p = self.declare_parameter
+        self.lockstep = p('lockstep', True, _d('render every trigger (false: real time)')).value
+        self.max_age_ns = sec_to_ns(p('max_trigger_age', 0.02,
+                                      _d('real time: skip a trigger older than this, s')).value)
         robot = get_robot(p('robot', 'buehgler', _d('robot model: buehgler or wall_arm')).value)
         default = robot.stereo
         n_balls = p('ball_count', 1, _d('ball slots in the scene (as the simulator)')).value
@@ -79,8 +89,12 @@ class StereoCameraNode(Node):
                                   _d('grey-level noise, 0-255 units')).value,
                 drop_probability=p('drop_probability', default.noise.drop_probability,
                                    _d('probability a frame is lost')).value))
-        self.renderer = StereoRenderer(SceneOptions(robot=robot, n_balls=int(n_balls),
-                                                    stereo=config), seed=int(seed))
+        window = p('render_window', DEFAULT_WINDOW,
+                   _d('render only a square of this many px around each ball (the same image: '
+                      'all else is black; juggler_sim.window_render); 0: the full frame')).value
+        options = SceneOptions(robot=robot, n_balls=int(n_balls), stereo=config)
+        self.renderer = (WindowedStereoRenderer(options, seed=int(seed), window=int(window))
+                         if window > 0 else StereoRenderer(options, seed=int(seed)))
         self.joint_names = list(robot.joint_names)
         self.cameras = self.renderer.geometry.cameras
 
@@ -133,6 +147,9 @@ class StereoCameraNode(Node):
         for stamp in sorted(set(self.joints) & set(self.truth)):
             q, truth = self.joints.pop(stamp), self.truth.pop(stamp)
             self.last_exposed = stamp
+            if not self.lockstep and self.get_clock().now().nanoseconds - stamp > self.max_age_ns:
+                self.diag.count('frames_skipped_late')
+                continue
             for pub, msg in self._expose(stamp, q, truth):
                 pub.publish(msg)
         # A trigger whose partner never comes (a lost message) must not pile up.

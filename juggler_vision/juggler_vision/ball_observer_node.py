@@ -13,8 +13,12 @@ stamp + vision_delay. The output does not depend on CPU load, and downstream nod
 frame instead of once a tick (on this 2-core machine a wake-up costs ~3x a message: 8 messages
 in one wake-up took 120 us CPU each end to end, one at a time 315 us). Before the first frame,
 nothing is published: the scenarios start the simulator only when the whole vision chain is
-matched (``wait_for_subscribers``). Real time: every frame is used as soon as it arrives and
-states are published on a timer at ``control_rate``.
+matched (``wait_for_subscribers``). Real time: every frame is used as soon as it arrives, and
+in the same way releases in one burst the states of the control ticks from now (one tick back)
+to ``realtime_horizon`` ahead, on the simulator's tick grid (the phase of the newest joint
+state; the epoch's grid without joint states); a later frame's burst supersedes the earlier
+one's states of the same ticks. No timer: the graph downstream wakes once a frame, not once a
+tick, exactly as in lockstep. The horizon must cover a frame period plus the frame's latency.
 
 Striker impact time (``striker_impact_time``, default on): the joint states are read in bulk
 once a frame (a subscription on a helper node that no executor spins, drained with
@@ -67,6 +71,13 @@ class BallObserverNode(Node):
                  _d('ball-state rate, Hz: the control rate (lockstep: ticks k / control_rate, '
                     'as the simulator\'s)')).value
         self.tick_ns = int(round(1e9 / rate))
+        self.horizon_ns = sec_to_ns(p('realtime_horizon', 0.035,
+                                      _d('real time: each frame releases the states of the ticks '
+                                         'up to this far ahead of its arrival, s')).value)
+        self._grid_phase_ns = 0       # real time: the simulator's tick instants mod tick_ns
+        # The core's time origin: 0 in lockstep; in real time the first stamp's whole second,
+        # so the tracker's float seconds stay small (wall-clock stamps are ~1.8e9 s).
+        self._epoch_ns: int | None = 0 if self.lockstep else None
         self.next_tick = 0            # lockstep: the next tick whose states are not yet queued
         defaults, fdefaults = TrackerConfig(), FilterConfig()
         robot = p('robot', 'buehgler', _d('"buehgler" or "wall_arm": whose striker the joint '
@@ -121,8 +132,6 @@ class BallObserverNode(Node):
         self._joints_pending: deque[JointState] = deque()  # taken, not yet in the history
         self.watermark = -1           # newest frame stamp received (ns)
         self.lost: list[conv.Ball] = []
-        if not self.lockstep:
-            self.create_timer(1.0 / rate, self._realtime_tick)
 
     # --- inputs -------------------------------------------------------------------------
     def _on_measurements(self, msg: BallMeasurementArray) -> None:
@@ -142,12 +151,17 @@ class BallObserverNode(Node):
                 self.next_tick += self.tick_ns
         else:
             self._feed(stamp)
+            self._publish_burst(self.get_clock().now().nanoseconds)
 
     # --- real time ---------------------------------------------------------------------
-    def _realtime_tick(self) -> None:
-        if self.contact is not None and self.predict_impacts:
-            self._drain_joint_states()  # the striker as of now, for the impact prediction
-        self._publish(self.get_clock().now().nanoseconds)
+    def _publish_burst(self, now_ns: int) -> None:
+        """The states of the ticks from one tick before ``now_ns`` to ``realtime_horizon`` on."""
+        tick, phase = self.tick_ns, self._grid_phase_ns
+        first = now_ns - tick
+        t = first + (phase - first) % tick          # the first grid instant >= first
+        while t <= now_ns + self.horizon_ns:
+            self._publish(t)
+            t += tick
 
     # --- the striker's joint states -----------------------------------------------------
     def _drain_joint_states(self, until_ns: int | None = None) -> None:
@@ -174,7 +188,9 @@ class BallObserverNode(Node):
         except ValueError as exc:
             self.diag.reject('bad_joint_state', str(exc))
             return
-        self.contact.add_joint_state(to_ns(msg.header.stamp) * 1e-9, q)
+        stamp = to_ns(msg.header.stamp)
+        self._grid_phase_ns = stamp % self.tick_ns
+        self.contact.add_joint_state(self._core_time(stamp), q)
 
     def destroy_node(self) -> None:
         if self._joints_node is not None:
@@ -182,6 +198,12 @@ class BallObserverNode(Node):
         super().destroy_node()
 
     # --- the observer -------------------------------------------------------------------
+    def _core_time(self, stamp_ns: int) -> float:
+        """A stamp as the tracker's seconds (since ``_epoch_ns``)."""
+        if self._epoch_ns is None:
+            self._epoch_ns = stamp_ns - stamp_ns % 1_000_000_000
+        return (stamp_ns - self._epoch_ns) * 1e-9
+
     def _feed(self, until_ns: int) -> None:
         """Give the tracker every buffered frame exposed at or before ``until_ns``."""
         while self.frames and to_ns(self.frames[0].header.stamp) <= until_ns:
@@ -189,7 +211,7 @@ class BallObserverNode(Node):
             stamp = to_ns(msg.header.stamp)
             if self.contact is not None:
                 self._drain_joint_states(stamp if self.lockstep else None)
-            t = stamp * 1e-9
+            t = self._core_time(stamp)
             if msg.frame_dropped:
                 self.diag.count('frames_dropped')
             try:
@@ -214,8 +236,8 @@ class BallObserverNode(Node):
 
     def _publish(self, t_ns: int) -> None:
         balls = [conv.Ball(s.id, s.position, s.velocity, s.covariance, int(s.status),
-                           sec_to_ns(s.last_measurement_time))
-                 for s in self.tracker.states_at(t_ns * 1e-9,
+                           self._epoch_ns + sec_to_ns(s.last_measurement_time))
+                 for s in self.tracker.states_at(self._core_time(t_ns),
                                                  self.contact if self.predict_impacts else None)]
         balls += self.lost
         self.lost = []

@@ -1,0 +1,149 @@
+"""What a real-time run's bag says about its timing (no ROS; reads the bag with rosbags).
+
+* **Exposure-to-torque latency**: every torque command carries ``source_exposure``, the exposure
+  stamp of the camera frame behind its reference (the observer's ``last_measurement``, carried by
+  the law's reference). The first command of a frame is the first one carrying its stamp; its
+  latency is that command's stamp (the control tick whose torque is the first computed from the
+  frame) minus the exposure stamp. Wall-clock stamps in real time: render, read-out, transport,
+  stereo, observer, law and the wait for the next control tick are all in it.
+* **Missed control cycles**: from the simulator's joint-state stamps (a gap of n periods is
+  n - 1 missed ticks) and, when the bag has them, the simulator's ``missed_cycles`` and
+  ``cycles`` counters on /diagnostics.
+* **CPU per node**: every node's /diagnostics carries ``cpu_s`` (its process's CPU seconds);
+  the growth over the run divided by the simulated seconds in between is CPU-s per sim-s.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rosbags.highlevel import AnyReader
+
+COMMAND_TOPIC = '/joint_torque_cmd'
+JOINT_STATES_TOPIC = '/joint_states'
+DIAGNOSTICS_TOPIC = '/diagnostics'
+SIM_NODE = 'juggler_sim'
+
+
+def _ns(stamp: Any) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+@dataclass
+class LatencyStats:
+    frames: int                 # frames that reached a torque command
+    p50_ms: float
+    p99_ms: float
+    max_ms: float
+
+
+@dataclass
+class RealtimeAnalysis:
+    latency: LatencyStats | None
+    ticks_published: int = 0
+    missed_from_stamps: int = 0
+    missed_per_1000: float = float('nan')
+    sim_missed_cycles: int | None = None     # the simulator's own counter (diagnostics)
+    sim_cycles: int | None = None
+    cpu_per_sim_s: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def latency_stats(commands: list[tuple[int, int]]) -> LatencyStats | None:
+    """``commands``: (stamp, source_exposure) ns of each torque command, any order."""
+    first: dict[int, int] = {}
+    for stamp, exposure in commands:
+        if exposure > 0 and (exposure not in first or stamp < first[exposure]):
+            first[exposure] = stamp
+    if not first:
+        return None
+    ms = np.array([(s - e) * 1e-6 for e, s in first.items()])
+    return LatencyStats(len(ms), float(np.percentile(ms, 50)), float(np.percentile(ms, 99)),
+                        float(ms.max()))
+
+
+def missed_ticks(stamps_ns: list[int]) -> tuple[int, int]:
+    """(ticks seen, ticks missing) from the simulator's joint-state stamps (one per tick)."""
+    s = np.unique(np.asarray(stamps_ns, dtype=np.int64))
+    if len(s) < 3:
+        return len(s), 0
+    gaps = np.diff(s)
+    period = int(np.median(gaps))
+    return len(s), int(np.sum(np.round(gaps / period).astype(np.int64) - 1))
+
+
+def cpu_per_sim_second(samples: dict[str, list[tuple[float, float]]]) -> dict[str, float]:
+    """``samples[node]``: (sim seconds, cpu seconds) pairs; growth of CPU per simulated second."""
+    out = {}
+    for node, pairs in samples.items():
+        pairs = sorted(pairs)
+        if len(pairs) >= 2 and pairs[-1][0] > pairs[0][0]:
+            out[node] = (pairs[-1][1] - pairs[0][1]) / (pairs[-1][0] - pairs[0][0])
+    return out
+
+
+def analyze_realtime(bag: str | Path) -> RealtimeAnalysis:
+    commands: list[tuple[int, int]] = []
+    joint_stamps: list[int] = []
+    cpu: dict[str, list[tuple[int, float]]] = defaultdict(list)
+    sim_counters: dict[str, int] = {}
+    with AnyReader([Path(bag)]) as reader:
+        wanted = [c for c in reader.connections
+                  if c.topic in (COMMAND_TOPIC, JOINT_STATES_TOPIC, DIAGNOSTICS_TOPIC)]
+        for conn, _, raw in reader.messages(connections=wanted):
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic == COMMAND_TOPIC:
+                exposure = getattr(msg, 'source_exposure', None)   # older bags lack it
+                commands.append((_ns(msg.header.stamp), _ns(exposure) if exposure else 0))
+            elif conn.topic == JOINT_STATES_TOPIC:
+                joint_stamps.append(_ns(msg.header.stamp))
+            else:
+                t = _ns(msg.header.stamp)
+                for status in msg.status:
+                    node = status.name.rsplit('/', 1)[-1]
+                    values = {kv.key: kv.value for kv in status.values}
+                    if 'cpu_s' in values:
+                        cpu[node].append((t, float(values['cpu_s'])))
+                    if node == SIM_NODE:
+                        for key in ('missed_cycles', 'cycles'):
+                            if key in values:
+                                sim_counters[key] = max(sim_counters.get(key, 0),
+                                                        int(values[key]))
+    seen, missing = missed_ticks(joint_stamps)
+    # diagnostics are stamped with the node's clock: the wall clock in real time (the
+    # simulator's time base there), sim time in lockstep: either way stamp seconds are sim seconds
+    samples = {node: [(t * 1e-9, c) for t, c in pairs] for node, pairs in cpu.items()}
+    total = seen + missing
+    missed_cycles = sim_counters.get('missed_cycles')
+    cycles = sim_counters.get('cycles')
+    if cycles:
+        per_1000 = 1000.0 * (missed_cycles or 0) / (cycles + (missed_cycles or 0))
+    else:
+        per_1000 = 1000.0 * missing / total if total else float('nan')
+    return RealtimeAnalysis(latency_stats(commands), seen, missing, per_1000, missed_cycles,
+                            cycles, cpu_per_sim_second(samples))
+
+
+def format_realtime(rt: RealtimeAnalysis) -> list[str]:
+    lines = []
+    if rt.latency is not None:
+        lat = rt.latency
+        lines.append(f'exposure-to-torque latency: p50 {lat.p50_ms:.1f} ms, p99 {lat.p99_ms:.1f} '
+                     f'ms, max {lat.max_ms:.1f} ms over {lat.frames} frames')
+    if rt.sim_cycles is not None:
+        lines.append(f'missed control cycles: {rt.sim_missed_cycles or 0} of '
+                     f'{rt.sim_cycles + (rt.sim_missed_cycles or 0)} '
+                     f'({rt.missed_per_1000:.2f} per 1000; simulator diagnostics)')
+    if rt.ticks_published:
+        lines.append(f'joint states: {rt.ticks_published} ticks, {rt.missed_from_stamps} '
+                     f'missing between their stamps')
+    if rt.cpu_per_sim_s:
+        cpu = ', '.join(f'{n} {v:.2f}' for n, v in sorted(rt.cpu_per_sim_s.items()))
+        lines.append(f'CPU-s per sim-s: {cpu} (total {sum(rt.cpu_per_sim_s.values()):.2f})')
+    return lines
