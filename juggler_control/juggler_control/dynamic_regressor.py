@@ -75,6 +75,13 @@ def _batched_rotation(axis: Array, angles: Array) -> Array:
     return np.eye(3) + s * kx + (1.0 - c) * (kx @ kx)
 
 
+def _cross(a: Array, b: Array) -> Array:
+    """Row-wise a x b of (N, 3) arrays (np.cross costs ~10x this in axis bookkeeping)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _matvec(r: Array, v: Array) -> Array:
     return np.einsum('nij,nj->ni', r, v)
 
@@ -127,29 +134,30 @@ def rnea(kin: ChainKinematics, theta: Array, qd: Array, qdd: Array, gravity: flo
     for i in range(len(chain.joints)):
         o, z, r = kin.origins[i], kin.axes[i], kin.rotations[i]
         d = o - prev
-        acc = acc + np.cross(omega_dot, d) + np.cross(omega, np.cross(omega, d))
-        omega_dot = omega_dot + z * accs[:, i:i + 1] + np.cross(omega, z * rates[:, i:i + 1])
+        acc = acc + _cross(omega_dot, d) + _cross(omega, _cross(omega, d))
+        omega_dot = omega_dot + z * accs[:, i:i + 1] + _cross(omega, z * rates[:, i:i + 1])
         omega = omega + z * rates[:, i:i + 1]
         h = r @ phi[i, 1:4]
         inertia = r @ inertia_matrix(phi[i]) @ np.transpose(r, (0, 2, 1))
-        forces.append(phi[i, 0] * acc + np.cross(omega_dot, h) + np.cross(omega, np.cross(omega, h)))
-        moments.append(_matvec(inertia, omega_dot) + np.cross(omega, _matvec(inertia, omega))
-                       + np.cross(h, acc))
+        forces.append(phi[i, 0] * acc + _cross(omega_dot, h) + _cross(omega, _cross(omega, h)))
+        moments.append(_matvec(inertia, omega_dot) + _cross(omega, _matvec(inertia, omega))
+                       + _cross(h, acc))
         prev = o
     tau = np.zeros((n, len(chain.joints)))
     f_out, n_out, o_out = np.zeros((n, 3)), np.zeros((n, 3)), kin.origins[-1]
     for i in reversed(range(len(chain.joints))):
-        n_out = moments[i] + n_out + np.cross(o_out - kin.origins[i], f_out)
+        n_out = moments[i] + n_out + _cross(o_out - kin.origins[i], f_out)
         f_out = forces[i] + f_out
         o_out = kin.origins[i]
         tau[:, i] = np.einsum('ni,ni->n', kin.axes[i], n_out)
     return tau[:, list(chain.active)]
 
 
-def _link_motion(kin: ChainKinematics, qd: Array, qdd: Array, gravity: float
+def _link_motion(kin: ChainKinematics, qd: Array, qdd: Array, gravity: float | Array
                  ) -> tuple[list[Array], list[Array], list[Array]]:
     """Forward Newton-Euler pass, independent of the parameters: omega, omega_dot and the origin's
-    acceleration (gravity as an upward base acceleration) of every link, each (N, 3)."""
+    acceleration (gravity, a scalar or one per sample, as an upward base acceleration) of every
+    link, each (N, 3)."""
     chain = kin.chain
     n = kin.samples
     rates, accs = np.zeros((n, len(chain.joints))), np.zeros((n, len(chain.joints)))
@@ -160,9 +168,9 @@ def _link_motion(kin: ChainKinematics, qd: Array, qdd: Array, gravity: float
     omegas, omega_dots, accels = [], [], []
     for i in range(len(chain.joints)):
         d = kin.origins[i] - prev
-        acc = acc + np.cross(omega_dot, d) + np.cross(omega, np.cross(omega, d))
+        acc = acc + _cross(omega_dot, d) + _cross(omega, _cross(omega, d))
         z = kin.axes[i]
-        omega_dot = omega_dot + z * accs[:, i:i + 1] + np.cross(omega, z * rates[:, i:i + 1])
+        omega_dot = omega_dot + z * accs[:, i:i + 1] + _cross(omega, z * rates[:, i:i + 1])
         omega = omega + z * rates[:, i:i + 1]
         omegas.append(omega)
         omega_dots.append(omega_dot)
@@ -176,7 +184,7 @@ _INERTIA_INDEX = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
 
 
 def rigid_body_regressor(chain: SerialChain, q: Array, qd: Array, qdd: Array,
-                         gravity: float = GRAVITY, kin: ChainKinematics | None = None) -> Array:
+                         gravity: float | Array = GRAVITY, kin: ChainKinematics | None = None) -> Array:
     """Y (N, dof, 10 n_links) with tau[k] = Y[k] theta (no friction).
 
     Column by column this is :func:`rnea` with a unit parameter vector (a test checks it); written
@@ -195,8 +203,8 @@ def rigid_body_regressor(chain: SerialChain, q: Array, qd: Array, qdd: Array,
         force[:, :, 0] = a
         for k in range(3):
             h = r[:, :, k]
-            force[:, :, 1 + k] = np.cross(wd, h) + np.cross(w, np.cross(w, h))
-            moment[:, :, 1 + k] = np.cross(h, a)
+            force[:, :, 1 + k] = _cross(wd, h) + _cross(w, _cross(w, h))
+            moment[:, :, 1 + k] = _cross(h, a)
         # Unit inertia E_kl = e_k e_l^T + e_l e_k^T (halved for k = l) in world: with r_k the link's
         # axes, E v = r_k (r_l . v) + r_l (r_k . v); no 3x3 products per sample.
         axes = [r[:, :, k] for k in range(3)]
@@ -208,13 +216,13 @@ def rigid_body_regressor(chain: SerialChain, q: Array, qd: Array, qdd: Array,
             else:
                 i_wd = axes[k] * dots_wd[l] + axes[l] * dots_wd[k]
                 i_w = axes[k] * dots_w[l] + axes[l] * dots_w[k]
-            moment[:, :, 4 + col] = i_wd + np.cross(w, i_w)
+            moment[:, :, 4 + col] = i_wd + _cross(w, i_w)
         cols = slice(PARAMETERS_PER_LINK * i, PARAMETERS_PER_LINK * (i + 1))
         for col, j in enumerate(active):
             if j > i:
                 break
             z = kin.axes[j]
-            lever = np.cross(z, kin.origins[i] - kin.origins[j])
+            lever = _cross(z, kin.origins[i] - kin.origins[j])
             y[:, col, cols] = np.einsum('ni,nik->nk', z, moment) + np.einsum('ni,nik->nk', lever, force)
     return y
 
@@ -237,15 +245,20 @@ def regressor(chain: SerialChain, q: Array, qd: Array, qdd: Array, gravity: floa
 
 def slotine_li_regressor(chain: SerialChain, q: Array, qd: Array, v: Array, a: Array,
                          gravity: float = GRAVITY) -> Array:
-    """Y with Y theta = M(q) a + C(q, qd) v + g(q) (Christoffel C) + D v + Fc sign(v): (N, dof, p)."""
-    kin = ChainKinematics(chain, q)
-    zero = np.zeros_like(np.atleast_2d(np.asarray(qd, dtype=float)))
-    qd, v = np.atleast_2d(np.asarray(qd, dtype=float)), np.atleast_2d(np.asarray(v, dtype=float))
-    inertial = rigid_body_regressor(chain, q, zero, a, gravity, kin)
-    c_sum = rigid_body_regressor(chain, q, qd + v, zero, 0.0, kin)
-    c_qd = rigid_body_regressor(chain, q, qd, zero, 0.0, kin)
-    c_v = rigid_body_regressor(chain, q, v, zero, 0.0, kin)
-    return np.concatenate([inertial + 0.5 * (c_sum - c_qd - c_v), friction_regressor(v)], axis=-1)
+    """Y with Y theta = M(q) a + C(q, qd) v + g(q) (Christoffel C) + D v + Fc sign(v): (N, dof, p).
+
+    One batched regressor call on four stacked copies of the samples: (0, a) with gravity, then
+    (qd + v, 0), (qd, 0) and (v, 0) without, combined by the polarisation in the module docstring.
+    """
+    q, qd, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, v, a))
+    n = q.shape[0]
+    zero = np.zeros_like(qd)
+    g = np.zeros(4 * n)
+    g[:n] = gravity
+    y = rigid_body_regressor(chain, np.tile(q, (4, 1)), np.concatenate([zero, qd + v, qd, v]),
+                             np.concatenate([a, zero, zero, zero]), g)
+    y0, y_sum, y_qd, y_v = y[:n], y[n:2 * n], y[2 * n:3 * n], y[3 * n:]
+    return np.concatenate([y0 + 0.5 * (y_sum - y_qd - y_v), friction_regressor(v)], axis=-1)
 
 
 __all__ = [
