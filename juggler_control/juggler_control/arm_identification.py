@@ -37,8 +37,10 @@ DEFAULT_MAX_CONDITION = 1000.0
 #: A joint must sweep at least this range (rad) and reach this speed (rad/s) to count as excited.
 MIN_JOINT_RANGE = 0.2
 MIN_JOINT_SPEED = 0.3
-#: Rows whose joint speed is below this (rad/s) are left out: Coulomb friction is undefined at rest.
-MIN_ROW_SPEED = 0.02
+#: Rows whose joint speed is below this (rad/s) are left out: Coulomb friction is undefined at rest,
+#: and real (and MuJoCo's regularised) dry friction is not Fc sign(qd) near zero speed: with the true
+#: parameters of a perturbed MuJoCo arm the torque residual was 0.68 N m RMS below 0.2 rad/s, 0.01 above.
+MIN_ROW_SPEED = 0.2
 
 
 class PoorExcitationError(ValueError):

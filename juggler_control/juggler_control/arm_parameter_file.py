@@ -19,7 +19,7 @@ import yaml
 
 from juggler_control.buehgler_kinematics import _datasheet_path as buehgler_datasheet_path
 from juggler_control.buehgler_kinematics import load_arm_datasheet
-from juggler_control.dynamic_regressor import PARAMETERS_PER_LINK, link_parameters
+from juggler_control.dynamic_regressor import PARAMETERS_PER_LINK, body_from_parameters, link_parameters
 from juggler_control.serial_chain import Joint, RigidBody, SerialChain
 from juggler_control.wall_arm_kinematics import _body, _datasheet_path as wall_datasheet_path
 from juggler_control.wall_arm_kinematics import load_wall_arm
@@ -56,6 +56,12 @@ class ArmModel:
         """Full parameters: the links' standard parameters (fixed parts included), D, Fc."""
         links = np.concatenate([link_parameters(j.link) for j in self.chain.joints]) + self.fixed_theta
         return np.concatenate([links, self.damping, self.coulomb])
+
+    def dynamics_chain(self) -> SerialChain:
+        """The chain with the fixed parts lumped into their links (what the torques see)."""
+        theta = self.theta()[:-2 * self.dof].reshape(len(self.chain.joints), PARAMETERS_PER_LINK)
+        joints = tuple(replace(j, link=body_from_parameters(phi)) for j, phi in zip(self.chain.joints, theta))
+        return replace(self.chain, joints=joints)
 
     def with_links(self, links: list[RigidBody], damping: Array, coulomb: Array) -> ArmModel:
         joints = tuple(replace(j, link=b) for j, b in zip(self.chain.joints, links))

@@ -91,6 +91,8 @@ class SimNode(Node):
         physics_rate = p('physics_rate', 1000.0, _describe('physics steps per second, Hz')).value
         robot = p('robot', 'buehgler', _describe('robot model: buehgler or wall_arm')).value
         alpha = p('restitution', 0.8, _describe('ball-paddle coefficient of restitution')).value
+        arm_parameters = p('arm_parameters', '', _describe(
+            'true arm dynamics, datasheet-format YAML ("" = the MJCF as written)')).value
         n_balls = p('ball_count', 1, _describe('ball slots in the scene')).value
         seed = p('seed', 0, _describe('random seed (physics is deterministic given it)')).value
         start = list(get_robot(robot).ball_start)
@@ -147,7 +149,7 @@ class SimNode(Node):
         self.exposure_due = Schedule(camera_rate) if camera_rate > 0 else None
         self.world = SimWorld(SceneOptions(robot=robot, n_balls=int(n_balls), alpha=float(alpha),
                                            timestep=1.0 / physics_rate, cameras=False),
-                              seed=int(seed))
+                              seed=int(seed), arm_parameters=arm_parameters)
         self.joint_names = list(self.world.joint_names)
         self.commander = CommanderGate(commander or None)
         self._reset_scene()

@@ -30,6 +30,8 @@ from .scene import (BALL_RADIUS, SceneOptions, ball_name, build_model,  # noqa: 
 
 import mujoco  # noqa: E402  (scene selected the GL backend before the first import)
 
+from .arm_parameters import apply_arm_parameters  # noqa: E402
+
 
 @dataclass
 class JointState:
@@ -139,16 +141,19 @@ class SimWorld:
 
     def __init__(self, options: SceneOptions = SceneOptions(), seed: int = 0,
                  spawn_balls: bool = True, ball_start_jitter: float = 0.0,
-                 max_contact_duration: float = 0.05):
+                 max_contact_duration: float = 0.05, arm_parameters: str = ''):
         self.options = options
         self.robot = options.robot_description
         self.seed = seed
         self.ball_start_jitter = ball_start_jitter
         self.max_contact_duration = max_contact_duration
         self.model = build_model(options.with_(cameras=False))
-        self.data = mujoco.MjData(self.model)
-        m = self.model
         self.joint_names = tuple(self.robot.joint_names)
+        self.data = mujoco.MjData(self.model)
+        if arm_parameters:  # a rig that differs from the nominal files (juggler calibrate perturb)
+            apply_arm_parameters(self.model, self.robot.name, self.joint_names, arm_parameters)
+            mujoco.mj_setConst(self.model, self.data)   # derived masses and weights of the new inertials
+        m = self.model
         self._arm_qpos = np.array([m.jnt_qposadr[m.joint(j).id] for j in self.joint_names])
         self._arm_dof = np.array([m.jnt_dofadr[m.joint(j).id] for j in self.joint_names])
         act = np.array([m.actuator(a).id for a in self.robot.actuator_names])
