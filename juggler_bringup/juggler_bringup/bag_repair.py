@@ -39,6 +39,20 @@ class RepairReport:
     def message_count(self) -> int:
         return sum(self.message_counts.values())
 
+    def summary(self) -> str:
+        """What a person reads after ``juggler repair``: what was done and what is in the bag."""
+        action = ('rewrote ' + str(self.storage_file) + ' from the records that survived'
+                  if self.rewritten else
+                  f'{self.storage_file} was complete; rebuilt {self.bag_dir}/metadata.yaml')
+        lines = [f'{self.bag_dir}: {action}',
+                 f'{self.message_count} messages on {len(self.message_counts)} topics:']
+        width = max((len(t) for t in self.message_counts), default=0)
+        lines += [f'  {topic:<{width}}  {count:>8}'
+                  for topic, count in sorted(self.message_counts.items())]
+        if self.stopped_because:
+            lines.append(f'the scan stopped at the torn end of the file ({self.stopped_because})')
+        return '\n'.join(lines)
+
 
 def _old_custom_data(bag_dir: Path) -> dict[str, str]:
     try:

@@ -4,7 +4,9 @@
                          [--param NODE.NAME=VALUE] [--realtime] [--composed]
     juggler node PACKAGE EXECUTABLE [--ros-args ...]
     juggler record BAG_DIR [TOPICS... | --all]
-    juggler replay BAG_DIR [--rate R] [--clock] [--topics ...]
+    juggler replay BAG_DIR [--rate R] [--clock] [--topics ...] [--list]
+    juggler rerun BAG_DIR --nodes NODE[,NODE...] [--param NODE.NAME=VALUE] [--tolerance X]
+                  [--out DIR]
     juggler analyze BAG_DIR [--json] [--plots DIR] [--set-point X,Y,Z] [--video FILE.mp4
                     [--video-fps F] [--video-start S] [--video-duration S] [--video-size WxH]
                     [--robot NAME]]
@@ -101,7 +103,9 @@ def _run(args: argparse.Namespace) -> int:
 
 def run_custom_data(sc: scenarios.Scenario) -> dict[str, str]:
     """What the bag should remember about the run: scenario, seed and the apex set point."""
-    data = {'scenario': sc.name, 'seed': str(sc.parameter('juggler_sim', 'seed', 0))}
+    from juggler_bringup.bag_scenario import scenario_custom_data
+    data = {'scenario': sc.name, 'seed': str(sc.parameter('juggler_sim', 'seed', 0)),
+            **scenario_custom_data(sc)}   # the nodes and parameters, for `juggler rerun`
     law = next((n.name for n in sc.nodes if n.executable in ('mirror_law',)), None)
     if law is not None:
         x, y = sc.parameter(law, 'apex_position', [0.0, 0.45])
@@ -126,7 +130,8 @@ def recorder_command(bag_dir: Path, custom_data: dict[str, str],
     ``end_time`` (s, 0: none): nothing stamped later is written; ``drain_quiet`` (s): on stop,
     record on until no message came for this long. ``use_sim_time``: false in real time.
     """
-    custom = '[' + ', '.join(f"'{k}={v}'" for k, v in custom_data.items()) + ']'
+    quoted = (f'{k}={v}'.replace("'", "''") for k, v in custom_data.items())
+    custom = '[' + ', '.join(f"'{q}'" for q in quoted) + ']'   # YAML single-quoted strings
     selection = (['-p', 'all:=false', '-p', 'topics:=[' + ', '.join(f"'{t}'" for t in topics)
                   + ']'] if topics else ['-p', 'all:=true'])
     return [str(executable_path('juggler_bringup', 'recorder')), '--ros-args',
@@ -149,6 +154,22 @@ def _record(args: argparse.Namespace) -> int:
 
 
 def _replay(args: argparse.Namespace) -> int:
+    from juggler_bringup.bag_reader import BagReader, BagReaderError
+    try:
+        with BagReader(args.bag_dir) as reader:
+            available = {name: info.type for name, info in reader.topics.items()}
+    except (BagReaderError, FileNotFoundError) as exc:
+        print(f'juggler replay: {exc}', file=sys.stderr)
+        return 2
+    listing = '\n'.join(f'  {name}  [{kind}]' for name, kind in sorted(available.items()))
+    unknown = sorted(set(args.topics or []) - set(available))
+    if unknown:
+        print(f'juggler replay: {", ".join(unknown)} not in {args.bag_dir}; its topics are:\n'
+              f'{listing}', file=sys.stderr)
+        return 2
+    if args.list:
+        print(listing)
+        return 0
     exe = executable_path('juggler_bringup', 'player')
     argv = [str(exe), args.bag_dir, '--rate', str(args.rate)]
     if args.clock:
@@ -235,7 +256,7 @@ def _analyze(args: argparse.Namespace) -> int:
 
 def _repair(args: argparse.Namespace) -> int:
     from juggler_bringup.bag_repair import repair_bag
-    print(repair_bag(args.bag_dir))
+    print(repair_bag(args.bag_dir).summary())
     return 0
 
 
@@ -315,11 +336,25 @@ def build_parser() -> argparse.ArgumentParser:
     record.add_argument('--use-sim-time', action='store_true', help='stamp with /clock')
     record.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID to record from')
 
-    replay = sub.add_parser('replay', help='republish a bag with its original timing')
+    replay = sub.add_parser(
+        'replay', help='republish a bag with its original timing',
+        description='Republish the recorded CDR bytes in receive order, spaced as recorded, '
+                    'each topic with the QoS it was offered with. --topics picks some of the '
+                    'bag\'s topics (--list prints them with their types); a topic the bag does '
+                    'not have is an error that lists the ones it has. To test nodes against a '
+                    'bag in lockstep, use `juggler rerun`.')
     replay.add_argument('bag_dir')
-    replay.add_argument('--rate', type=float, default=1.0)
-    replay.add_argument('--clock', action='store_true', help='publish /clock from bag time')
-    replay.add_argument('--topics', nargs='+')
+    replay.add_argument('--rate', type=float, default=1.0, help='speed factor (2: twice as fast)')
+    replay.add_argument('--clock', action='store_true',
+                        help='publish /clock from bag time (instead of the recorded /clock)')
+    replay.add_argument('--topics', nargs='+', metavar='TOPIC',
+                        help='only these topics (default: all), e.g. /joint_states /ball/states')
+    replay.add_argument('--list', action='store_true', help='print the bag\'s topics and exit')
+
+    rerun = sub.add_parser('rerun', help='rerun nodes on a bag\'s inputs and compare their '
+                                         'outputs with the bag (a test bench; what-if with --param)')
+    from juggler_bringup.rerun import build_parser as rerun_parser
+    rerun_parser(rerun)
 
     analyze = sub.add_parser('analyze', help='impacts, apexes, observer error of a run')
     analyze.add_argument('bag_dir')
@@ -383,8 +418,10 @@ def main(argv: list[str] | None = None) -> int:
         from juggler_bringup import experiments
         return experiments.main(argv[1:])
     args = parser.parse_args(argv)
+    from juggler_bringup.rerun import run_cli as _rerun
     handlers = {'run': _run, 'record': _record, 'replay': _replay, 'analyze': _analyze,
-                'repair': _repair, 'bench': _bench, 'check-driver': _check_driver}
+                'repair': _repair, 'bench': _bench, 'check-driver': _check_driver,
+                'rerun': _rerun}
     if args.command in handlers:
         return handlers[args.command](args)
     parser.error(f'unknown command {args.command}')
