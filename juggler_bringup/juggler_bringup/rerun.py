@@ -274,8 +274,8 @@ def format_result(result: RerunResult, tolerance: float) -> str:
     lines = [f'replayed {sum(result.published.values())} messages on {len(result.inputs)} '
              f'topics in {result.wall_seconds:.1f} s wall ({result.waits} waits for outputs)']
     if result.given_up:
-        lines.append(f'gave up waiting for {sorted(result.given_up)} (the nodes stopped '
-                     f'publishing them at the recorded stamps)')
+        lines.append(f'gave up waiting for {sorted(result.given_up)} before the end of the '
+                     f'bag (the nodes stopped publishing them at the recorded stamps)')
     lines.append(format_comparisons(result.comparisons, tolerance))
     return '\n'.join(lines)
 

@@ -131,7 +131,8 @@ class RerunFeeder(Node):
         return all(self.count_publishers(s.topic_name) > 0 for s in self.output_subscriptions)
 
     # -- pacing ------------------------------------------------------------------------------
-    def _await_outputs_before(self, stamp: float, stall_timeout: float, stats: FeedStats) -> None:
+    def _await_outputs_before(self, stamp: float, stall_timeout: float, stats: FeedStats,
+                              at_end: bool = False) -> None:
         """Block until every recorded output stamped before ``stamp`` has been republished."""
         end = bisect.bisect_left(self._expected_stamps, stamp)
         waited = False
@@ -146,6 +147,8 @@ class RerunFeeder(Node):
                 self._cond.wait_for(lambda: self._arrivals != arrivals, stall_timeout)
                 if self._arrivals == arrivals:   # nothing at all arrived: the node will not
                     self._ignored.add(topic)
+                    if at_end:   # the bag's last outputs of a chain cut by the recorder's stop
+                        continue
                     stats.given_up[topic] = stats.given_up.get(topic, 0) + 1
                     self.get_logger().info(
                         f'{topic} stamped {s * 1e-9:.4f} s did not come within {stall_timeout} '
@@ -178,6 +181,6 @@ class RerunFeeder(Node):
             self.input_publishers[topic].publish(data)
             stats.published[topic] += 1
         # the tail: outputs of the last inputs (a bag cut mid-chain has some that never come)
-        self._await_outputs_before(float('inf'), final_timeout, stats)
+        self._await_outputs_before(float('inf'), final_timeout, stats, at_end=True)
         stats.wall_seconds = time.monotonic() - wall0
         return stats
