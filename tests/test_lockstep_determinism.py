@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from juggler_bringup import bag_analysis as ba
+from juggler_bringup.bag_analysis.reading import read_bag
 
 pytestmark = pytest.mark.integration
 
@@ -50,8 +50,9 @@ def test_same_run_beside_a_cpu_hog_is_bit_identical(tmp_path: Path):
             hog.wait()
     recorder_log = (tmp_path / 'loaded_logs' / 'recorder.log').read_text()
     assert '/sim/ball_truth repeat' in recorder_log, recorder_log[-2000:]
-    truth_a, impacts_a, states_a, _ = ba._read(quiet)
-    truth_b, impacts_b, states_b, _ = ba._read(loaded)
+    a_run, b_run = read_bag(quiet), read_bag(loaded)
+    truth_a, impacts_a, states_a = a_run.truth, a_run.impacts, a_run.states
+    truth_b, impacts_b, states_b = b_run.truth, b_run.impacts, b_run.states
     assert len(impacts_a) >= 8
     assert sorted(states_a) == sorted(states_b) == [0]
     assert [(i.t, i.body) for i in impacts_a] == [(i.t, i.body) for i in impacts_b]

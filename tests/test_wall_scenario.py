@@ -10,8 +10,8 @@ import sys
 import numpy as np
 import pytest
 
-from juggler_bringup.bag_analysis import analyze_bag
-from juggler_control.wall_metrics import consecutive_wall_hits, hit_point_errors, wall_hit_flags
+from juggler_bringup.bag_analysis import analyze_bag, wall_analysis
+from juggler_bringup.scoring import ARM, FLOOR
 
 pytestmark = pytest.mark.integration
 
@@ -28,8 +28,8 @@ def test_wall_scenario_juggles_20_wall_hits(ros_domain, tmp_path):
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     ball = analyze_bag(bag).balls[0]
     bodies = [i.body for i in ball.impacts]
-    assert 'floor' not in bodies and 'arm' not in bodies, bodies
-    assert consecutive_wall_hits(bodies) >= 20, bodies
-    hits = [ball.impacts[k].position[:2] for k, wall in wall_hit_flags(bodies) if wall][3:]
-    mean, rms = hit_point_errors(np.array(hits), [0.65, -0.25])     # racket contact points
+    assert FLOOR not in bodies and ARM not in bodies, bodies
+    wall = wall_analysis(ball.impacts, None, target=(0.65, -0.25), skip=3)
+    assert wall.consecutive_wall_hits >= 20, bodies
+    mean, rms = np.array(wall.hit_error_mean), np.array(wall.hit_error_rms)   # ball centres
     assert np.all(np.abs(mean) < 0.03) and np.all(rms < 0.03), (mean, rms)

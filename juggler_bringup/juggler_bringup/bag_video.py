@@ -45,7 +45,8 @@ import numpy as np  # noqa: E402
 from juggler_sim.scene import ROBOTS, RobotDescription, SceneOptions, build_spec  # noqa: E402
 from rosbags.highlevel import AnyReader, AnyReaderError  # noqa: E402
 
-from .bag_analysis import IMPACTS_TOPIC, STRIKERS, TRUTH_TOPIC, _stamp  # noqa: E402
+from .bag_analysis import IMPACTS_TOPIC, TRUTH_TOPIC, stamp_seconds  # noqa: E402
+from .scoring import tally  # noqa: E402
 from .bag_metadata import METADATA_FILE, load_metadata  # noqa: E402
 
 __all__ = [
@@ -120,10 +121,16 @@ class RecordedRun:
         return self.ball_p[k]
 
     def counts_at(self, t: float) -> dict[str, int]:
-        """Strikes (paddle/racket), wall hits and drops (floor) up to and including ``t``."""
-        seen = [body for (ti, _, body) in self.impacts if ti <= t]
-        return {'strikes': sum(b in STRIKERS for b in seen), 'wall hits': seen.count('wall'),
-                'drops': seen.count('floor')}
+        """Strikes, wall hits and drops (juggler_bringup.scoring) up to and including ``t``,
+        summed over the balls."""
+        by_ball: dict[int, list[str]] = {}
+        for ti, ball_id, body in self.impacts:
+            if ti <= t:
+                by_ball.setdefault(ball_id, []).append(body)
+        counts = [tally(bodies) for bodies in by_ball.values()]
+        return {'strikes': sum(c.strikes for c in counts),
+                'wall hits': sum(c.wall_hits for c in counts),
+                'drops': sum(c.drops for c in counts)}
 
 
 @dataclass(frozen=True)
@@ -234,7 +241,7 @@ def read_run(bag: str | Path, robot: str | None = None) -> RecordedRun:
                       if c.topic in (JOINT_STATES_TOPIC, TRUTH_TOPIC, IMPACTS_TOPIC)]
             for conn, _, raw in reader.messages(connections=wanted):
                 msg = reader.deserialize(raw, conn.msgtype)
-                t = _stamp(msg.header)
+                t = stamp_seconds(msg.header)
                 if conn.topic == JOINT_STATES_TOPIC:
                     joints.append((t, dict(zip(msg.name, np.asarray(msg.position).tolist()))))
                 elif conn.topic == TRUTH_TOPIC:

@@ -31,7 +31,8 @@ def bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_counts_and_runs(bag: Path) -> None:
     run = analyze_bag(bag)
     ball = run.balls[0]
-    assert (ball.strikes, ball.drops, ball.wall_hits, ball.longest_run) == (5, 1, 1, 3)
+    # the bag ends with a wall contact no strike follows: no wall hit (scoring's definition)
+    assert (ball.strikes, ball.drops, ball.wall_hits, ball.longest_run) == (5, 1, 0, 3)
     assert len(ball.hit_points) == 5
 
 

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from juggler_bringup.bag_analysis import (Apex, Impact, apex_errors, apex_stats, count_drops,
+from juggler_bringup.bag_analysis import (Apex, Impact, apex_errors, apex_stats,
                                           distinct_levels, flights_after, kick_outcome,
                                           settling_index)
 
@@ -37,11 +37,6 @@ def test_apex_stats_skip_the_first_flights_and_ignore_releases() -> None:
     assert stats.height_rms_error == pytest.approx(0.01)
     assert stats.horizontal_rms_error == pytest.approx(0.01)
     assert apex_stats(apexes, SET_POINT, skip=10).flights == 0
-
-
-def test_a_bouncing_ball_is_one_drop() -> None:
-    bodies = ['paddle', 'floor', 'floor', 'paddle', 'paddle', 'floor']
-    assert count_drops([_impact(k, b) for k, b in enumerate(bodies)]) == 2
 
 
 def test_flights_after_a_change_start_with_the_next_impact() -> None:
@@ -106,11 +101,11 @@ def test_a_run_that_ends_in_the_window_is_incomplete() -> None:
 def test_observer_accuracy_of_a_ball_that_never_met_an_impact() -> None:
     import numpy as np
 
-    from juggler_bringup.bag_analysis import ObserverError, _accuracy
+    from juggler_bringup.bag_analysis.observer import ObserverError, score_accuracy
     error = ObserverError(0, 0, 0, 0.0, 0.0, 0.0)
     ts = np.arange(0.0, 1.0, 0.002)
     frames = np.floor((ts - 0.02) * 60.0) / 60.0
-    _accuracy(error, ts, np.where(frames > 0, frames, 0.0), np.full(ts.shape, 0.003),
+    score_accuracy(error, ts, np.where(frames > 0, frames, 0.0), np.full(ts.shape, 0.003),
               np.full(ts.shape, 0.02), np.zeros(0))
     assert error.in_flight_position_rms == pytest.approx(0.003)
     assert error.impacts_evaluated == 0
@@ -121,7 +116,7 @@ def test_states_at_an_impact_are_not_in_flight() -> None:
     after it lag the camera. Only the others are in flight."""
     import numpy as np
 
-    from juggler_bringup.bag_analysis import IMPACT_GUARD, ObserverError, _accuracy
+    from juggler_bringup.bag_analysis.observer import IMPACT_GUARD, ObserverError, score_accuracy
     error = ObserverError(0, 0, 0, 0.0, 0.0, 0.0)
     ts = np.arange(0.0, 1.0, 0.002)
     frames = np.floor((ts - 0.02) * 60.0) / 60.0
@@ -129,7 +124,7 @@ def test_states_at_an_impact_are_not_in_flight() -> None:
     guard = (ts < t_impact) & (ts >= t_impact - IMPACT_GUARD)
     after = (ts > t_impact) & (np.where(frames > 0, frames, 0.0) - 3 / 60 <= t_impact)
     ep = np.where(guard | after, 1.0, 0.003)     # wrong only where the state is not in flight
-    _accuracy(error, ts, np.where(frames > 0, frames, 0.0), ep, np.full(ts.shape, 0.02),
+    score_accuracy(error, ts, np.where(frames > 0, frames, 0.0), ep, np.full(ts.shape, 0.02),
               np.array([t_impact]))
     assert guard.sum() == 1 and after.sum() > 30
     assert error.in_flight_position_rms == pytest.approx(0.003)

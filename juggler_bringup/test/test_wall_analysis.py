@@ -7,8 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from juggler_interfaces.ballistics import GRAVITY
+
 from juggler_bringup.bag_analysis import (
-    GRAVITY, Impact, RunAnalysis, BallAnalysis, format_wall, parse_wall_target, wall_analysis)
+    BallAnalysis, Impact, RunAnalysis, format_wall, parse_wall_target, wall_analysis)
 from juggler_bringup.bag_plots import wall_hits_plot, wall_planes_plot, write_plots
 
 R = 0.02
