@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from juggler_interfaces import qos
-from juggler_interfaces.stamps import from_ns
+from juggler_interfaces.stamps import from_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray
 from sensor_msgs.msg import CameraInfo, Image
 
@@ -16,6 +16,8 @@ pytestmark = pytest.mark.integration
 
 P_LEFT = [700.0, 0, 320, 0, 0, 700.0, 240, 0, 0, 0, 1, 0]
 P_RIGHT = [700.0, 0, 320, -1400.0, 0, 700.0, 240, 0, 0, 0, 1, 0]
+#: the stamp of the test's first bad frame; the warm-up frames come before it
+FIRST_STAMP_NS = 10_000_000
 
 
 def frame(stamp_ns: int, encoding: str = 'mono8', width: int = 640, p_left=P_LEFT):
@@ -50,7 +52,6 @@ def test_bad_frames_are_counted_and_the_node_keeps_running(start_node, rclpy_nod
 
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, qos.EVENTS)
     assert spin_until(node, lambda: all(p.get_subscription_count() for p in pubs.values()), 20)
-    spin_until(node, lambda: False, 1.0)   # let the node's side of discovery finish
 
     def send(msgs, image=True):
         for side, img, info in msgs:
@@ -58,18 +59,35 @@ def test_bad_frames_are_counted_and_the_node_keeps_running(start_node, rclpy_nod
                 pubs[(side, 'image')].publish(img)
             pubs[(side, 'info')].publish(info)
 
+    # The node's side of discovery: send good frames (stamps below the test's) until the
+    # processor answers one; a frame it answers is one it hears.
+    warm_up = iter(range(1_000, FIRST_STAMP_NS, 1_000))
+
+    def answered() -> bool:
+        if not arrays:
+            send(frame(next(warm_up)))
+        return bool(arrays)
+
+    assert spin_until(node, answered, 20), 'the stereo processor never answered a frame'
+    rejected.clear()
+
     send(frame(10_000_000, encoding='yuv422'))        # an encoding it cannot read
     send(frame(20_000_000, width=320))                # size differs from camera_info
     send(frame(30_000_000, p_left=[0.0] * 12))        # zero P
     send(frame(40_000_000), image=False)              # camera_info without images...
     send(frame(50_000_000))                           # ...abandoned once a later frame completes
-    assert spin_until(node, lambda: len(arrays) >= 4 and 'rejected/incomplete_frame' in rejected
+
+    def tested() -> list[BallMeasurementArray]:
+        return [a for a in arrays if to_ns(a.header.stamp) >= FIRST_STAMP_NS]
+
+    assert spin_until(node, lambda: len(tested()) >= 4 and 'rejected/incomplete_frame' in rejected
                       and int(rejected.get('rejected/bad_frame', 0)) >= 2
                       and 'rejected/unsupported_encoding' in rejected, 20), \
-        (len(arrays), rejected)
+        (len(tested()), rejected)
     assert proc.poll() is None, 'the processor died on bad input'
     assert int(rejected['rejected/bad_frame']) == 2
     assert int(rejected['rejected/unsupported_encoding']) == 1
     # a bad frame still yields its (empty, dropped) array; the good one is processed
-    assert [a.frame_dropped for a in arrays[:4]] == [True, True, True, False]
-    assert arrays[3].header.stamp.nanosec == 50_000_000 and not arrays[3].measurements
+    answers = tested()
+    assert [a.frame_dropped for a in answers[:4]] == [True, True, True, False]
+    assert to_ns(answers[3].header.stamp) == 50_000_000 and not answers[3].measurements

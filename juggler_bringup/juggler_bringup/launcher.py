@@ -11,6 +11,7 @@ from __future__ import annotations
 import ctypes
 import os
 import random
+import shlex
 import signal
 import subprocess
 import sys
@@ -74,6 +75,19 @@ def isolated_ros_env(domain_id: int | None = None) -> dict[str, str]:
     return env
 
 
+#: in a run's log folder: one line per process started, ``name<TAB>pid<TAB>command``
+PROCESSES_FILE = 'processes.tsv'
+
+
+def started_processes(log_dir: Path) -> dict[str, int]:
+    """name -> pid of every process a graph started with ``log_dir`` (PROCESSES_FILE)."""
+    path = log_dir / PROCESSES_FILE
+    if not path.is_file():
+        return {}
+    rows = (line.split('\t') for line in path.read_text().splitlines() if line)
+    return {row[0]: int(row[1]) for row in rows}
+
+
 @dataclass
 class NodeProcess:
     name: str
@@ -107,6 +121,7 @@ class GraphProcesses:
 
     def __enter__(self) -> 'GraphProcesses':
         self.log_dir.mkdir(parents=True, exist_ok=True)
+        (self.log_dir / PROCESSES_FILE).write_text('')
         params = self.scenario.write_params_file(self.log_dir / 'params.yaml')
         if self.composed:
             spec = ','.join(f'{n.package}/{n.executable}/{n.name}' for n in self.scenario.nodes)
@@ -141,6 +156,8 @@ class GraphProcesses:
                                 start_new_session=True, preexec_fn=before_exec)
         log.close()
         self.processes.append(NodeProcess(name, command, proc, log_path))
+        with open(self.log_dir / PROCESSES_FILE, 'a') as table:
+            table.write(f'{name}\t{proc.pid}\t{shlex.join(command)}\n')
 
     def add(self, name: str, command: list[str]) -> None:
         """Start one more process (a recorder, say) that is stopped with the graph."""

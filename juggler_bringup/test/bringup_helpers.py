@@ -32,3 +32,13 @@ def start(env: dict[str, str], *args: str, log: Path) -> subprocess.Popen:
     handle = open(log, 'w')  # noqa: SIM115 - owned by the process
     return subprocess.Popen([sys.executable, *args], env=env, stdout=handle,
                             stderr=subprocess.STDOUT)
+
+
+def colour_pixels(png: Path, colour: str, tolerance: float = 0.06) -> int:
+    """Pixels of ``png`` within ``tolerance`` (per channel, 0..1) of ``colour`` ('#rrggbb'):
+    how much of a plotted series made it into the image."""
+    import matplotlib.image
+    import numpy as np
+    rgb = np.array([int(colour[i:i + 2], 16) / 255.0 for i in (1, 3, 5)])
+    image = matplotlib.image.imread(png)[..., :3]
+    return int((np.abs(image - rgb).max(axis=-1) < tolerance).sum())

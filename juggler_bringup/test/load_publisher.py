@@ -3,11 +3,12 @@
 Two 640x480 mono8 image streams at 60 Hz (with camera_info), and the 500 Hz streams of the
 control loop (joint states, ball truth, ball states, torque commands, /clock). Usage::
 
-    python load_publisher.py SECONDS [--wait-subscribers N] [--sim-clock]
+    python load_publisher.py SECONDS [--wait-subscribers N]
 
 Waits until every publisher has N matched subscriptions before sending the first message.
 Every message carries its index in header.stamp (sim time k * 2 ms), so a bag can be checked
-for loss and order. With --sim-clock, /clock advances with the stamps.
+for loss and order; /clock advances with the stamps. Halfway through it prints
+``{"halfway": k}`` (one JSON line, flushed), so a test can act while messages flow.
 """
 
 from __future__ import annotations
@@ -92,6 +93,8 @@ def main() -> int:
         for name, msg in out:
             pubs[name].publish(serialize_message(msg))
             counts[name] += 1
+        if k == n_ticks // 2:
+            print(json.dumps({'halfway': k}), flush=True)   # an event a test can wait on
     elapsed = time.monotonic() - start
     time.sleep(0.5)  # let reliable retransmissions finish before the writers go away
     print(json.dumps({'counts': counts, 'elapsed': elapsed}))

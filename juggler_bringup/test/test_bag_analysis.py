@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from bringup_helpers import colour_pixels
 from synthetic_run import (
     OBSERVER_OFFSET,
     OBSERVER_VELOCITY_OFFSET,
@@ -19,6 +20,8 @@ from synthetic_run import (
 
 from juggler_bringup.bag_analysis import analyze_bag, parse_set_point
 from juggler_bringup.bag_plots import write_plots
+
+TAB_BLUE = '#1f77b4'
 
 
 @pytest.fixture(scope='module')
@@ -90,7 +93,11 @@ def test_json_and_plots(bag: Path, tmp_path: Path) -> None:
     files = write_plots(run, tmp_path / 'plots')
     assert sorted(f.name for f in files) == [
         'height_vs_time.png', 'observer_error.png', 'return_map.png']
-    assert all(f.stat().st_size > 1000 for f in files)
+    # the series are drawn (matplotlib's first colour, tab:blue): the pixel counts of this
+    # synthetic run are 1721, 116 and 12568; a plot without its data has almost none
+    blue = {f.name: colour_pixels(f, TAB_BLUE) for f in files}
+    assert blue['height_vs_time.png'] > 800 and blue['return_map.png'] > 50 and \
+        blue['observer_error.png'] > 5000, blue
 
 
 def test_bag_without_truth_is_an_explicit_error(tmp_path: Path) -> None:

@@ -7,7 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -131,13 +130,10 @@ def test_kill_9_recorder_then_repair(ros_env: dict[str, str], tmp_path: Path) ->
     load = subprocess.Popen([sys.executable, str(HERE / 'load_publisher.py'), '4'],
                             env=ros_env, stdout=subprocess.PIPE, text=True)
     try:
-        # Kill while messages flow (discovery takes up to ~3 s, the load 4 s).
-        deadline = time.monotonic() + 30
-        mcap_file = bag / 'killed_0.mcap'
-        # A few chunks (all-zero images compress ~100x): the recorder is mid-stream.
-        while time.monotonic() < deadline and (
-                not mcap_file.exists() or mcap_file.stat().st_size < 100 * 1024):
-            time.sleep(0.05)
+        # Kill while messages flow: halfway through the load (it starts once discovery has
+        # matched the recorder), the recorder has been writing chunks for 2 s.
+        halfway = load.stdout.readline()
+        assert 'halfway' in halfway, f'the load publisher stopped early: {halfway!r}'
         os.kill(recorder.pid, signal.SIGKILL)
         assert recorder.wait(timeout=10) == -signal.SIGKILL
     finally:

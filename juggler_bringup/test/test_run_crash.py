@@ -13,7 +13,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 import uuid
 from pathlib import Path
 
@@ -66,11 +65,6 @@ def _proc_status(pid: int) -> dict[str, str]:
     return dict(line.split(':\t', 1) for line in text.splitlines() if ':\t' in line)
 
 
-def children_of(pid: int) -> set[int]:
-    return {int(e.name) for e in Path('/proc').iterdir()
-            if e.name.isdigit() and _proc_status(int(e.name)).get('PPid') == str(pid)}
-
-
 def processes_with_marker(marker: str) -> list[tuple[int, str]]:
     """Live processes (not zombies) whose environment holds ``marker``: the run's descendants."""
     found = []
@@ -101,24 +95,20 @@ def test_a_node_that_dies_stops_the_whole_run(tmp_path: Path) -> None:
     env['JUGGLER_CRASH_TEST'] = marker_value
     log_dir = tmp_path / 'logs'
     out, err = tmp_path / 'run.out', tmp_path / 'run.err'
-    t0 = time.monotonic()
     with open(out, 'w') as fo, open(err, 'w') as fe:
         run = subprocess.Popen([str(JUGGLER), 'run', str(scenario), '--duration', '60',
                                 '--log-dir', str(log_dir)], env=env, stdout=fo, stderr=fe)
-    nodes: set[int] = set()
     try:
-        # the launcher's children while it runs: one per node, each its own process group
-        while run.poll() is None and time.monotonic() - t0 < TIMEOUT_S:
-            nodes |= children_of(run.pid)
-            time.sleep(0.1)
-        if run.poll() is None:
-            pytest.fail(f'juggler run did not stop within {TIMEOUT_S} s of a node dying; '
-                        f'stderr:\n{err.read_text()}')
+        run.wait(timeout=TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f'juggler run did not stop within {TIMEOUT_S} s of a node dying; '
+                    f'stderr:\n{err.read_text()}')
     finally:
         if run.poll() is None:
             run.send_signal(signal.SIGTERM)
             run.wait(timeout=20)
-    elapsed = time.monotonic() - t0
+    # the launcher's children: one per node, each its own process group
+    nodes = set(launcher.started_processes(log_dir).values())
     stderr, stdout = err.read_text(), out.read_text()
     report = f'stdout:\n{stdout}\nstderr:\n{stderr}'
 
@@ -132,7 +122,7 @@ def test_a_node_that_dies_stops_the_whole_run(tmp_path: Path) -> None:
 
     # no orphans once `juggler run` has returned: every node process, every process group and
     # every descendant (the crashed node's helper included) is gone
-    assert len(nodes) == 3, f'saw launcher children {nodes}; {report}'
+    assert len(nodes) == 3, f'the launcher started {nodes}; {report}'
     assert helper_pid_file.is_file(), report
     helper = int(helper_pid_file.read_text())
     left = processes_with_marker(marker)
@@ -145,5 +135,4 @@ def test_a_node_that_dies_stops_the_whole_run(tmp_path: Path) -> None:
     assert helper not in [pid for pid, _ in left], 'the crashed node\'s helper was left behind'
     assert left == [], 'processes of the run left behind'
     assert groups == set(), 'process groups of the run left behind'
-    assert elapsed < TIMEOUT_S
-    print(f'juggler run stopped {elapsed:.1f} s after start; nodes {sorted(nodes)}')
+    print(f'juggler run stopped; nodes {sorted(nodes)}')

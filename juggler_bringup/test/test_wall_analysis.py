@@ -6,12 +6,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
+from bringup_helpers import colour_pixels
 from juggler_interfaces.ballistics import GRAVITY
 
 from juggler_bringup.bag_analysis import (
     BallAnalysis, Impact, RunAnalysis, format_wall, parse_wall_target, wall_analysis)
-from juggler_bringup.bag_plots import wall_hits_plot, wall_planes_plot, write_plots
+from juggler_bringup.bag_plots import wall_hits_plot, wall_planes_plot
+
+TAB_BLUE, TAB_RED = '#1f77b4', '#d62728'
 
 R = 0.02
 PLANE = 0.35
@@ -86,5 +88,9 @@ def test_wall_plots(tmp_path: Path) -> None:
     ball = BallAnalysis(0, impacts=impacts, wall=wall)
     run = RunAnalysis(str(tmp_path / 'no_bag'), float(truth[0][0]), float(truth[0][-1]), None,
                       {0: ball}, [], {'truth/0': truth})
-    assert wall_hits_plot(wall, tmp_path / 'hits.png').stat().st_size > 1000
-    assert wall_planes_plot(run, 0, wall, tmp_path / 'planes.png').stat().st_size > 1000
+    # hits used in the statistics in tab:blue; the planes: ball truth blue, next hits red
+    # (this run: 71 blue pixels; 3383 blue and 636 red)
+    hits = wall_hits_plot(wall, tmp_path / 'hits.png')
+    assert colour_pixels(hits, TAB_BLUE) > 30
+    planes = wall_planes_plot(run, 0, wall, tmp_path / 'planes.png')
+    assert colour_pixels(planes, TAB_BLUE) > 1500 and colour_pixels(planes, TAB_RED) > 300
