@@ -35,8 +35,6 @@ def record(tmp: Path, name: str, *extra: str) -> Path:
     return bag
 
 
-
-
 def test_same_run_beside_a_cpu_hog_is_bit_identical(tmp_path: Path):
     quiet = record(tmp_path, 'quiet')
     hogs = [subprocess.Popen([sys.executable, '-c', HOG]) for _ in range(2)]
