@@ -30,7 +30,8 @@ from typing import Mapping, Sequence  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .bag_analysis import (  # noqa: E402
-    STRIKERS, Apex, RunAnalysis, WallAnalysis, apex_errors, read_joint_states)
+    Apex, RunAnalysis, WallAnalysis, apex_errors, read_joint_states)
+from .scoring import FLOOR, PADDLE, RACKET, STRIKERS, WALL  # noqa: E402
 
 __all__ = ['apex_trace_plot', 'bifurcation_plot', 'return_maps_plot', 'setpoint_change_plot',
            'setpoint_runs_plot', 'wall_hits_plot', 'wall_planes_plot', 'wall_trajectories_plot',
@@ -38,7 +39,7 @@ __all__ = ['apex_trace_plot', 'bifurcation_plot', 'return_maps_plot', 'setpoint_
 
 XYZ = Sequence[float]
 
-_MARKERS = {'paddle': 'v', 'racket': 'v', 'floor': 'x', 'wall': 's'}
+_MARKERS = {PADDLE: 'v', RACKET: 'v', FLOOR: 'x', WALL: 's'}
 
 
 def _height_vs_time(run: RunAnalysis, path: Path) -> bool:
@@ -164,7 +165,7 @@ def wall_hits_plot(wall: WallAnalysis, path: Path, title: str | None = None) -> 
 def _racket_points(q: np.ndarray, names: Sequence[str]) -> np.ndarray:
     """Where a ball centre meets the racket face (p_R + (r + t/2) n) for each joint row."""
     from juggler_control.wall_arm_kinematics import default_wall_arm, racket_frame
-    from .bag_analysis import BALL_RADIUS
+    from .scoring import BALL_RADIUS
     arm = default_wall_arm()
     order = [list(names).index(n) for n in arm.names]
     d = BALL_RADIUS + arm.racket_thickness / 2.0
