@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from juggler_bringup import bag_analysis as ba
 from juggler_bringup import launcher
+from juggler_bringup.bag_analysis.reading import read_bag
 from rosbags.highlevel import AnyReader
 
 pytestmark = pytest.mark.integration
@@ -64,8 +64,9 @@ def test_a_second_commander_is_refused_and_changes_nothing(tmp_path: Path):
     log = (tmp_path / 'attacked_logs' / 'juggler_sim.log').read_text()
     assert '/second_commander (gid ' in log
 
-    truth_a, impacts_a, _, _ = ba._read(tmp_path / 'plain')
-    truth_b, impacts_b, _, _ = ba._read(tmp_path / 'attacked')
+    plain, attacked = read_bag(tmp_path / 'plain'), read_bag(tmp_path / 'attacked')
+    truth_a, impacts_a = plain.truth, plain.impacts
+    truth_b, impacts_b = attacked.truth, attacked.impacts
     assert [(i.t, i.body) for i in impacts_a] == [(i.t, i.body) for i in impacts_b]
     (ta, pa, va), (tb, pb, vb) = truth_a[0].arrays(), truth_b[0].arrays()
     assert ta.size == tb.size == int(SIM_SECONDS * 500) + 1
