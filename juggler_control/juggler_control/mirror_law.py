@@ -158,16 +158,18 @@ def mirror_law_position(w: Array, set_point: MirrorLawSetPoint, gains: MirrorLaw
 DERIVATIVE_STEP = 2e-3
 
 
-def flow_derivatives(func: Callable[[Array], Array], w: Array, h: float = DERIVATIVE_STEP, gravity: float = GRAVITY) -> tuple[Array, Array, Array]:
+def flow_derivatives(func: Callable[[Array], Array], w: Array, h: float = DERIVATIVE_STEP, gravity: float = GRAVITY,
+                     flow: Callable[[Array, float, float], Array] = predict_ball) -> tuple[Array, Array, Array]:
     """f(w), d/dt f and d^2/dt^2 f along the ballistic flow of eq. (2), by 5-point central differences.
 
     Why differences and not analytic derivatives: q involves phidot_b and rhodot_b, so qdd needs third
     derivatives of eq. (6) -- long and error-prone by hand -- while the flow itself is known exactly
     (a polynomial in t), so the stencil's only error is its O(h^4) truncation (~1e-8 rad/s^2 here,
     checked against a finer stencil in the tests). Angles are unwrapped against f(w) so a +-pi jump in
-    q1 does not poison the stencil.
+    q1 does not poison the stencil. ``flow(w, t, gravity)`` carries the state (the two-juggle passes
+    both balls' flights).
     """
-    samples = [np.asarray(func(predict_ball(w, k * h, gravity)), dtype=float) for k in (-2, -1, 0, 1, 2)]
+    samples = [np.asarray(func(flow(w, k * h, gravity)), dtype=float) for k in (-2, -1, 0, 1, 2)]
     f0 = samples[2]
     fm2, fm1, _, fp1, fp2 = (f0 + np.remainder(s - f0 + math.pi, 2 * math.pi) - math.pi for s in samples)
     d1 = (fm2 - 8.0 * fm1 + 8.0 * fp1 - fp2) / (12.0 * h)
