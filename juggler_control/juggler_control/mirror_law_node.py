@@ -8,6 +8,13 @@ one period ahead of the torque loop, so the two run in parallel (docs/architectu
 Set points ``apex_height`` (m, world z of the ball centre at the apex) and ``apex_position``
 ([x, y] m) can be changed while juggling (``ros2 param set`` or a parameter event). With no ball
 tracked the paddle waits level under the apex position.
+
+Two balls (sec. 3.3): with ``second_apex_position`` set, a second tracked ball gets that set point
+(same apex height: equal flight times) and the reference is the two-juggle law m_II of eq. (15)
+with phase regulation (``phase_gain``, 0 = the pure eqs. 15-16 law; :mod:`juggler_control.two_juggle`).
+Each track id keeps its set point (:mod:`juggler_control.juggle_slots`); a ball that falls past
+the paddle or leaves reach is let go and the other juggled as a one-juggle, which /diagnostics
+says (``mode``, ``let_go/<id>``).
 """
 
 from __future__ import annotations
@@ -25,9 +32,13 @@ from rclpy.parameter import Parameter
 
 from juggler_control.buehgler_kinematics import inverse_kinematics, load_arm_datasheet
 from juggler_control.impact_model import predict_ball
+from juggler_control.juggle_slots import JuggleSlots
 from juggler_control.mirror_law import MirrorLaw, MirrorLawGains
+from juggler_control.two_juggle import PhaseRegulation, SwitchGains, TwoJuggleLaw, impact_height
 
 _GAIN_NAMES = ('kappa0', 'kappa1', 'kappa00', 'kappa01', 'kappa10', 'kappa11')
+_TWO_BALL_NAMES = ('second_apex_position', 'phase_gain', 'phase_max_trim', 'switch_ka', 'switch_kb',
+                   'switch_kc')
 
 
 def _d(text: str) -> ParameterDescriptor:
@@ -47,13 +58,22 @@ class MirrorLawNode(Node):
         defaults = MirrorLawGains()
         for name in _GAIN_NAMES:
             p(name, float(getattr(defaults, name)), _d(f'eq. (14) gain {name}'))
+        p('second_apex_position', [0.0], _d('[x, y] of the second ball\'s apex, m ([0.0] = one ball)'))
+        p('phase_gain', PhaseRegulation().gain, _d('phase regulation gain c (0 = pure eqs. 15-16)'))
+        p('phase_max_trim', PhaseRegulation().max_trim, _d('largest relative energy trim of a ball'))
+        for name in ('ka', 'kb', 'kc'):
+            p(f'switch_{name}', float(getattr(SwitchGains(), name)), _d(f'urgency sigma shape {name}'))
         sheet = load_arm_datasheet(datasheet or None)
         self.geometry = sheet.geometry
         self.joint_names = list(sheet.joints.names)
         self.law = self._make_law({})
+        self.two_law = self._make_two_law({})
+        self.slots = self._make_slots()
+        self.mode = ''
         self.add_on_set_parameters_callback(self._on_parameters)
 
         self.diag = NodeDiagnostics(self)
+        self.diag.add_gauge('mode', lambda: self.mode)
         self.ref_pub = self.create_publisher(JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
         self.create_subscription(BallStateArray, topics.BALL_STATES, self._on_balls, qos.SENSOR)
 
@@ -68,13 +88,40 @@ class MirrorLawNode(Node):
         return MirrorLaw(apex_height=float(get('apex_height')), apex_position=apex_position,
                          gains=gains, geom=self.geometry)
 
+    def _make_two_law(self, changed: dict[str, object]) -> TwoJuggleLaw | None:
+        def get(name: str):
+            return changed[name] if name in changed else self.get_parameter(name).value
+        second = tuple(float(v) for v in get('second_apex_position'))
+        if len(second) == 1:
+            return None
+        if len(second) != 2:
+            raise ValueError(f'second_apex_position needs [x, y] (or [0.0] for one ball), got {list(second)}')
+        one = self._make_law(changed)
+        laws = (one, MirrorLaw(apex_height=one.apex_height, apex_position=second, gains=one.gains,
+                               geom=self.geometry))
+        return TwoJuggleLaw(laws=laws,
+                            switch_gains=SwitchGains(ka=float(get('switch_ka')), kb=float(get('switch_kb')),
+                                                     kc=float(get('switch_kc'))),
+                            regulation=PhaseRegulation(gain=float(get('phase_gain')),
+                                                       max_trim=float(get('phase_max_trim'))))
+
+    def _make_slots(self) -> JuggleSlots:
+        laws = (self.law,) if self.two_law is None else self.two_law.laws
+        old = getattr(self, 'slots', None)
+        slots = JuggleSlots([tuple(law.apex_position) for law in laws], impact_height(self.geometry))
+        if old is not None and len(old.apex_positions) == len(slots.apex_positions):
+            slots.slot_of, slots.let_go = old.slot_of, old.let_go
+        return slots
+
     def _on_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        watched = {'apex_height', 'apex_position', *_GAIN_NAMES}
+        watched = {'apex_height', 'apex_position', *_GAIN_NAMES, *_TWO_BALL_NAMES}
         changed = {p.name: p.value for p in params if p.name in watched}
         if not changed:
             return SetParametersResult(successful=True)
         try:
-            self.law = self._make_law(changed)
+            law, two_law = self._make_law(changed), self._make_two_law(changed)
+            self.law, self.two_law = law, two_law
+            self.slots = self._make_slots()
         except (ValueError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self.get_logger().info(f'set point now apex {self.law.apex_height:.3f} m at '
@@ -95,28 +142,58 @@ class MirrorLawNode(Node):
         except ValueError as exc:
             self.diag.reject('bad_ball_states', str(exc))
             return
-        tracked = [b for b in balls if b.status != BallState.STATUS_LOST]
         dt = self.delay_ns * 1e-9
-        exposure = 0          # the frame behind the reference (latency is measured from it)
-        if tracked:
-            ball = min(tracked, key=lambda b: b.id)
-            exposure = ball.last_measurement_ns
-            w = predict_ball(np.concatenate([ball.position, ball.velocity]), dt)
+        states = {b.id: predict_ball(np.concatenate([b.position, b.velocity]), dt)
+                  for b in balls if b.status != BallState.STATUS_LOST}
+        in_play, newly_let_go = self.slots.assign(states)
+        for tid, why in newly_let_go:
+            self.diag.count('balls_let_go')
+            self.diag.add_gauge(f'let_go/{tid}', lambda why=why: why)
+            self.get_logger().warning(f'ball {tid} let go: {why}')
+        self._set_mode(in_play)
+        # the frame behind the reference (latency is measured from it): the newest of the balls used
+        exposure = max((b.last_measurement_ns for b in balls if b.id in in_play.values()), default=0)
+        if in_play:
             try:
-                q, qd, qdd = self.law.reference(w)
+                q, qd, qdd = self._reference(in_play, states)
                 if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))
                         and np.all(np.isfinite(qdd))):
                     raise ValueError(f'mirror law gave {q}, {qd}, {qdd}')
             except ValueError as exc:   # e.g. a ball the paddle cannot reach (eq. 6 has no root)
-                self.diag.reject('law_failed', f'{exc} for ball state {w.round(3).tolist()}; '
+                self.diag.reject('law_failed', f'{exc} for ball states '
+                                 f'{ {k: w.round(3).tolist() for k, w in states.items()} }; '
                                  f'holding the ready pose')
                 q, qd, qdd = self.ready_pose(), np.zeros(3), np.zeros(3)
             self.diag.count('references_tracking')
+            if len(in_play) == 2:
+                self.diag.count('references_two_juggle')
         else:
             q, qd, qdd = self.ready_pose(), np.zeros(3), np.zeros(3)
             self.diag.count('references_waiting')
         self.ref_pub.publish(conv.joint_reference(stamp + self.delay_ns, self.joint_names,
                                                   q, qd, qdd, exposure))
+
+
+    def _reference(self, in_play: dict[int, int], states: dict[int, np.ndarray]):
+        """m_II of eq. (15) for two balls in play, else the one-juggle of the ball's own set point."""
+        if len(in_play) == 2:
+            return self.two_law.reference(states[in_play[0]], states[in_play[1]])
+        (slot, tid), = in_play.items()
+        law = self.law if self.two_law is None else self.two_law.laws[slot]
+        return law.reference(states[tid])
+
+    def _set_mode(self, in_play: dict[int, int]) -> None:
+        if not in_play:
+            mode = 'waiting'
+        elif len(in_play) == 2:
+            mode = f'two_juggle (balls {in_play[0]}, {in_play[1]})'
+        else:
+            (slot, tid), = in_play.items()
+            mode = f'one_juggle (ball {tid} at set point {slot})'
+        if mode != self.mode:
+            if self.mode:
+                self.get_logger().info(f'now {mode} (was {self.mode})')
+            self.mode = mode
 
 
 NODE_CLASS = MirrorLawNode

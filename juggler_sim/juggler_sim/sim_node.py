@@ -54,6 +54,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from juggler_sim.ball_release import ScheduledRelease
 from juggler_sim.commander_gate import CommanderGate, Endpoint
 from juggler_sim.scene import SceneOptions, get_robot
 from juggler_sim.tick_pacer import TickPacer
@@ -128,6 +129,17 @@ class SimNode(Node):
                         _describe('camera trigger: exposure states per sim second, Hz '
                                   '(frame n at the first tick >= n / camera_rate; 0: none)')
                         ).value
+
+        release_after = int(p('release_after_impacts', 0, _describe(
+            'release a parked ball after this many paddle impacts of ball 0 (0: never)')).value)
+        release_phase = float(p('release_phase', -1.0, _describe(
+            'phase difference of the pair at release, periods (0 in phase, 0.5 anti-phase; '
+            '< 0: drawn from the seed)')).value)
+        release_position = p('release_position', [0.0, 0.6, 0.62], _describe(
+            'x y z (m) where the released ball starts at rest (its apex)')).value
+        release_ball = int(p('release_ball', 1, _describe('which ball slot is released')).value)
+        self.release = (ScheduledRelease(release_ball, release_after, release_phase, release_position,
+                                         seed=int(seed)) if release_after > 0 else None)
 
         if self.initial_balls.size % 6:
             raise ValueError(f'initial_balls needs 6 numbers per ball, got '
@@ -333,9 +345,21 @@ class SimNode(Node):
     def _advance(self, tau: np.ndarray) -> None:
         impacts = self.world.step(tau, self.steps_per_tick)
         self.k += 1
+        if self.release is not None:
+            self._release(impacts)
         self._waiting_since = time.monotonic()
         self._publish_impacts(impacts)
         self._publish_tick()
+
+    def _release(self, impacts: list[Impact]) -> None:
+        r = self.release
+        for e in impacts:
+            r.on_impact(int(e.ball_id), e.body, float(e.time), float(e.ball_velocity_after[2]))
+        if r.due(self.now_ns * 1e-9):
+            self.world.spawn_ball(r.ball_id, r.position, np.zeros(3))
+            self.diag.count('balls_released')
+            self.get_logger().info(f'released ball {r.ball_id} at t = {self.now_ns * 1e-9:.3f} s, '
+                                   f'phase difference {r.phase_difference:.3f} period')
 
     # --- real time ----------------------------------------------------------------------
     def _start_realtime(self) -> None:

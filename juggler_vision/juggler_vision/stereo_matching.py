@@ -194,6 +194,7 @@ class StereoBallDetector:
         self.rig, self.blob_cfg, self.cfg = rig, blob_cfg, cfg
         self.lenses = lenses if lenses and not all(lens.identity for lens in lenses) else None
         self._frames_since_full = math.inf
+        self._balls_seen = 0
 
     def _rectified(self, blobs: list[Blob], side: int) -> list[Blob]:
         """Blobs with their raw-image centroids mapped to the rectified image (bbox stays raw)."""
@@ -224,7 +225,8 @@ class StereoBallDetector:
     def process(self, left: np.ndarray, right: np.ndarray, priors: list[tuple[int, np.ndarray]] = ()) -> StereoFrame:
         """priors: (track id, predicted 3-D position at this frame's exposure time)."""
         rej: list[str] = []
-        full = not priors or self._frames_since_full + 1 >= self.cfg.full_frame_every
+        full = (not priors or self._frames_since_full + 1 >= self.cfg.full_frame_every
+                or len(priors) < self._balls_seen)
         if not full:
             bl, rl, ok_l = self._windows(left, self.rig.p_left, priors, 0)
             br, rr, ok_r = self._windows(right, self.rig.p_right, priors, 1)
@@ -238,6 +240,11 @@ class StereoBallDetector:
         else:
             self._frames_since_full += 1
         frame = pair_blobs(self.rig, self._rectified(bl, 0), self._rectified(br, 1), self.cfg, priors)
+        if full:
+            # Balls the last full frame saw: while fewer priors come (a new ball has no confirmed
+            # track yet), search the full frame every frame, so the observer gets the consecutive
+            # measurements it needs to confirm the new track (birth_hits).
+            self._balls_seen = len(frame.measurements)
         frame.rejected = rej + frame.rejected
         frame.full_frame = full
         return frame
