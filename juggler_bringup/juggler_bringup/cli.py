@@ -110,6 +110,10 @@ def run_custom_data(sc: scenarios.Scenario) -> dict[str, str]:
     if law is not None:
         x, y = sc.parameter(law, 'apex_position', [0.0, 0.45])
         data['apex_set_point'] = f'{x},{y},{sc.parameter(law, "apex_height", 0.6)}'
+        second = sc.parameter(law, 'second_apex_position', [0.0])
+        if len(second) == 2:   # the two-juggle: each ball's own set point (two_ball_analysis)
+            z = sc.parameter(law, 'apex_height', 0.6)
+            data['apex_set_points'] = f'{x},{y},{z};{second[0]},{second[1]},{z}'
     wall = next((n.name for n in sc.nodes if n.executable == 'wall_law'), None)
     if wall is not None:
         # the height loop's set point (a lone height) and the hit-point target (x_bd, y_bd)
@@ -230,11 +234,22 @@ def _analyze(args: argparse.Namespace) -> int:
         import json
         print(json.dumps({**json.loads(run.to_json()), 'timing': timing.to_dict()}))
     else:
-        print('\n'.join([format_summary(run), *format_realtime(timing)]))
+        print('
+'.join([format_summary(run), *format_realtime(timing)]))
+    two = None
+    if sum(1 for b in run.balls.values() if b.strikes) >= 2:   # a two-juggle: per ball and the pair
+        from juggler_bringup.two_ball_analysis import analyze_two_ball, format_two_ball
+        two = analyze_two_ball(args.bag_dir)
+        if not args.json:
+            print(format_two_ball(two))
     if args.plots:
         from juggler_bringup.bag_plots import write_plots
         for path in write_plots(run, args.plots):
             print(f'wrote {path}')
+        if two is not None:
+            from juggler_bringup.two_ball_analysis import write_two_ball_plots
+            for path in write_two_ball_plots(two, args.plots):
+                print(f'wrote {path}')
     if args.video:
         from juggler_bringup.bag_video import VideoError, render_bag_video
         try:
