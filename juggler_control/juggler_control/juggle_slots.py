@@ -5,8 +5,11 @@ was given for as long as it is in play, so the observer's ids decide identity (t
 and a new track takes the free slot whose apex is nearest to it horizontally (the second ball is
 released at its own apex point). A ball is out of play -- let go, the other juggled alone -- when
 the observer reports it lost, or once it is ``drop_margin`` below the impact height (it fell past
-the paddle), or outside ``max_radius`` of its apex horizontally (kicked out of reach). With one
-slot nothing is let go (there is no other ball to turn to): that is the one-ball law as it was.
+the paddle), or outside ``max_radius`` of its apex horizontally (kicked out of reach) -- for
+``let_go_after`` seconds on end: an observer state that runs a few frames through the paddle
+before the first post-impact measurement corrects it (a missed impact prediction, measured: 16 ms
+at 0.02 m below the paddle) must not cost the ball. With one slot nothing is let go (there is no
+other ball to turn to): that is the one-ball law as it was.
 """
 
 from __future__ import annotations
@@ -25,8 +28,10 @@ class JuggleSlots:
     impact_height: float
     drop_margin: float = 0.05
     max_radius: float = 0.35
+    let_go_after: float = 0.1
     slot_of: dict[int, int] = field(default_factory=dict)   # track id -> slot
     let_go: dict[int, str] = field(default_factory=dict)    # track id -> why it is out of play
+    out_since: dict[int, float] = field(default_factory=dict)  # track id -> first time seen out of play
 
     def _out_of_play(self, w: Array, slot: int) -> str | None:
         if w[2] < self.impact_height - self.drop_margin:
@@ -37,8 +42,9 @@ class JuggleSlots:
             return f'{r:.3f} m from its apex point > max_radius {self.max_radius:.3f} m (out of reach)'
         return None
 
-    def assign(self, balls: dict[int, Array]) -> tuple[dict[int, int], list[tuple[int, str]]]:
-        """balls: track id -> state (tracked, not lost). Returns (slot -> id in play, newly let go).
+    def assign(self, balls: dict[int, Array], t: float) -> tuple[dict[int, int], list[tuple[int, str]]]:
+        """balls: track id -> state at time t (s; tracked, not lost). Returns (slot -> id in play,
+        newly let go).
 
         A ball let go stays let go (a track that comes back in play is a new id from the observer).
         """
@@ -58,7 +64,9 @@ class JuggleSlots:
             if len(self.apex_positions) < 2:
                 continue
             why = self._out_of_play(balls[tid], self.slot_of[tid])
-            if why is not None:
+            if why is None:
+                self.out_since.pop(tid, None)
+            elif t - self.out_since.setdefault(tid, t) >= self.let_go_after:
                 self.let_go[tid] = why
                 newly.append((tid, why))
                 del self.slot_of[tid]

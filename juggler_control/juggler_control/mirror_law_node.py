@@ -145,7 +145,7 @@ class MirrorLawNode(Node):
         dt = self.delay_ns * 1e-9
         states = {b.id: predict_ball(np.concatenate([b.position, b.velocity]), dt)
                   for b in balls if b.status != BallState.STATUS_LOST}
-        in_play, newly_let_go = self.slots.assign(states)
+        in_play, newly_let_go = self.slots.assign(states, stamp * 1e-9)
         for tid, why in newly_let_go:
             self.diag.count('balls_let_go')
             self.diag.add_gauge(f'let_go/{tid}', lambda why=why: why)
