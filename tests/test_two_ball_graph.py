@@ -27,7 +27,7 @@ def two_juggle(tmp_path_factory: pytest.TempPathFactory):
            '--record', str(bag), '--log-dir', str(tmp / 'logs'), '--param', 'juggler_sim.release_phase=0.2']
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=1500)
     assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-3000:]
-    return analyze_two_ball(bag, skip=3), tmp / 'logs'
+    return analyze_two_ball(bag, skip=10), tmp / "logs"
 
 
 def test_both_balls_struck_ten_times_without_a_drop(two_juggle):
@@ -35,7 +35,7 @@ def test_both_balls_struck_ten_times_without_a_drop(two_juggle):
     for ball in (0, 1):
         assert a.balls[ball].drops == 0
         assert a.balls[ball].strikes >= 10
-        assert a.balls[ball].apex_height_rms_error < 0.02
+        assert a.balls[ball].apex_height_rms_error < 0.015     # after its first 10 strikes
     assert a.pair.ball_contacts == 0
     assert a.pair.swaps == 0
 

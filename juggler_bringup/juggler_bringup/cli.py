@@ -13,7 +13,7 @@
     juggler repair BAG_DIR
     juggler check-driver [--robot buehgler|wall_arm] [--listen S] [--pair-tolerance S] ...
     juggler bench
-    juggler experiment {juggle,setpoints,kicks,bifurcation,observer,wall,realtime} [options]
+    juggler experiment {juggle,setpoints,kicks,bifurcation,observer,wall,realtime,two_ball} [options]
 """
 
 from __future__ import annotations
@@ -234,8 +234,7 @@ def _analyze(args: argparse.Namespace) -> int:
         import json
         print(json.dumps({**json.loads(run.to_json()), 'timing': timing.to_dict()}))
     else:
-        print('
-'.join([format_summary(run), *format_realtime(timing)]))
+        print('\n'.join([format_summary(run), *format_realtime(timing)]))
     two = None
     if sum(1 for b in run.balls.values() if b.strikes) >= 2:   # a two-juggle: per ball and the pair
         from juggler_bringup.two_ball_analysis import analyze_two_ball, format_two_ball

@@ -20,7 +20,8 @@ from typing import Sequence
 
 import numpy as np
 
-from juggler_bringup.bag_analysis import RunAnalysis, _read, analyze_bag, apex_stats
+from juggler_bringup.bag_analysis import RunAnalysis, analyze_bag, apex_stats
+from juggler_bringup.bag_analysis.reading import read_bag
 
 SET_POINTS_KEY = 'apex_set_points'
 
@@ -79,11 +80,12 @@ def anti_phase_errors(impacts: Sequence[tuple[float, int]]) -> tuple[list[float]
     return times, errors
 
 
-def _swaps(bag: Path, swap_margin: float) -> int:
-    truth, _, states, _ = _read(bag)
+def _swaps(bag: Path, swap_margin: float) -> tuple[int, dict[str, str]]:
+    contents = read_bag(bag)
+    truth, states = contents.truth, contents.states
     ids = sorted(truth)
     if len(ids) < 2:
-        return 0
+        return 0, contents.custom
     arrays = {k: truth[k].arrays() for k in ids}
     swaps = 0
     for track in states.values():
@@ -100,18 +102,15 @@ def _swaps(bag: Path, swap_margin: float) -> int:
             if d1 - d0 > swap_margin:
                 nearest.append(k0)
         swaps += int(np.count_nonzero(np.diff(nearest))) if len(nearest) > 1 else 0
-    return swaps
+    return swaps, contents.custom
 
 
 def analyze_two_ball(bag: str | Path, set_points: Sequence[Sequence[float]] | None = None, skip: int = 10,
                      settle_tolerance: float = 0.1, swap_margin: float = 0.05) -> TwoBallAnalysis:
     bag = Path(bag)
     run = analyze_bag(bag)
-    custom_points = set_points
-    if custom_points is None:
-        from juggler_bringup.bag_metadata import METADATA_FILE, load_metadata
-        custom = load_metadata(bag).custom_data if (bag / METADATA_FILE).is_file() else {}
-        custom_points = parse_set_points(custom.get(SET_POINTS_KEY))
+    swaps, custom = _swaps(bag, swap_margin)
+    custom_points = parse_set_points(custom.get(SET_POINTS_KEY)) if set_points is None else set_points
     balls = {}
     for ball_id, b in run.balls.items():
         sp = tuple(custom_points[ball_id]) if ball_id < len(custom_points) else run.apex_set_point
@@ -141,7 +140,7 @@ def analyze_two_ball(bag: str | Path, set_points: Sequence[Sequence[float]] | No
             if i.body == 'ball':
                 contacts[round(i.t, 4)] += 1
     pair.ball_contacts = len(contacts)
-    pair.swaps = _swaps(bag, swap_margin)
+    pair.swaps = swaps
     return TwoBallAnalysis(run, balls, pair)
 
 

@@ -31,6 +31,7 @@ QUICK = {
     'observer': {'duration': 10.0},
     'wall': {'hits': 20},
     'realtime': {'duration': 30.0},
+    'two_ball': {'releases': 4, 'strikes': 6},
 }
 
 
@@ -94,6 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     from juggler_bringup.realtime_experiment import add_parser as add_realtime
     add_realtime(add)
+
+    from juggler_bringup.two_ball_experiments import add_parser as add_two_ball
+    add_two_ball(add)
 
     p = sub.add_parser('all', help='every experiment in turn, its figures beside the documented')
     p.set_defaults(handler=None)
