@@ -96,7 +96,8 @@ def analyze_realtime(bag: str | Path) -> RealtimeAnalysis:
     with AnyReader([Path(bag)]) as reader:
         wanted = [c for c in reader.connections
                   if c.topic in (COMMAND_TOPIC, JOINT_STATES_TOPIC, DIAGNOSTICS_TOPIC)]
-        for conn, _, raw in reader.messages(connections=wanted):
+        # (rosbags reads every connection when given none: a bag without these topics has none)
+        for conn, _, raw in reader.messages(connections=wanted) if wanted else ():
             msg = reader.deserialize(raw, conn.msgtype)
             if conn.topic == COMMAND_TOPIC:
                 exposure = getattr(msg, 'source_exposure', None)   # older bags lack it
