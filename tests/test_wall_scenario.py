@@ -1,6 +1,6 @@
 """The wall scenario as real processes in lockstep (simulator, stereo cameras at 120 Hz, stereo
-processor, observer, wall law, task-space torque controller): >= 20 consecutive wall hits, scored from
-the simulator's ground truth /sim/impacts in the recorded bag."""
+processor, observer, wall law, task-space torque controller): >= 20 consecutive wall hits, scored
+from the simulator's ground truth /sim/impacts in the recorded bag."""
 
 from __future__ import annotations
 

@@ -320,7 +320,8 @@ def setpoint_runs_plot(runs: Mapping[str, tuple[XYZ, Sequence[Apex]]], skip: int
         ax_h.plot(n, horizontal * 100.0, '.-', lw=0.6, ms=4, color=line.get_color())
     for ax in (ax_z, ax_h):
         ax.axvspan(0.5, skip + 0.5, color='0.92', zorder=0)
-    ax_h.text(skip + 0.7, 0.98, f'statistics after flight {skip}', transform=ax_h.get_xaxis_transform(),
+    ax_h.text(skip + 0.7, 0.98, f'statistics after flight {skip}',
+              transform=ax_h.get_xaxis_transform(),
               va='top', fontsize='small')
     ax_h.set_ylim(bottom=0.0)
     ax_z.legend(fontsize='x-small', loc='upper left', bbox_to_anchor=(1.01, 1.0),

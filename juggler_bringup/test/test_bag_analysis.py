@@ -123,6 +123,7 @@ def test_flight_velocity_is_the_positions_velocity() -> None:
     t, pos, vel = np.array(ts), np.array(ps), np.array(vs)
     out = flight_velocity(t, pos, vel, np.array([0.2001]))
     near = np.abs(t - 0.2001) <= 2 * h
-    np.testing.assert_allclose(out[1:-1][~near[1:-1]], (vel + 0.5 * h * g)[1:-1][~near[1:-1]], atol=1e-9)
+    far = ~near[1:-1]
+    np.testing.assert_allclose(out[1:-1][far], (vel + 0.5 * h * g)[1:-1][far], atol=1e-9)
     np.testing.assert_array_equal(out[near], vel[near])
     np.testing.assert_array_equal(out[[0, -1]], vel[[0, -1]])

@@ -53,7 +53,8 @@ def _run() -> tuple[list[Impact], tuple[np.ndarray, np.ndarray, np.ndarray]]:
 def test_wall_hits_runs_drops_hit_points_and_apexes() -> None:
     impacts, truth = _run()
     wall = wall_analysis(impacts, truth, target=(0.65, -0.25), apex_set_point=0.80, skip=1)
-    assert (wall.racket_hits, wall.wall_hits, wall.consecutive_wall_hits, wall.drops) == (6, 4, 2, 1)
+    counts = (wall.racket_hits, wall.wall_hits, wall.consecutive_wall_hits, wall.drops)
+    assert counts == (6, 4, 2, 1)
     assert [h.run_index for h in wall.hits] == [1, 2, 1, 2]
     # ball centre = contact point + r n, exactly the listed point
     expected = [(0.66, -0.24), (0.64, -0.27), (0.67, -0.26), (0.65, -0.25)]

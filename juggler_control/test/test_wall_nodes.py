@@ -84,14 +84,17 @@ def test_task_space_torque_controller_matches_the_core(context):
         node.destroy_node()
 
 
-@pytest.mark.parametrize('robot, space, ok', [('wall_arm', 'joint', True), ('buehgler', 'joint', True),
-                                               ('buehgler', 'task', False), ('wall_arm', 'cartesian', False)])
+@pytest.mark.parametrize('robot, space, ok', [
+    ('wall_arm', 'joint', True), ('buehgler', 'joint', True),
+    ('buehgler', 'task', False), ('wall_arm', 'cartesian', False)])
 def test_robot_and_control_space_combinations(context, robot, space, ok):
     if not ok:
         with pytest.raises(ValueError, match='control_space'):
-            make(torque_controller_node.TorqueControllerNode, context, robot=robot, control_space=space)
+            make(torque_controller_node.TorqueControllerNode, context, robot=robot,
+                 control_space=space)
         return
-    node = make(torque_controller_node.TorqueControllerNode, context, robot=robot, control_space=space)
+    node = make(torque_controller_node.TorqueControllerNode, context, robot=robot,
+                control_space=space)
     try:
         assert len(node.joint_names) == (5 if robot == 'wall_arm' else 3)
     finally:
