@@ -72,6 +72,9 @@ class MirrorLawNode(Node):
         self.mode = ''
         self.add_on_set_parameters_callback(self._on_parameters)
 
+        self.newest = -1      # stamp of the newest ball states taken
+        self.max_lead_ns = sec_to_ns(p('max_stamp_lead', 2.0, _d(
+            'ball states stamped further ahead of this node\'s clock are refused, s')).value)
         self.diag = NodeDiagnostics(self)
         self.diag.add_gauge('mode', lambda: self.mode)
         self.ref_pub = self.create_publisher(JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
@@ -137,11 +140,21 @@ class MirrorLawNode(Node):
 
     def _on_balls(self, msg: BallStateArray) -> None:
         stamp = to_ns(msg.header.stamp)
+        lead = stamp - self.get_clock().now().nanoseconds
+        # lockstep: one state per tick, in order (real time may replace a tick's state)
+        old = self.lockstep and stamp <= self.newest
+        if old or lead > self.max_lead_ns:
+            self.diag.reject('old_ball_states' if old else 'future_ball_states',
+                             f'ball states stamped {stamp * 1e-9:.4f} s; expected after '
+                             f'{self.newest * 1e-9:.4f} s and at most '
+                             f'{self.max_lead_ns * 1e-9:g} s ahead of the clock')
+            return
         try:
             balls = conv.balls_from_msg(msg)
         except ValueError as exc:
             self.diag.reject('bad_ball_states', str(exc))
             return
+        self.newest = stamp
         dt = self.delay_ns * 1e-9
         states = {b.id: predict_ball(np.concatenate([b.position, b.velocity]), dt)
                   for b in balls if b.status != BallState.STATUS_LOST}

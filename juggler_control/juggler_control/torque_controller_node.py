@@ -109,6 +109,10 @@ class TorqueControllerNode(Node):
             self.create_timer(self.state_timeout, self._watchdog,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.stopped = False
+        self.newest_state = -1          # stamp of the newest joint state taken
+        self.newest_commanded = -1      # stamp of the newest command sent
+        self.max_lead_ns = sec_to_ns(self.declare_parameter('max_stamp_lead', 2.0, _d(
+            'an input stamped further ahead of this node\'s clock is refused, s')).value)
 
     def _make_wall_arm_controller(self, datasheet: str, space: str) -> None:
         """The wall arm: eq. (8) on the racket pose ('task') or computed torque ('joint')."""
@@ -144,6 +148,9 @@ class TorqueControllerNode(Node):
             self.diag.reject('bad_joint_state', str(exc))
             return
         stamp = to_ns(msg.header.stamp)
+        if self._refused_stamp(stamp, 'joint state', self.newest_state):
+            return
+        self.newest_state = stamp
         self._last_state_wall = time.monotonic()
         self.stopped = False
         if self.start_q is None:
@@ -158,9 +165,26 @@ class TorqueControllerNode(Node):
             self.diag.reject('bad_reference', str(exc))
             return
         stamp = to_ns(msg.header.stamp)
+        if self._refused_stamp(stamp, 'reference', self.newest_commanded):
+            return
         self.references[stamp] = ref
         self.exposures[stamp] = to_ns(msg.source_exposure)
         self._try_command()
+
+    def _refused_stamp(self, stamp: int, what: str, after: int) -> bool:
+        """Refuse (count) an input stamped at or before ``after`` (a repeat, out of order, far
+        past: the tick it was for is decided) or far ahead of the clock."""
+        if stamp <= after:
+            self.diag.reject(f'old_{what.replace(" ", "_")}', f'{what} stamped {stamp * 1e-9:.4f} s; '
+                             f'expected one after {after * 1e-9:.4f} s')
+            return True
+        lead = stamp - self.get_clock().now().nanoseconds
+        if lead > self.max_lead_ns:
+            self.diag.reject(f'future_{what.replace(" ", "_")}', f'{what} stamped '
+                             f'{stamp * 1e-9:.4f} s, {lead * 1e-9:.3g} s ahead of the clock; '
+                             f'expected at most {self.max_lead_ns * 1e-9:g} s')
+            return True
+        return False
 
     # --- the control law ----------------------------------------------------------------
     def _hold(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -198,6 +222,7 @@ class TorqueControllerNode(Node):
             return
         ref_stamp, ref = chosen
         self.pending = None
+        self.newest_commanded = stamp
         tau = self._torque(q, qd, ref)
         cmd = conv.torque_command(stamp, self.joint_names, tau, self.exposures.get(ref_stamp, 0))
         cmd.header.frame_id = self.commander_id   # the hardware boundary's commander check

@@ -110,23 +110,34 @@ class StereoCameraNode(Node):
         self.joints: dict[int, np.ndarray] = {}
         self.truth: dict[int, BallStateArray] = {}
         self.last_exposed: int | None = None   # stamp of the newest frame rendered
+        self.max_lead_ns = sec_to_ns(p('max_stamp_lead', 2.0, _d(
+            'a trigger stamped further ahead of this node\'s clock is refused, s (its frame '
+            'would make every real frame after it late)')).value)
         left, right = self.cameras
         self.get_logger().info(
             f'{config.width}x{config.height}, fx {config.fx:g} px, '
             f'baseline {config.baseline:g} m; left optical frame at {left.position.round(4)} '
             f'(xyzw {left.quaternion_xyzw().round(6)}) in world')
 
-    def _repeated(self, stamp: int, what: str) -> bool:
-        """A trigger for a frame already exposed (the lockstep simulator's resend of a stalled
-        tick): rendering it again would publish the frame twice and draw its noise again, which
-        shifts every later frame's noise (seen: a run with resends diverged at its 2nd impact)."""
+    def _refused(self, stamp: int, what: str) -> bool:
+        """Whether a trigger is refused: stamped far ahead of the clock, or for a frame already
+        exposed (the lockstep simulator's resend of a stalled tick: rendering it again would
+        publish the frame twice and draw its noise again, which shifts every later frame's
+        noise; seen: a run with resends diverged at its 2nd impact)."""
+        lead = stamp - self.get_clock().now().nanoseconds
+        if lead > self.max_lead_ns:
+            self.diag.reject('future_trigger', f'{what} stamped {stamp * 1e-9:.4f} s, '
+                             f'{lead * 1e-9:.3g} s ahead of the clock; expected at most '
+                             f'{self.max_lead_ns * 1e-9:g} s')
+            return True
         if self.last_exposed is None or stamp > self.last_exposed:
             return False
-        self.diag.count(f'repeated_trigger/{what}')
+        self.diag.reject('repeated_trigger', f'{what} stamped {stamp * 1e-9:.4f} s: that frame '
+                         f'is exposed (newest {self.last_exposed * 1e-9:.4f} s)')
         return True
 
     def _on_joints(self, msg: JointState) -> None:
-        if self._repeated(to_ns(msg.header.stamp), 'joint_states'):
+        if self._refused(to_ns(msg.header.stamp), 'joint_states'):
             return
         try:
             q, _ = conv.joint_state_from_msg(msg, self.joint_names)
@@ -137,7 +148,12 @@ class StereoCameraNode(Node):
         self._advance()
 
     def _on_truth(self, msg: BallStateArray) -> None:
-        if self._repeated(to_ns(msg.header.stamp), 'ball_truth'):
+        if self._refused(to_ns(msg.header.stamp), 'ball_truth'):
+            return
+        try:
+            conv.balls_from_msg(msg)
+        except ValueError as exc:
+            self.diag.reject('bad_ball_truth', str(exc))
             return
         self.truth[to_ns(msg.header.stamp)] = msg
         self._advance()

@@ -78,6 +78,9 @@ class BallObserverNode(Node):
         # The core's time origin: 0 in lockstep; in real time the first stamp's whole second,
         # so the tracker's float seconds stay small (wall-clock stamps are ~1.8e9 s).
         self._epoch_ns: int | None = 0 if self.lockstep else None
+        self.max_lead_ns = sec_to_ns(p('max_stamp_lead', 2.0, _d(
+            'a frame stamped further ahead of this node\'s clock is refused, s (lockstep '
+            'would otherwise release every tick up to its stamp)')).value)
         self.next_tick = 0            # lockstep: the next tick whose states are not yet queued
         defaults, fdefaults = TrackerConfig(), FilterConfig()
         robot = p('robot', 'buehgler', _d('"buehgler" or "wall_arm": whose striker the joint '
@@ -131,11 +134,18 @@ class BallObserverNode(Node):
         self.frames: deque[BallMeasurementArray] = deque()
         self._joints_pending: deque[JointState] = deque()  # taken, not yet in the history
         self.watermark = -1           # newest frame stamp received (ns)
+        self.newest_joints = -1       # newest joint state in the striker history (ns)
         self.lost: list[conv.Ball] = []
 
     # --- inputs -------------------------------------------------------------------------
     def _on_measurements(self, msg: BallMeasurementArray) -> None:
         stamp = to_ns(msg.header.stamp)
+        now = self.get_clock().now().nanoseconds
+        if stamp > now + self.max_lead_ns:
+            self.diag.reject('future_frame', f'frame stamped {stamp * 1e-9:.4f} s, '
+                             f'{(stamp - now) * 1e-9:.3g} s ahead of the clock; expected at most '
+                             f'{self.max_lead_ns * 1e-9:g} s ahead')
+            return
         if stamp <= self.watermark:
             self.diag.reject('out_of_order_frame', f'frame {stamp * 1e-9:.4f} s after frame '
                              f'{self.watermark * 1e-9:.4f} s; expected increasing stamps')
@@ -177,19 +187,31 @@ class BallObserverNode(Node):
         sub = self._joints_sub
         with sub.handle:
             while (taken := sub.handle.take_message(JointState, False)) is not None:
+                stamp = to_ns(taken[0].header.stamp)
+                if stamp > self.get_clock().now().nanoseconds + self.max_lead_ns:
+                    # refused here: queued, it would hold every later joint state back
+                    self.diag.reject('future_joint_state', f'joint state stamped '
+                                     f'{stamp * 1e-9:.4f} s, more than {self.max_lead_ns * 1e-9:g}'
+                                     f' s ahead of the clock')
+                    continue
                 self._joints_pending.append(taken[0])
         pending = self._joints_pending
         while pending and (until_ns is None or to_ns(pending[0].header.stamp) <= until_ns):
             self._store_joints(pending.popleft())
 
     def _store_joints(self, msg: JointState) -> None:
+        stamp = to_ns(msg.header.stamp)
+        if stamp <= self.newest_joints:
+            self.diag.reject('old_joint_state', f'joint state stamped {stamp * 1e-9:.4f} s; '
+                             f'expected one after {self.newest_joints * 1e-9:.4f} s')
+            return
         try:
             q = conv.joint_positions_from_msg(msg, self.joint_names)
         except ValueError as exc:
             self.diag.reject('bad_joint_state', str(exc))
             return
-        stamp = to_ns(msg.header.stamp)
         self._grid_phase_ns = stamp % self.tick_ns
+        self.newest_joints = stamp
         self.contact.add_joint_state(self._core_time(stamp), q)
 
     def destroy_node(self) -> None:

@@ -40,7 +40,7 @@ from juggler_interfaces import qos, topics
 from juggler_interfaces.ballistics import predict_ball
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
-from juggler_interfaces.stamps import to_ns
+from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
@@ -86,6 +86,9 @@ class StereoProcessorNode(Node):
         self._rig_key: tuple | None = None
         self.priors: BallStateArray | None = None
 
+        self.max_lead_ns = sec_to_ns(p('max_stamp_lead', 2.0, _d(
+            'an image, camera_info or ball state stamped further ahead of this node\'s clock is '
+            'refused, s (a far-future frame would make every real frame after it late)')).value)
         self.diag = NodeDiagnostics(self)
         self.assembler = FrameAssembler(self._on_frame, self.diag.reject,
                                         int(round(float(tolerance) * 1e9)))
@@ -94,15 +97,35 @@ class StereoProcessorNode(Node):
         for side, ns in namespaces.items():
             image_topic, info_topic = f'{ns}/image_raw', f'{ns}/camera_info'
             self.create_subscription(Image, image_topic,
-                                     lambda m, s=side: self.assembler.add(s, 'image', m),
+                                     lambda m, s=side: self._take(s, 'image', m),
                                      qos.IMAGE)
             self.create_subscription(CameraInfo, info_topic,
-                                     lambda m, s=side: self.assembler.add(s, 'info', m),
+                                     lambda m, s=side: self._take(s, 'info', m),
                                      qos.SENSOR)
         self.create_subscription(BallStateArray, topics.BALL_STATES, self._on_states,
                                  qos.SENSOR)
 
+    def _ahead(self, msg, what: str) -> bool:
+        lead = to_ns(msg.header.stamp) - self.get_clock().now().nanoseconds
+        if lead <= self.max_lead_ns:
+            return False
+        self.diag.reject('future_stamp', f'{what} stamped {to_ns(msg.header.stamp) * 1e-9:.4f} s, '
+                         f'{lead * 1e-9:.3g} s ahead of the clock; expected at most '
+                         f'{self.max_lead_ns * 1e-9:g} s')
+        return True
+
+    def _take(self, side: str, kind: str, msg) -> None:
+        if not self._ahead(msg, f'{side} {kind}'):
+            self.assembler.add(side, kind, msg)
+
     def _on_states(self, msg: BallStateArray) -> None:
+        if self._ahead(msg, 'ball states'):
+            return
+        try:
+            conv.balls_from_msg(msg)
+        except ValueError as exc:
+            self.diag.reject('bad_ball_states', str(exc))
+            return
         self.priors = msg
 
     def _rig(self, frame: StereoInputs) -> StereoBallDetector:
