@@ -25,7 +25,7 @@ import sys
 import time
 from pathlib import Path
 
-from juggler_bringup import launcher, scenario as scenarios
+from juggler_bringup import launcher, run_hosts, scenario as scenarios
 from juggler_bringup.executables import ExecutableNotFound, executable_path
 
 
@@ -53,7 +53,12 @@ def _run(args: argparse.Namespace) -> int:
         print(f'juggler run: {exc}', file=sys.stderr)
         return 2
     env = launcher.isolated_ros_env(args.domain_id)
-    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    try:
+        sc, env, hosts, place = run_hosts.placement(args, sc, env)
+    except ValueError as exc:
+        print(f'juggler run: {exc}', file=sys.stderr)
+        return 2
+    os.environ.update({k: env[k] for k in run_hosts.DISCOVERY_KEYS if k in env})
     log_dir = Path(args.log_dir) if args.log_dir else launcher.default_log_dir(sc.name)
     print(f'juggler run {sc.name}: {sc.description}')
     print(f'  ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, logs in {log_dir}')
@@ -63,12 +68,12 @@ def _run(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGTERM, _interrupt)
     monitor = MonitorThread()
     graph = launcher.GraphProcesses(sc, log_dir, env, composed=args.composed,
-                                    rt_priority=args.rt_priority)
+                                    rt_priority=args.rt_priority, place=place)
     dead: list[launcher.NodeProcess] = []
     interrupted = False
     wall0 = time.monotonic()
     try:
-        with graph:
+        with hosts, graph:
             if args.record:
                 graph.add('recorder', recorder_command(
                     Path(args.record), run_custom_data(sc), args.record_topics,
@@ -338,6 +343,10 @@ def build_parser() -> argparse.ArgumentParser:
                           'throttling leaves other processes 5%% of each core)')
     run.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: picked per run)')
     run.add_argument('--log-dir', help='where node logs and the params file go')
+    run.add_argument('--hosts', metavar='"A,B;C,D;..."',
+                     help='node groups on separate hosts (network namespaces of the run)')
+    run.add_argument('--only', type=int, metavar='GROUP',
+                     help='with --hosts: start only host GROUP (1-based), on this machine')
 
     node = sub.add_parser('node', help='start one node as `ros2 run` would')
     node.add_argument('package')

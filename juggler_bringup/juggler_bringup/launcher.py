@@ -118,6 +118,8 @@ class GraphProcesses:
     #: control loop does on a real-time kernel); 0: the default scheduler
     rt_priority: int = 0
     processes: list[NodeProcess] = field(default_factory=list)
+    #: (node name, command) -> the command that runs it on its host (``netns_hosts``)
+    place: Callable[[str, list[str]], list[str]] | None = None
 
     def __enter__(self) -> 'GraphProcesses':
         self.log_dir.mkdir(parents=True, exist_ok=True)
@@ -130,7 +132,9 @@ class GraphProcesses:
                         self.rt_priority)
         else:
             for node in self.scenario.nodes:
-                self._start(node.name, node_command(node, params), self._priority_of(node))
+                command = node_command(node, params)
+                self._start(node.name, self.place(node.name, command) if self.place else command,
+                            self._priority_of(node))
         return self
 
     def __exit__(self, *exc: object) -> None:
