@@ -110,6 +110,7 @@ class StereoCameraNode(Node):
         self.joints: dict[int, np.ndarray] = {}
         self.truth: dict[int, BallStateArray] = {}
         self.last_exposed: int | None = None   # stamp of the newest frame rendered
+        self.last_frame: list = []             # its messages, (publisher, message)
         self.max_lead_ns = sec_to_ns(p('max_stamp_lead', 2.0, _d(
             'a trigger stamped further ahead of this node\'s clock is refused, s (its frame '
             'would make every real frame after it late)')).value)
@@ -132,6 +133,15 @@ class StereoCameraNode(Node):
             return True
         if self.last_exposed is None or stamp > self.last_exposed:
             return False
+        if stamp == self.last_exposed and what == 'joint_states':
+            # The simulator's resend of a stalled tick: a reader that matched late may have
+            # lost this frame, so it goes out again as it was (not rendered again).
+            for pub, msg in self.last_frame:
+                pub.publish(msg)
+            self.diag.count('frames_resent')
+            return True
+        if stamp == self.last_exposed:
+            return True
         self.diag.reject('repeated_trigger', f'{what} stamped {stamp * 1e-9:.4f} s: that frame '
                          f'is exposed (newest {self.last_exposed * 1e-9:.4f} s)')
         return True
@@ -166,7 +176,8 @@ class StereoCameraNode(Node):
             if not self.lockstep and self.get_clock().now().nanoseconds - stamp > self.max_age_ns:
                 self.diag.count('frames_skipped_late')
                 continue
-            for pub, msg in self._expose(stamp, q, truth):
+            self.last_frame = self._expose(stamp, q, truth)
+            for pub, msg in self.last_frame:
                 pub.publish(msg)
         # A trigger whose partner never comes (a lost message) must not pile up.
         for buffer in (self.joints, self.truth):
