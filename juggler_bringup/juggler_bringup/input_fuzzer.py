@@ -231,10 +231,14 @@ class Fuzzer:
         self._count(topics.JOINT_TORQUE_CMD, 'second_commander')
         for kind in IMAGE_KINDS:
             left, right = self.history.get('left_info'), self.history.get('right_info')
-            if not left or not right:
-                break
-            real = {'left_info': left[-1], 'right_info': right[-1]}
-            frame = stereo_frame(kind, to_ns(left[-1].header.stamp) + 1_000_001, real)
+            if left and right:
+                real = {'left_info': left[-1], 'right_info': right[-1]}
+                stamp = to_ns(left[-1].header.stamp) + 1_000_001
+            else:   # none seen yet: a plausible calibrated 640 x 480 pair
+                info = CameraInfo(width=640, height=480)
+                info.p = [700.0, 0.0, 320.0, 0.0, 0.0, 700.0, 240.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+                real, stamp = {'left_info': info, 'right_info': copy.deepcopy(info)}, now
+            frame = stereo_frame(kind, stamp, real)
             for key, msg in frame.items():
                 self.image_pubs[key].publish(msg)
             self.sent['stereo_processor'][kind] += 1

@@ -57,6 +57,10 @@ from juggler_vision.triangulation import StereoRig
 DEFAULT_CAMERA_POSE = [2.819, -1.0, 1.526, 0.57922593, 0.57922593, -0.4055827, -0.4055827]
 
 
+#: priors with more balls than this are refused (each one is a search window per frame)
+MAX_PRIOR_BALLS = 64
+
+
 def _d(text: str) -> ParameterDescriptor:
     return ParameterDescriptor(description=text)
 
@@ -122,9 +126,20 @@ class StereoProcessorNode(Node):
         if self._ahead(msg, 'ball states'):
             return
         try:
-            conv.balls_from_msg(msg)
+            balls = conv.balls_from_msg(msg)
         except ValueError as exc:
             self.diag.reject('bad_ball_states', str(exc))
+            return
+        age = self.get_clock().now().nanoseconds - to_ns(msg.header.stamp)
+        ids = [b.id for b in balls]
+        problem = ('stale' if age > self.max_lead_ns else
+                   'duplicate ball ids' if len(set(ids)) != len(ids) else
+                   'too many balls' if len(ids) > MAX_PRIOR_BALLS else None)
+        if problem:
+            self.diag.reject('bad_ball_states', f'ball states stamped '
+                             f'{to_ns(msg.header.stamp) * 1e-9:.4f} s with {len(ids)} balls: '
+                             f'{problem} (at most {self.max_lead_ns * 1e-9:g} s old, unique ids, '
+                             f'at most {MAX_PRIOR_BALLS} balls)')
             return
         self.priors = msg
 
