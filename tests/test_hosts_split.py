@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from juggler_bringup import bag_analysis as ba
+from juggler_bringup.bag_analysis.reading import read_bag
 
 pytestmark = [
     pytest.mark.integration,
@@ -57,8 +57,8 @@ def one_host(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
 
 
 def assert_same_truth(bag_a: Path, bag_b: Path) -> None:
-    truth_a, impacts_a, _, _ = ba._read(bag_a)
-    truth_b, impacts_b, _, _ = ba._read(bag_b)
+    run_a, run_b = read_bag(bag_a), read_bag(bag_b)
+    truth_a, impacts_a, truth_b, impacts_b = run_a.truth, run_a.impacts, run_b.truth, run_b.impacts
     assert [(i.t, i.body) for i in impacts_a] == [(i.t, i.body) for i in impacts_b]
     (ta, pa, va), (tb, pb, vb) = truth_a[0].arrays(), truth_b[0].arrays()
     assert ta.size == int(SIM_SECONDS * 500) + 1

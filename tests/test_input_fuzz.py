@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from juggler_bringup import bag_analysis as ba
+from juggler_bringup.bag_analysis.reading import read_bag as read_run
 from juggler_bringup import launcher
 from juggler_control.buehgler_kinematics import load_arm_datasheet
 from rosbags.highlevel import AnyReader
@@ -91,7 +91,8 @@ def test_every_node_refuses_bad_input_and_the_juggle_goes_on(tmp_path: Path):
     assert efforts.shape[0] > SIM_SECONDS * 500 * 0.99
     assert np.all(np.abs(efforts) <= torque_max + 1e-9), np.abs(efforts).max(axis=0)
 
-    truth, impacts, _, _ = ba._read(tmp_path / 'bag')
+    run_bag = read_run(tmp_path / 'bag')
+    truth, impacts = run_bag.truth, run_bag.impacts
     fuzz_end = result['sim_time_end']
     later = [i for i in impacts if i.body == 'paddle' and i.t > fuzz_end]
     assert fuzz_end < SIM_SECONDS - 1.0 and len(later) >= 1, (fuzz_end, impacts)
