@@ -329,7 +329,9 @@ class SimWorld:
             del self._contacts[key]
         self._open = [r for r in self._contacts.values() if not r.reported]
         self._pushed = [r for r in self._pushed if r in self._open]
-        self._sig = b''
+        # never equal to a step's signature: the next step matches every contact again (b'' was
+        # equal to a contact-free step's, leaving an ended contact open at a stale index)
+        self._sig = None
 
     # -------------------------------------------------------------------------------- impacts
 

@@ -144,3 +144,21 @@ def test_torques_are_clamped_to_limits_and_reported():
         world.step([0.0, 0.0])
     js = world.joint_state()
     assert js.names == ('joint1', 'joint2', 'joint3') and js.q.shape == (3,)
+
+
+def test_spawn_during_another_balls_contact_then_the_contact_ends():
+    """A ball spawned while another one touches the paddle (the two-juggle's release at the first
+    ball's impact): the open contact is matched again next step, not read at a stale index."""
+    world = SimWorld(SceneOptions(n_balls=2, alpha=0.8), spawn_balls=False)
+    q0 = np.array(world.robot.home_q)
+    origin, n, z = paddle_frame(world)
+    p = origin + 0.05 * n + 0.4 * z
+    world.spawn_ball(0, p + (BALL_RADIUS + 0.3) * n, (0.0, 0.0, 0.0))
+    while world.data.ncon == 0 and world.time < 1.0:
+        world.step(servo_torque(world, q0), 1)
+    assert world.data.ncon > 0
+    world.spawn_ball(1, p + 0.2 * z + (BALL_RADIUS + 0.5) * n, (0.0, 0.0, 0.0))
+    events = []
+    for _ in range(200):
+        events += world.step(servo_torque(world, q0), 1)
+    assert [e.ball_id for e in events if e.body == 'paddle'][:1] == [0]
