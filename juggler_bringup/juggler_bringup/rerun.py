@@ -89,11 +89,16 @@ def _graph_topics(node: Any, own: set[str]) -> tuple[dict[str, set[str]], dict[s
 
 
 def discover(node: Any, names: list[str], graph: launcher.GraphProcesses,
-             timeout: float = 90.0, settle: float = 1.5
+             timeout: float = 90.0, settle: float = 3.0
              ) -> tuple[dict[str, set[str]], dict[str, set[str]]]:
-    """The topics of the started nodes, once every one is up and its endpoints stopped changing."""
+    """The topics of the started nodes, once every one is up and its endpoints stopped changing.
+
+    Endpoints are discovered one by one (a loaded machine shows a node seconds before its
+    subscriptions), so each named node must also show a data topic it reads and one it writes
+    before the graph counts as settled; :func:`rerun` checks the graph again after the feed.
+    """
     deadline = time.monotonic() + timeout
-    last, stable_since = None, time.monotonic()
+    last, stable_since, up = None, time.monotonic(), set()
     while time.monotonic() < deadline:
         dead = graph.dead()
         if dead:
@@ -101,7 +106,8 @@ def discover(node: Any, names: list[str], graph: launcher.GraphProcesses,
             raise RerunError(f'node {p.name} exited (code {p.process.returncode}) at start; last '
                              f'lines of {p.log_path}:\n{p.tail()}')
         subs, pubs = _graph_topics(node, {PROBE_NAME, FEEDER_NAME})
-        up = {k.rsplit('/', 1)[1] for k in subs}
+        up = {k.rsplit('/', 1)[1] for k in subs
+              if subs[k] - NOT_DATA and pubs.get(k, set()) - NOT_DATA}
         state = (sorted((k, sorted(v)) for k, v in subs.items()),
                  sorted((k, sorted(v)) for k, v in pubs.items()))
         if state != last:
@@ -110,16 +116,7 @@ def discover(node: Any, names: list[str], graph: launcher.GraphProcesses,
             return subs, pubs
         time.sleep(0.2)
     raise RerunError(f'nodes {names} did not all come up within {timeout} s '
-                     f'(seen: {sorted(k for k in (last or ([], []))[0])})')
-
-
-def _wait(condition: Any, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.1)
-    return True
+                     f'(up: {sorted(up)}; see the logs in {graph.log_dir})')
 
 
 # -- the rerun -----------------------------------------------------------------------------------
@@ -137,7 +134,7 @@ def rerun(bag: Path, nodes: list[str], overrides: list[str] | None = None, *,
     from rclpy.serialization import deserialize_message
 
     from .rerun_feeder import RerunFeeder, inputs_in_stamp_order
-    from .ros_bag_support import message_class
+    from .ros_bag_support import message_class, wait_until
 
     say = progress or (lambda line: None)
     bag = Path(bag)
@@ -184,14 +181,18 @@ def rerun(bag: Path, nodes: list[str], overrides: list[str] | None = None, *,
                                  context=context)
             executor = SingleThreadedExecutor(context=context)
             executor.add_node(feeder)
-            spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.05)
-                                                       for _ in iter(stop.is_set, True)],
-                                       daemon=True)
+            def spin() -> None:
+                while not stop.is_set():
+                    executor.spin_once(timeout_sec=0.05)
+            spinner = threading.Thread(target=spin, daemon=True)
             spinner.start()
-            if not _wait(feeder.matched, 30.0):
+            if not wait_until(feeder.matched, 30.0):
                 raise RerunError('the rerun nodes did not match the replayed topics within 30 s')
             time.sleep(0.5)   # the reader side of a match may complete a little later
             stats = feeder.feed(inputs_in_stamp_order(bag, inputs), stall_timeout=stall_timeout)
+            if _graph_topics(feeder, {PROBE_NAME, FEEDER_NAME}) != (subs, pubs):
+                raise RerunError('the nodes\' topics changed during the rerun (discovery had '
+                                 'not finished when the feed started); run it again')
             stop.set()
             spinner.join(timeout=5)
             executor.remove_node(feeder)
