@@ -172,6 +172,7 @@ def rerun(bag: Path, nodes: list[str], overrides: list[str] | None = None, *,
             if not outputs:
                 raise RerunError(f'{nodes} publish none of the bag\'s topics, nothing to '
                                  f'compare (they publish {sorted(produced)})')
+            _check_definitions(bag, bag_topics, inputs + outputs)
             say(f'replaying {inputs}; comparing {outputs}'
                 + (f'; not in the bag (never fed): {not_in_bag}' if not_in_bag else ''))
             recorded = _recorded(bag, outputs)
@@ -211,6 +212,19 @@ def rerun(bag: Path, nodes: list[str], overrides: list[str] | None = None, *,
     if out is not None:
         write_rerun_bag(bag, out, result, bag_topics, under_test)
     return result
+
+
+def _check_definitions(bag: Path, topics: dict[str, TopicInfo], names: list[str]) -> None:
+    """Refuse topics recorded with another definition of their type than the installed one:
+    the nodes could not read them (a changed .msg since the bag was recorded)."""
+    from .msg_definitions import type_description_hash
+    changed = [f'{name} [{topics[name].type}]' for name in names
+               if topics[name].type_description_hash
+               and topics[name].type_description_hash != type_description_hash(topics[name].type)]
+    if changed:
+        raise RerunError(f'{bag} recorded {", ".join(changed)} with another definition of the '
+                         f'type than the one installed now (type hash differs): the nodes cannot '
+                         f'read or compare them; record the bag again')
 
 
 def _recorded(bag: Path, topics: list[str]) -> dict[str, StampedMessages]:
