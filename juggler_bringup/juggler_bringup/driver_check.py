@@ -141,10 +141,13 @@ def check_camera(side: str, cam: CameraStream, limits: Limits) -> list[Check]:
     rate, _ = _rate(stamps)
     out.append(Check(f'{side} rate', rate >= limits.min_camera_rate,
                      f'{rate:.1f} Hz (expected >= {limits.min_camera_rate:g} Hz)'))
-    unmatched = len(set(stamps.tolist()) - set(cam.info_stamps_ns))
-    out.append(Check(f'{side} camera_info stamps', unmatched <= 1,
-                     f'{unmatched} of {stamps.size} images without a camera_info of the identical '
-                     'stamp' + ('' if unmatched <= 1 else ' (expected one camera_info per image)')))
+    # images after the newest camera_info may have theirs still in flight when recording stops
+    newest_info = max(cam.info_stamps_ns, default=-1)
+    judged = [s for s in stamps.tolist() if s <= newest_info]
+    unmatched = len(set(judged) - set(cam.info_stamps_ns))
+    out.append(Check(f'{side} camera_info stamps', unmatched == 0 and bool(judged),
+                     f'{unmatched} of {len(judged)} images without a camera_info of the identical '
+                     'stamp' + ('' if unmatched == 0 else ' (expected one camera_info per image)')))
     try:
         p = np.asarray(info.p, float).reshape(3, 4)
         if not (p[0, 0] > 0 and p[1, 1] > 0 and p[2, 2] == 1.0):

@@ -71,6 +71,12 @@ def test_camera_checks():
     assert not lens.passed and 'fisheye' in lens.detail
     assert not by_name(check_camera('left', camera(info=_info(p00=0.0)), Limits()))[
         'left camera_info K D R P'].passed
+    late = camera()
+    late.info_stamps_ns = late.info_stamps_ns[:-2]  # the last two still in flight: fine
+    assert by_name(check_camera('left', late, Limits()))['left camera_info stamps'].passed
+    del late.info_stamps_ns[10]
+    assert '1 of 58 images' in by_name(check_camera('left', late, Limits()))[
+        'left camera_info stamps'].detail
 
 
 def test_pair_stamps_offset_gets_the_tolerance_advice():
