@@ -24,6 +24,7 @@ setup(
         'console_scripts': [
             'sim = juggler_sim.sim_node:main',
             'stereo_camera = juggler_sim.stereo_camera_node:main',
+            'drawn_camera = juggler_sim.drawn_camera_node:main',
         ],
     },
 )

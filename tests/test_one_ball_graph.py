@@ -20,10 +20,10 @@ pytestmark = pytest.mark.integration
 SIM_SECONDS = 22.0   # ~32 paddle impacts at a 0.55 m juggle
 
 
-def run_graph(tmp: Path, duration: float, *params: str) -> Path:
+def run_graph(tmp: Path, duration: float, *params: str, cli: tuple[str, ...] = ()) -> Path:
     bag = tmp / 'bag'
     cmd = [sys.executable, '-m', 'juggler_bringup.cli', 'run', 'one_ball', '--duration',
-           str(duration), '--record', str(bag), '--log-dir', str(tmp / 'logs')]
+           str(duration), '--record', str(bag), '--log-dir', str(tmp / 'logs'), *cli]
     for p in params:
         cmd += ['--param', p]
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=900)

@@ -2,6 +2,7 @@
 
     juggler run SCENARIO [--duration S] [--seed N] [--record BAG_DIR [--record-topics T ...]]
                          [--param NODE.NAME=VALUE] [--realtime] [--composed]
+                         [--cameras mujoco|drawn]
     juggler node PACKAGE EXECUTABLE [--ros-args ...]
     juggler record BAG_DIR [TOPICS... | --all]
     juggler replay BAG_DIR [--rate R] [--clock] [--topics ...] [--list]
@@ -29,6 +30,10 @@ from juggler_bringup import launcher, run_hosts, scenario as scenarios
 from juggler_bringup.executables import ExecutableNotFound, executable_path
 
 
+#: stereo_processor pair_tolerance for the drawn cameras (right exposure 3 ms after the left)
+DRAWN_PAIR_TOLERANCE = 0.005
+
+
 def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
@@ -46,6 +51,15 @@ def _run(args: argparse.Namespace) -> int:
             overrides.append(f'juggler_sim.seed={args.seed}')
         if args.realtime:   # hardware-like: wall-clock stamps, no /clock, no waiting
             overrides += ['/**.lockstep=false', '/**.use_sim_time=false']
+        if args.cameras == 'drawn':
+            # real-camera conventions: Bayer, a distorting lens, free-running stamps
+            sc = sc.with_executable('stereo_camera', 'juggler_sim', 'drawn_camera')
+            overrides.insert(0, f'stereo_processor.pair_tolerance={DRAWN_PAIR_TOLERANCE}')
+            # it draws the balls only: nothing reads the exposure joint states, so the start
+            # gate must not wait for a reader of them
+            gate = [g for g in sc.parameter('juggler_sim', 'wait_for_subscribers') or []
+                    if not str(g).startswith('sim/exposure/joint_states:')]
+            overrides.insert(0, f'juggler_sim.wait_for_subscribers={gate!r}')
         sc = sc.with_overrides(overrides)
         if args.record:
             sc = sc.with_recorder(args.record_topics or None)
@@ -341,6 +355,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help='run the nodes under SCHED_FIFO priority P (1-99), as a hardware '
                           'driver on a real-time kernel (needs CAP_SYS_NICE; the kernel\'s RT '
                           'throttling leaves other processes 5%% of each core)')
+    run.add_argument('--cameras', choices=['mujoco', 'drawn'], default='mujoco',
+                     help='mujoco: the MuJoCo render (mono8, synchronized, ideal lens); drawn: '
+                          'juggler_sim drawn_camera (bayer_rggb8, plumb_bob lens, right camera '
+                          '3 ms late)')
     run.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: picked per run)')
     run.add_argument('--log-dir', help='where node logs and the params file go')
     run.add_argument('--hosts', metavar='"A,B;C,D;..."',

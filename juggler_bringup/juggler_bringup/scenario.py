@@ -53,6 +53,17 @@ class Scenario:
         raise ScenarioError(f'scenario {self.name!r} has no node {name!r}; '
                             f'nodes: {[n.name for n in self.nodes]}')
 
+    def with_executable(self, name: str, package: str, executable: str) -> 'Scenario':
+        """The scenario with node ``name`` started from another executable (same name, so the
+        same parameters and start gate apply)."""
+        if name not in [n.name for n in self.nodes]:
+            raise ScenarioError(f'scenario {self.name!r} has no node {name!r}; '
+                                f'nodes: {[n.name for n in self.nodes]}')
+        out = copy.deepcopy(self)
+        out.nodes = [NodeSpec(package, executable, name) if n.name == name else n
+                     for n in out.nodes]
+        return out
+
     def with_overrides(self, overrides: list[str]) -> 'Scenario':
         """Apply ``NODE.NAME=VALUE`` overrides (VALUE parsed as YAML: 0.5, true, [1, 2])."""
         params = copy.deepcopy(self.parameters)

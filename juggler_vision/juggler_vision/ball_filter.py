@@ -221,6 +221,7 @@ class _Record:
     x_before: np.ndarray
     p_before: np.ndarray
     t_before: float
+    b: np.ndarray | None = None  # velocity sensitivity: z = p + b v (None: z = p)
 
 
 @dataclass(frozen=True)
@@ -242,21 +243,31 @@ class UpdateResult:
 
 
 def _kf_step(
-    x: np.ndarray, p: np.ndarray, t: float, t_new: float, z: np.ndarray, r: np.ndarray, q: float
+    x: np.ndarray, p: np.ndarray, t: float, t_new: float, z: np.ndarray, r: np.ndarray, q: float,
+    b: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Predict by eq. (2) to t_new and update with position z (covariance r).
 
+    b: the measurement's velocity sensitivity (cameras exposed at different times): then
+    z = p + b v, H = [I, b] instead of C = [I, 0].
     Returns the updated state, covariance and the log-likelihood of z under the prediction.
     """
-    a, b = flight_transition(t_new - t)
-    x = a @ x + b
+    a, tb = flight_transition(t_new - t)
+    x = a @ x + tb
     p = a @ p @ a.T + process_noise(t_new - t, q)
-    y = z - x[:3]
-    s_inv, s_det = _inv3(p[:3, :3] + r)
-    k_gain = p[:, :3] @ s_inv  # P C^T S^-1
+    if b is None:
+        y = z - x[:3]
+        ph = p[:, :3]  # P C^T
+        s_inv, s_det = _inv3(p[:3, :3] + r)
+    else:
+        h = np.hstack([_I3, b])
+        y = z - h @ x
+        ph = p @ h.T
+        s_inv, s_det = _inv3(h @ ph + r)
+    k_gain = ph @ s_inv  # P H^T S^-1
     nis = float(y @ s_inv @ y)
     x = x + k_gain @ y
-    p = p - k_gain @ p[:3, :]
+    p = p - k_gain @ ph.T
     p = 0.5 * (p + p.T)
     loglik = -0.5 * (nis + math.log(s_det) + 3 * LOG_2PI)
     return x, p, loglik
@@ -293,15 +304,21 @@ class BallFilter:
         a, b = flight_transition(s)
         return a @ x + b, a @ p @ a.T + process_noise(s, self.cfg.accel_noise_density)
 
-    def nis(self, t: float, z: np.ndarray, r: np.ndarray) -> float:
-        """Normalised innovation squared of a candidate measurement (for gating/association)."""
+    def nis(self, t: float, z: np.ndarray, r: np.ndarray, b: np.ndarray | None = None) -> float:
+        """Normalised innovation squared of a candidate measurement (for gating/association);
+        b: its velocity sensitivity (z = p + b v), None: z = p."""
         x, p = self.predict(t)
-        y = z - x[:3]
-        return float(y @ _inv3(p[:3, :3] + r)[0] @ y)
+        if b is None:
+            y = z - x[:3]
+            return float(y @ _inv3(p[:3, :3] + r)[0] @ y)
+        h = np.hstack([_I3, b])
+        y = z - h @ x
+        return float(y @ _inv3(h @ p @ h.T + r)[0] @ y)
 
     def update(self, t: float, z: np.ndarray, r: np.ndarray,
-               contact: ContactFinder | None = None) -> UpdateResult:
-        """Apply a position measurement z (covariance r) taken at time t.
+               contact: ContactFinder | None = None, b: np.ndarray | None = None) -> UpdateResult:
+        """Apply a position measurement z (covariance r) taken at time t; b: its velocity
+        sensitivity (z = p + b v: cameras exposed at different times), None: z = p.
 
         contact: asked once when an impact re-fit opens, for when the pre-impact flight met a
         striking surface (None: the vision-only re-fit).
@@ -310,11 +327,11 @@ class BallFilter:
             raise ValueError(f'measurement at t={t:.6f} s is not after the filter time {self.t:.6f} s')
         z = np.asarray(z, dtype=float)
         r = np.asarray(r, dtype=float)
-        nis = self.nis(t, z, r)
-        rec = _Record(t, z, r, self.x, self.p, self.t)
+        nis = self.nis(t, z, r, b)
+        rec = _Record(t, z, r, self.x, self.p, self.t, b)
         if self._refit is None and (nis <= self.cfg.gate_chi2 or self.n_updates < 3) \
                 and not self._contact_before(t, z, r, contact):
-            self.x, self.p, _ = _kf_step(self.x, self.p, self.t, t, z, r, self.cfg.accel_noise_density)
+            self.x, self.p, _ = _kf_step(self.x, self.p, self.t, t, z, r, self.cfg.accel_noise_density, b)
             self.t = t
             self.n_updates += 1
             self._history.append(rec)
@@ -447,7 +464,7 @@ class BallFilter:
         pre = [rec for rec in recs[:-1] if c is not None and rec.t < c.time]
         if pre:
             for rec in pre:
-                x, p, _ = _kf_step(x, p, t, rec.t, rec.z, rec.r, self.cfg.accel_noise_density)
+                x, p, _ = _kf_step(x, p, t, rec.t, rec.z, rec.r, self.cfg.accel_noise_density, rec.b)
                 t = rec.t
             c = finder.first_contact(x, t, t, hi) or c
         if c is None or not c.closing_speed > 0.0:
@@ -497,8 +514,8 @@ class BallFilter:
             if k == skip:
                 continue
             if keep:
-                kept.append(_Record(rec.t, rec.z, rec.r, x, p, t))
-            x, p, ll = _kf_step(x, p, t, rec.t, rec.z, rec.r, q)
+                kept.append(_Record(rec.t, rec.z, rec.r, x, p, t, rec.b))
+            x, p, ll = _kf_step(x, p, t, rec.t, rec.z, rec.r, q, rec.b)
             t = rec.t
             total += ll
         return total, x, p, kept
@@ -534,7 +551,7 @@ class BallFilter:
                 pj[:, 3:, 3:] += jump_covs[now]
                 x[now], p[now], t[now], jumped[now] = xj, pj, t_is[now], True
             x, p = flight_batch.predict(x, p, rec.t - t, q)
-            x, p, ll = flight_batch.update(x, p, rec.z, rec.r)
+            x, p, ll = flight_batch.update(x, p, rec.z, rec.r, rec.b)
             t[:] = rec.t
             total += ll
         return total, x, p

@@ -18,17 +18,21 @@ dies after `max_unseen` seconds without a measurement.
 Free-running cameras (frame_pairing.py) expose the two images at different times t_l, t_r. The
 frame is stamped with their mean t_m and each measurement carries B = velocity_sensitivity
 (triangulation.StereoRig.velocity_sensitivity): the triangulated point is x(t_m) + B v(t_m) to
-first order (gravity adds g dt^2 / 2 ~ 20 um at dt = 2 ms). Each track removes that bias with
-its own predicted velocity, z' = z - B v_pred, R' = R + B P_vv B^T, before gating and before
-its filter update. Why this and not a per-camera ray update (two 2-D pixel updates at t_l and
-t_r): it is the same first-order measurement model, but it keeps the filter's 3-D position
-measurement, so the impact re-fit, the flight batches and the association stay as they are and
-are tested as they are; and it keeps the stereo processor free of the observer's state, so a
-measurement does not depend on when a prior arrived (lockstep stays deterministic). What it
-gives up: the cross-correlation between z' and the state (B P_vv B^T is ~1e-4 of R for a tracked
-ball 4 ms apart, test_camera_conventions.py's flight), and at
-an impact the first post-impact frame is corrected with the pre-impact velocity, an error of
-B dv that the re-fit's gate sees as part of the jump.
+first order (gravity adds g dt^2 / 2 ~ 20 um at dt = 2 ms). The filter takes that as its
+measurement model, z = H w with H = [I, B] instead of C = [I, 0] (ball_filter._kf_step, and the
+impact re-fit's replays): each hypothesis explains a frame with its own velocity, so after an
+impact the frames are not corrected with the pre-impact velocity.
+
+Why this and not a per-camera ray update (two 2-D pixel updates at t_l and t_r): it is the same
+first-order model, but it keeps the filter's 3-D position measurement, so the association, the
+gates, the re-fit and the flight batches stay as they are (with H for C), and it keeps the
+stereo processor free of the observer's state, so a measurement does not depend on when a prior
+arrived (lockstep stays deterministic). The first version removed B v_pred from z before the
+update with the track's predicted velocity; against the drawn cameras (3 ms offset, one_ball,
+20 s lockstep) it left the velocity 209 / 61 cm/s RMS off 1 / 2 frames after an impact (the
+synchronized MuJoCo cameras: 14 / 1.4), because the post-impact frames of a re-fit kept their
+pre-impact correction (B dv ~ 1 cm at dv ~ 6 m/s). With H = [I, B]: 172 / 1.7 / 2.1 cm/s after
+1 / 2 / 3 frames (in flight 1.69 mm, 1.25 cm/s; MuJoCo cameras 1.56 mm, 1.02 cm/s).
 """
 
 from __future__ import annotations
@@ -68,14 +72,6 @@ class Measurement:
     velocity_sensitivity: np.ndarray | None = None
 
 
-def compensated(filt: BallFilter, t: float, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
-    """Measurement position and covariance with the exposure-offset bias B v removed by the
-    filter's predicted velocity at t (see the module docstring)."""
-    b = m.velocity_sensitivity
-    if b is None:
-        return m.position, m.covariance
-    x, p = filt.predict(t)
-    return m.position - b @ x[3:], m.covariance + b @ p[3:, 3:] @ b.T
 
 
 @dataclass(frozen=True)
@@ -157,14 +153,15 @@ class BallTracker:
     def _cost_matrix(self, tracks: list[_Track], meas: list[Measurement], t: float, gate: float, radius: bool):
         cost = np.full((len(tracks), len(meas)), np.inf)
         for i, tr in enumerate(tracks):
-            x_pred = tr.filt.predict(t)[0][:3] if radius else None
+            x_pred, v_pred = np.split(tr.filt.predict(t)[0], 2) if radius else (None, None)
             reach = self.cfg.impact_radius * max(1.0, (t - tr.last_t) * 60.0)
             for j, m in enumerate(meas):
-                z, r = compensated(tr.filt, t, m)
-                d2 = tr.filt.nis(t, z, r)
+                b = m.velocity_sensitivity
+                d2 = tr.filt.nis(t, m.position, m.covariance, b)
                 if d2 <= gate:
                     cost[i, j] = d2
-                elif radius and np.linalg.norm(z - x_pred) <= reach:
+                elif radius and np.linalg.norm(
+                        m.position - (x_pred if b is None else x_pred + b @ v_pred)) <= reach:
                     cost[i, j] = gate + 1.0 + math.log1p(d2)  # admissible, dearer than any gated pair
         return cost
 
@@ -207,7 +204,8 @@ class BallTracker:
                     continue
                 j = free[c]
                 taken.add(j)
-                res = tr.filt.update(t, *compensated(tr.filt, t, meas[j]), contact)
+                res = tr.filt.update(t, meas[j].position, meas[j].covariance, contact,
+                                     meas[j].velocity_sensitivity)
                 tr.hits += 1
                 tr.last_t = t
                 tr.status = TrackStatus.TRACKING

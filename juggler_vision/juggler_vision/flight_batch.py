@@ -41,20 +41,29 @@ def predict(x: np.ndarray, p: np.ndarray, s: np.ndarray, q: float) -> tuple[np.n
     return x, out
 
 
-def update(x: np.ndarray, p: np.ndarray, z: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Measurement update with the position z (3,), covariance r (3, 3), for every candidate.
+def update(x: np.ndarray, p: np.ndarray, z: np.ndarray, r: np.ndarray,
+           b: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Measurement update with the position z (3,), covariance r (3, 3), for every candidate;
+    b (3, 3): the velocity sensitivity, z = p + b v (None: z = p).
 
     Returns the updated states, covariances and the log-likelihood (K,) of z under each prediction.
     """
-    s = p[:, :3, :3] + r
+    if b is None:
+        s = p[:, :3, :3] + r
+        y = z - x[:, :3]
+        ph = p[:, :, :3]  # P C^T, (K, 6, 3)
+    else:
+        h = np.hstack([np.eye(3), b])
+        ph = p @ h.T
+        s = h @ ph + r
+        y = z - x @ h.T
     s_inv = np.linalg.inv(s)
     det = np.linalg.det(s)
-    y = z - x[:, :3]
-    k_gain = p[:, :, :3] @ s_inv  # P C^T S^-1, (K, 6, 3)
+    k_gain = ph @ s_inv  # P H^T S^-1, (K, 6, 3)
     sy = np.einsum('kij,kj->ki', s_inv, y)
     nis = np.einsum('ki,ki->k', y, sy)
     x = x + np.einsum('kij,kj->ki', k_gain, y)
-    p = p - k_gain @ p[:, :3, :]
+    p = p - k_gain @ ph.transpose(0, 2, 1)
     p = 0.5 * (p + p.transpose(0, 2, 1))
     return x, p, -0.5 * (nis + np.log(det) + 3 * LOG_2PI)
 

@@ -1,0 +1,101 @@
+"""drawn_camera: a stand-in for a real camera pair, in place of ``stereo_camera``.
+
+Takes the simulator's exposure trigger (``sim/exposure/ball_truth``: the ball state at each
+exposure instant, as ``stereo_camera`` does; it is the "hardware" side, where ground truth is
+the world being filmed) and publishes what two free-running real cameras would
+(drawn_camera.py): ``bayer_rggb8`` images through a ``plumb_bob`` lens, camera_info with that
+D, the left camera stamped with the exposure time and the right one ``right_offset`` later,
+showing the ball where it is then (eq. (1) flight from the truth over the offset; a ball struck
+within those few ms is drawn on its pre-impact flight). Camera namespaces ``left_namespace`` /
+``right_namespace`` (default ``stereo/left``, ``stereo/right``).
+
+In lockstep the frame's mean stamp (exposure + offset / 2) must come before the next tick: the
+observer reads the joint states up to that stamp, and the simulator may or may not have reached
+the next tick when the frame arrives. So ``right_offset`` < 2 control periods, checked at start.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from juggler_interfaces import conversions as conv
+from juggler_interfaces import qos, topics
+from juggler_interfaces.ballistics import predict_ball
+from juggler_interfaces.diagnostics import NodeDiagnostics
+from juggler_interfaces.node_main import run_node
+from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
+from juggler_msgs.msg import BallStateArray
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image
+
+from juggler_sim.drawn_camera import DEFAULT_DISTORTION, DrawnStereo
+from juggler_sim.scene import get_robot
+from juggler_sim.stereo_rig import StereoGeometry
+
+
+def _d(text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(description=text)
+
+
+class DrawnCameraNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__('drawn_camera', **kwargs)
+        p = self.declare_parameter
+        robot = get_robot(p('robot', 'buehgler', _d('robot model: buehgler or wall_arm')).value)
+        offset = p('right_offset', 0.003, _d('right exposure after the left, s')).value
+        control_rate = p('control_rate', 500.0, _d('the simulator tick, Hz (offset check)')).value
+        distortion = p('distortion', list(DEFAULT_DISTORTION), _d('plumb_bob k1 k2 p1 p2 k3')).value
+        sigma = p('pixel_sigma', 0.5, _d('drawn centre jitter per axis, px')).value
+        seed = p('seed', 0, _d('noise seed')).value
+        left_ns = p('left_namespace', topics.LEFT_CAMERA_NAMESPACE, _d('left camera ns')).value
+        right_ns = p('right_namespace', topics.RIGHT_CAMERA_NAMESPACE, _d('right camera ns')).value
+        if not 0.0 <= offset < 2.0 / control_rate:
+            raise ValueError(f'right_offset must be in [0, {2.0 / control_rate:.4f}) s (two '
+                             f'control periods: the mean stamp before the next tick), got {offset}')
+        self.offset_ns = sec_to_ns(offset)
+        self.stereo = DrawnStereo(StereoGeometry(robot.stereo), distortion, pixel_sigma=sigma,
+                                  seed=int(seed))
+        self.diag = NodeDiagnostics(self)
+        self.info_pubs = [self.create_publisher(CameraInfo, f'{ns}/camera_info', qos.SENSOR)
+                          for ns in (left_ns, right_ns)]
+        self.image_pubs = [self.create_publisher(Image, f'{ns}/image_raw', qos.IMAGE)
+                           for ns in (left_ns, right_ns)]
+        self.create_subscription(BallStateArray, topics.SIM_EXPOSURE_BALL_TRUTH, self._on_truth,
+                                 qos.SENSOR)
+        self.last_exposed = -1
+
+    def _on_truth(self, msg: BallStateArray) -> None:
+        stamp = to_ns(msg.header.stamp)
+        if stamp <= self.last_exposed:  # a lockstep resend of a stalled tick: drawn already
+            self.diag.count('repeated_trigger')
+            return
+        self.last_exposed = stamp
+        states = [np.concatenate([conv.xyz(b.position), conv.xyz(b.velocity)]) for b in msg.balls]
+        for index, delay_ns in ((0, 0), (1, self.offset_ns)):
+            positions = np.array([predict_ball(s, delay_ns * 1e-9)[:3] for s in states]
+                                 ).reshape(-1, 3)
+            image = self.stereo.draw(index, positions)
+            cam = self.stereo.cameras[index]
+            fields = cam.camera_info()
+            t = stamp + delay_ns
+            info = CameraInfo(width=fields['width'], height=fields['height'],
+                              distortion_model=fields['distortion_model'], d=fields['d'],
+                              k=fields['k'], r=fields['r'], p=fields['p'])
+            img = Image(width=image.shape[1], height=image.shape[0], encoding='bayer_rggb8',
+                        step=image.shape[1], data=image.tobytes())
+            img.header.stamp = info.header.stamp = from_ns(t)
+            img.header.frame_id = info.header.frame_id = fields['frame_id']
+            self.info_pubs[index].publish(info)
+            self.image_pubs[index].publish(img)
+        self.diag.count('frames')
+
+
+NODE_CLASS = DrawnCameraNode
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(DrawnCameraNode, args)
+
+
+if __name__ == '__main__':
+    main()
