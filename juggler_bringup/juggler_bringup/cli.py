@@ -312,7 +312,7 @@ def _check_driver(args: argparse.Namespace) -> int:
         os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     limits = Limits(min_joint_rate=args.min_joint_rate, min_camera_rate=args.min_camera_rate,
                     pair_tolerance=args.pair_tolerance, command_timeout=args.command_timeout,
-                    hold_tolerance=args.hold_tolerance)
+                    hold_tolerance=args.hold_tolerance, max_joint_jitter=args.max_jitter)
     print(f'juggler check-driver: {args.robot} on ROS_DOMAIN_ID='
           f'{os.environ.get("ROS_DOMAIN_ID", "0")}, holding for {args.listen:g} s', flush=True)
     checks = check_driver(args.robot, limits, args.listen, args.left_namespace,
@@ -435,6 +435,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help='a stale command must give zero effort within this (default 0.02)')
     check.add_argument('--min-joint-rate', type=float, default=200.0, metavar='HZ')
     check.add_argument('--min-camera-rate', type=float, default=30.0, metavar='HZ')
+    check.add_argument('--max-jitter', type=float, default=0.5, metavar='F',
+                       help='p99 |period - median| / median of joint_states (default 0.5)')
     check.add_argument('--hold-tolerance', type=float, default=0.05, metavar='RAD')
     check.add_argument('--left-namespace', default='stereo/left')
     check.add_argument('--right-namespace', default='stereo/right')
