@@ -9,11 +9,23 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>juggler_msgs</exec_depend>
+  <exec_depend>juggler_description</exec_depend>
   <exec_depend>juggler_sim</exec_depend>
   <exec_depend>juggler_vision</exec_depend>
   <exec_depend>juggler_control</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <!-- rosdep keys "-pip": wheels from PyPI (requirements.txt) -->
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-mujoco-pip</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -12,9 +12,14 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>juggler_msgs</exec_depend>
+  <exec_depend>juggler_description</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- rosdep keys "-pip": wheels from PyPI (requirements.txt) -->
+  <exec_depend>python3-mujoco-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-opencv</test_depend>
+  <test_depend>python3-yaml</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

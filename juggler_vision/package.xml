@@ -12,8 +12,9 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>juggler_msgs</exec_depend>
   <!-- the striker kinematics (striker_surface) for the observer's impact times -->
-  <exec_depend>juggler_control</exec_depend>
+  <exec_depend>juggler_description</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -3,7 +3,7 @@
 #   1. Debian packages for building the messages and headless rendering (when missing),
 #   2. .venv with Python 3.12 and the pinned wheels of requirements.txt,
 #   3. juggler_msgs built with CMake against the ROS 2 wheels and installed into .venv,
-#   4. the four ament_python packages installed (editable) so the ament index lists them and
+#   4. the five ament_python packages installed (editable) so the ament index lists them and
 #      lib/<package>/<executable> exists as `ros2 run` expects.
 # Each step records a stamp (a hash of its inputs) and is skipped when nothing changed.
 set -euo pipefail
@@ -93,9 +93,9 @@ if ! is_done juggler_msgs "$msgs_hash-$req_hash"; then
 fi
 
 # --- 4. ament_python packages ------------------------------------------------------------
-pkgs=(juggler_sim juggler_vision juggler_control juggler_bringup)
+pkgs=(juggler_description juggler_sim juggler_vision juggler_control juggler_bringup)
 py_hash=$(cat "${pkgs[@]/%//setup.py}" "${pkgs[@]/%//setup.cfg}" "${pkgs[@]/%//package.xml}" \
-          $(ls juggler_*/config/*.yaml 2>/dev/null) | sha256sum | cut -d' ' -f1)
+          $(ls juggler_*/config/*.yaml juggler_description/juggler_description/config/*.yaml 2>/dev/null) | sha256sum | cut -d' ' -f1)
 if ! is_done python_packages "$py_hash-$msgs_hash"; then
   say "installing ${pkgs[*]} (editable) into .venv"
   args=()

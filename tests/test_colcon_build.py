@@ -1,6 +1,6 @@
 """Every package is a valid colcon package: build the workspace as a full ROS 2 install would.
 
-colcon (from PyPI) builds juggler_msgs with CMake and the four ament_python packages with
+colcon (from PyPI) builds juggler_msgs with CMake and the five ament_python packages with
 setuptools into a temporary install space; the result is then imported from that install space
 alone (not the development venv's editable packages) and its executables sit in
 lib/PACKAGE/EXECUTABLE where `ros2 run` looks.
@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ['juggler_msgs', 'juggler_sim', 'juggler_vision', 'juggler_control', 'juggler_bringup']
+PACKAGES = ['juggler_msgs', 'juggler_description', 'juggler_sim', 'juggler_vision', 'juggler_control', 'juggler_bringup']
 
 pytestmark = pytest.mark.integration
 
@@ -39,7 +39,7 @@ def test_colcon_build_and_import(tmp_path: Path) -> None:
          '--cmake-args', '-DBUILD_TESTING=OFF', f'-DPython3_EXECUTABLE={sys.executable}'],
         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
-    assert 'Summary: 5 packages finished' in result.stdout
+    assert 'Summary: 6 packages finished' in result.stdout
 
     install = tmp_path / 'install'
     site = [str(p) for p in sorted(install.glob('*/lib/python3.12/site-packages'))]
@@ -48,13 +48,15 @@ def test_colcon_build_and_import(tmp_path: Path) -> None:
                    + os.pathsep + sys.prefix)
     probe = '''
 import juggler_msgs.msg, juggler_sim.scene, juggler_control.mirror_law, juggler_interfaces.topics
+import juggler_description.robot_models
 from ament_index_python.packages import get_package_prefix
-from juggler_control.buehgler_kinematics import load_arm_datasheet
+from juggler_description.buehgler_kinematics import load_arm_datasheet
 juggler_msgs.msg.BallStateArray(); juggler_sim.scene.build_model()
-load_arm_datasheet()
-for m in (juggler_msgs, juggler_sim, juggler_control, juggler_interfaces):
+load_arm_datasheet(); juggler_description.robot_models.home_pose('wall_arm')
+for m in (juggler_msgs, juggler_description, juggler_sim, juggler_control, juggler_interfaces):
     print(m.__file__)
-for p in ('juggler_sim', 'juggler_vision', 'juggler_control', 'juggler_bringup'):
+for p in ('juggler_description', 'juggler_sim', 'juggler_vision', 'juggler_control',
+          'juggler_bringup'):
     print(get_package_prefix(p))
 '''
     out = subprocess.run([sys.executable, '-c', probe], env=run_env, capture_output=True,

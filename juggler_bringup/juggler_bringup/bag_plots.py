@@ -164,7 +164,7 @@ def wall_hits_plot(wall: WallAnalysis, path: Path, title: str | None = None) -> 
 
 def _racket_points(q: np.ndarray, names: Sequence[str]) -> np.ndarray:
     """Where a ball centre meets the racket face (p_R + (r + t/2) n) for each joint row."""
-    from juggler_control.wall_arm_kinematics import default_wall_arm, racket_frame
+    from juggler_description.wall_arm_kinematics import default_wall_arm, racket_frame
     from .scoring import BALL_RADIUS
     arm = default_wall_arm()
     order = [list(names).index(n) for n in arm.names]

@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
+from juggler_description.robot_models import home_pose
 from juggler_msgs.msg import BallState, BallStateArray, ImpactEvent
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
@@ -149,7 +150,7 @@ def test_cli_wires_the_video_option(bag: Path, tmp_path: Path,
 def test_robot_from_joint_names_metadata_or_a_clear_error(tmp_path: Path) -> None:
     wall = tmp_path / 'wall'
     write_bag(wall, ('joint1', 'joint2', 'joint3', 'joint5', 'joint6'),
-              (-0.3672, 0.5323, 1.9394, -0.9008, 0.0))
+              home_pose('wall_arm'))
     assert read_run(wall).robot.name == 'wall_arm'
 
     unnamed = tmp_path / 'unnamed'

@@ -14,8 +14,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from juggler_description.buehgler_kinematics import ArmDatasheet, cross3, default_datasheet
 
-from juggler_control.buehgler_kinematics import ArmDatasheet, cross3, default_datasheet
 from juggler_control.impact_model import GRAVITY
 
 Array = np.ndarray

@@ -25,9 +25,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from juggler_description.buehgler_kinematics import JointLimits, default_datasheet
 
 from juggler_control.arm_dynamics import ArmDynamics
-from juggler_control.buehgler_kinematics import JointLimits, default_datasheet
 
 Array = np.ndarray
 

@@ -6,27 +6,26 @@ A ball state is w = (b, bdot) in R^6 (position of the ball centre, velocity), wo
 from __future__ import annotations
 
 import numpy as np
+from juggler_description.buehgler_kinematics import (
+    BuehglerGeometry,
+    hit_point_jacobian,
+    paddle_normal,
+)
 
-# Gravity and the free-flight map of eqs. (1)-(2) are shared by every package (re-exported here).
-from juggler_interfaces.ballistics import GRAVITY, flight_matrices, predict_ball  # noqa: F401
-
-from juggler_control.buehgler_kinematics import BuehglerGeometry, hit_point_jacobian, paddle_normal
+# Gravity, the free-flight map of eqs. (1)-(2) and the impact map of eq. (3) are shared by every
+# package (re-exported here).
+from juggler_interfaces.ballistics import (  # noqa: F401
+    GRAVITY,
+    flight_matrices,
+    impact_velocity,
+    predict_ball,
+)
 
 Array = np.ndarray
 
 
 #: The gravity acceleration vector a-double-dot of eq. (1).
 GRAVITY_VECTOR = np.array([0.0, 0.0, -GRAVITY])
-
-
-def impact_velocity(bdot: Array, v: Array, n: Array, alpha: float) -> Array:
-    """Eq. (3): ball velocity after impact, bdot' = bdot + (1 + alpha) n n^T (v - bdot).
-
-    Tangential velocity is kept and the normal relative velocity reverses scaled by alpha; the paddle
-    velocity v at the contact point is unchanged by the impact (paddle much heavier than the ball).
-    """
-    n = np.asarray(n, dtype=float)
-    return np.asarray(bdot, dtype=float) + (1.0 + alpha) * n * float(n @ (np.asarray(v) - np.asarray(bdot)))
 
 
 def collision_map(bdot: Array, q: Array, qd: Array, s2: float, alpha: float,

@@ -37,8 +37,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from juggler_description.buehgler_kinematics import (
+    BuehglerGeometry,
+    default_datasheet,
+    inverse_kinematics,
+)
 
-from juggler_control.buehgler_kinematics import BuehglerGeometry, default_datasheet, inverse_kinematics
 from juggler_control.impact_model import GRAVITY, predict_ball, vertical_energy
 
 Array = np.ndarray

@@ -20,17 +20,18 @@ says (``mode``, ``let_go/<id>``).
 from __future__ import annotations
 
 import numpy as np
+from juggler_description.buehgler_kinematics import inverse_kinematics, load_arm_datasheet
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
+from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallState, BallStateArray, JointReference
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from juggler_control.buehgler_kinematics import inverse_kinematics, load_arm_datasheet
 from juggler_control.impact_model import predict_ball
 from juggler_control.juggle_slots import JuggleSlots
 from juggler_control.mirror_law import MirrorLaw, MirrorLawGains
@@ -39,10 +40,6 @@ from juggler_control.two_juggle import PhaseRegulation, SwitchGains, TwoJuggleLa
 _GAIN_NAMES = ('kappa0', 'kappa1', 'kappa00', 'kappa01', 'kappa10', 'kappa11')
 _TWO_BALL_NAMES = ('second_apex_position', 'phase_gain', 'phase_max_trim', 'switch_ka', 'switch_kb',
                    'switch_kc')
-
-
-def _d(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text)
 
 
 class MirrorLawNode(Node):

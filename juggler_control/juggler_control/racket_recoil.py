@@ -19,10 +19,10 @@ the hit point in MuJoCo (and on a real arm, whose racket is as light).
 from __future__ import annotations
 
 import numpy as np
+from juggler_description.serial_chain import geometric_jacobian
+from juggler_description.wall_arm_kinematics import WallArm, default_wall_arm, racket_frame
 
-from juggler_control.serial_chain import geometric_jacobian
 from juggler_control.serial_chain_dynamics import SerialChainDynamics
-from juggler_control.wall_arm_kinematics import WallArm, default_wall_arm, racket_frame
 
 Array = np.ndarray
 

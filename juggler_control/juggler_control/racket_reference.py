@@ -16,9 +16,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from juggler_control.wall_arm_kinematics import (WallArm, default_wall_arm, inverse_kinematics, racket_jacobian,
-                                                 racket_jacobian_dot_qd, racket_pose)
+from juggler_description.wall_arm_kinematics import (
+    WallArm,
+    default_wall_arm,
+    inverse_kinematics,
+    racket_jacobian,
+    racket_jacobian_dot_qd,
+    racket_pose,
+)
 
 Array = np.ndarray
 

@@ -2,7 +2,7 @@
 
     tau = M(q) qdd + C(q, qd) qd + N(q) (+ D qd)
 
-by recursive Newton-Euler in world coordinates, for a :class:`~juggler_control.serial_chain.SerialChain`
+by recursive Newton-Euler in world coordinates, for a :class:`~juggler_description.serial_chain.SerialChain`
 (locked joints are rigid: zero rate, and their torque is the brake's, not returned). The API matches
 ``arm_dynamics.ArmDynamics`` (rnea, inverse_dynamics, mass_matrix, coriolis, gravity_torque, bias,
 forward_dynamics) so the Buehgler arm, which is the chain Rz(q1) . Trans(0, d2, 0) Ry(q2) . Rz(q3), can
@@ -12,10 +12,10 @@ use this one implementation (a test checks the two agree on the Buehgler datashe
 from __future__ import annotations
 
 import numpy as np
+from juggler_description.buehgler_kinematics import cross3
+from juggler_description.serial_chain import SerialChain, joint_frames
 
-from juggler_control.buehgler_kinematics import cross3
 from juggler_control.impact_model import GRAVITY
-from juggler_control.serial_chain import SerialChain, joint_frames
 
 Array = np.ndarray
 

@@ -19,10 +19,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from juggler_description.wall_arm_kinematics import (
+    WallArm,
+    default_wall_arm,
+    pose_error,
+    racket_jacobian,
+    racket_jacobian_dot_qd,
+    racket_pose,
+)
 
 from juggler_control.serial_chain_dynamics import SerialChainDynamics
-from juggler_control.wall_arm_kinematics import (WallArm, default_wall_arm, pose_error, racket_jacobian,
-                                                 racket_jacobian_dot_qd, racket_pose)
 
 Array = np.ndarray
 

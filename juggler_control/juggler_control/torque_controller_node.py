@@ -29,29 +29,33 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from juggler_description.buehgler_kinematics import load_arm_datasheet
+from juggler_description.wall_arm_kinematics import load_wall_arm
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
+from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import JointReference, JointTorqueCommand
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from juggler_control.arm_dynamics import ArmDynamics
-from juggler_control.buehgler_kinematics import load_arm_datasheet
-from juggler_control.computed_torque import (DEFAULT_NATURAL_FREQUENCY, ComputedTorqueController,
-                                             TrackingGains)
-from juggler_control.racket_reference import JointReference as JointRef, pose_reference
+from juggler_control.computed_torque import (
+    DEFAULT_NATURAL_FREQUENCY,
+    ComputedTorqueController,
+    TrackingGains,
+)
+from juggler_control.racket_reference import JointReference as JointRef
+from juggler_control.racket_reference import pose_reference
 from juggler_control.serial_computed_torque import SerialComputedTorque
-from juggler_control.task_space_control import TaskSpaceController, TaskSpaceGains, wall_arm_dynamics
-from juggler_control.wall_arm_kinematics import load_wall_arm
-
-
-def _d(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text)
+from juggler_control.task_space_control import (
+    TaskSpaceController,
+    TaskSpaceGains,
+    wall_arm_dynamics,
+)
 
 
 class TorqueControllerNode(Node):

@@ -34,9 +34,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from juggler_description.wall_arm_kinematics import normal_from_angles
 
 from juggler_control.impact_model import GRAVITY, impact_velocity
-from juggler_control.wall_arm_kinematics import normal_from_angles
 
 Array = np.ndarray
 

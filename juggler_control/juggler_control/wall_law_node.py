@@ -16,18 +16,18 @@ qdd = J^-1 (xdd - Jdot qd)). With no ball tracked the racket waits level under (
 from __future__ import annotations
 
 import numpy as np
+from juggler_description.wall_arm_kinematics import load_wall_arm
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
+from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallState, BallStateArray, JointReference
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from juggler_control.impact_model import predict_ball
 from juggler_control.racket_reference import JointReference as JointRef
-from juggler_control.wall_arm_kinematics import load_wall_arm
 from juggler_control.wall_law import WallLaw, WallLawParams
 from juggler_control.wall_reference import ReferenceConfig, WallReference
 
@@ -56,10 +56,6 @@ REFERENCE_PARAMETERS = {
     'z_min': 'lowest racket centre, m',
     'lost_below': 'a falling ball this far under p_h is lost (ready pose), m',
 }
-
-
-def _d(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text)
 
 
 class WallLawNode(Node):

@@ -40,13 +40,25 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from juggler_description.wall_arm_kinematics import (
+    WallArm,
+    default_wall_arm,
+    inverse_kinematics,
+    normal_from_angles,
+)
 
 from juggler_control.racket_recoil import effective_restitution, racket_effective_mass
 from juggler_control.racket_reference import JointReference, PoseReference, joint_reference
 from juggler_control.serial_chain_dynamics import SerialChainDynamics
-from juggler_control.wall_arm_kinematics import WallArm, default_wall_arm, inverse_kinematics, normal_from_angles
-from juggler_control.wall_law import (HitCommand, HitPrediction, Unreachable, WallLaw, apex_height, predict_hit,
-                                      racket_position_reference)
+from juggler_control.wall_law import (
+    HitCommand,
+    HitPrediction,
+    Unreachable,
+    WallLaw,
+    apex_height,
+    predict_hit,
+    racket_position_reference,
+)
 
 Array = np.ndarray
 

@@ -1,18 +1,18 @@
-"""The controller's Lagrangian model against MuJoCo on the simulator's MJCF (juggler_sim/models)."""
+"""The controller's Lagrangian models against MuJoCo on the robots' MJCF files (juggler_description):
+M(q), the bias C qd + g and the joint damping of the Buehgler (ArmDynamics) and of the wall arm
+(eq. 1 of Nakashima et al., SerialChainDynamics)."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
+import mujoco
 import numpy as np
-import pytest
+from juggler_description.robot_models import robot_model_path
+from juggler_description.wall_arm_kinematics import default_wall_arm
 
 from juggler_control.arm_dynamics import ArmDynamics
+from juggler_control.task_space_control import wall_arm_dynamics
 
-mujoco = pytest.importorskip('mujoco')
-
-MJCF = Path(__file__).resolve().parents[2] / 'juggler_sim' / 'juggler_sim' / 'models' / 'buehgler.xml'
-pytestmark = pytest.mark.skipif(not MJCF.is_file(), reason=f'{MJCF} not present')
+MJCF = robot_model_path('buehgler')
 
 
 def arm_dofs(model: 'mujoco.MjModel') -> np.ndarray:
@@ -40,3 +40,22 @@ def test_mass_matrix_bias_and_damping_match_mujoco() -> None:
         # qfrc_bias = C qd + g (MuJoCo keeps passive damping in qfrc_passive).
         np.testing.assert_allclose(arm.rnea(q, qd, np.zeros(3)), data.qfrc_bias[dofs], atol=1e-9)
         np.testing.assert_allclose(-arm.damping * qd, data.qfrc_passive[dofs], atol=1e-12)
+
+
+def test_wall_arm_mass_matrix_bias_and_damping_match_serial_chain_dynamics() -> None:
+    arm = default_wall_arm()
+    model = mujoco.MjModel.from_xml_path(str(robot_model_path('wall_arm')))
+    qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in arm.names])
+    dof = np.array([model.jnt_dofadr[model.joint(n).id] for n in arm.names])
+    dyn = wall_arm_dynamics(arm)
+    d = mujoco.MjData(model)
+    rng = np.random.default_rng(3)
+    for q in np.random.default_rng(2).uniform(arm.position_min, arm.position_max, size=(20, 5)):
+        qd = rng.normal(size=5) * 2.0
+        d.qpos[qadr], d.qvel[dof] = q, qd
+        mujoco.mj_forward(model, d)
+        full = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, d, full)   # MuJoCo 4 signature (m, d, dst)
+        np.testing.assert_allclose(dyn.mass_matrix(q), full[np.ix_(dof, dof)], atol=1e-10)
+        np.testing.assert_allclose(dyn.rnea(q, qd, np.zeros(5)), d.qfrc_bias[dof], atol=1e-9)
+        np.testing.assert_allclose(-arm.damping * qd, d.qfrc_passive[dof], atol=1e-12)

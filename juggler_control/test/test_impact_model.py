@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from juggler_description import buehgler_kinematics as bk
 
-from juggler_control import buehgler_kinematics as bk
 from juggler_control import impact_model as im
 
 

@@ -6,11 +6,21 @@ import math
 
 import numpy as np
 import pytest
+from juggler_description.wall_arm_kinematics import (
+    NOMINAL_SEED,
+    inverse_kinematics,
+    normal_from_angles,
+    racket_pose,
+)
 
 from juggler_control.impact_model import predict_ball
 from juggler_control.racket_recoil import effective_restitution, racket_effective_mass
-from juggler_control.racket_reference import JointReference, PoseReference, joint_reference, pose_reference
-from juggler_control.wall_arm_kinematics import NOMINAL_SEED, inverse_kinematics, normal_from_angles, racket_pose
+from juggler_control.racket_reference import (
+    JointReference,
+    PoseReference,
+    joint_reference,
+    pose_reference,
+)
 from juggler_control.wall_law import WallLaw, WallLawParams
 from juggler_control.wall_reference import FlightRamp, ReferenceConfig, WallReference, smoothstep
 

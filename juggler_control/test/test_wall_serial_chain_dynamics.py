@@ -3,12 +3,12 @@ and agreement with the Buehgler ArmDynamics (the same equations, so the Buehgler
 
 import numpy as np
 import pytest
+from juggler_description.buehgler_kinematics import default_datasheet
+from juggler_description.serial_chain import Joint, RigidBody, SerialChain
+from juggler_description.wall_arm_kinematics import NOMINAL_SEED, default_wall_arm
 
 from juggler_control.arm_dynamics import ArmDynamics
-from juggler_control.buehgler_kinematics import default_datasheet
-from juggler_control.serial_chain import Joint, RigidBody, SerialChain
 from juggler_control.serial_chain_dynamics import SerialChainDynamics
-from juggler_control.wall_arm_kinematics import NOMINAL_SEED, default_wall_arm
 
 
 def wall_dynamics() -> SerialChainDynamics:

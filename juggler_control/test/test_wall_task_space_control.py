@@ -5,10 +5,16 @@ import math
 
 import numpy as np
 import pytest
+from juggler_description.wall_arm_kinematics import (
+    NOMINAL_SEED,
+    inverse_kinematics,
+    pose_error,
+    racket_jacobian,
+    racket_jacobian_dot_qd,
+    racket_pose,
+)
 
 from juggler_control.task_space_control import TaskSpaceController
-from juggler_control.wall_arm_kinematics import (NOMINAL_SEED, inverse_kinematics, pose_error, racket_jacobian,
-                                                 racket_jacobian_dot_qd, racket_pose)
 
 NOMINAL = np.array([0.65, -0.25, 0.35, 0.0, math.radians(-15.0)])
 

@@ -1,4 +1,5 @@
-"""Free flight of a ball, the one model every package shares (Rizzi & Koditschek 1992, eqs. 1-2).
+"""Free flight and impact of a ball, the models every package shares (Rizzi & Koditschek 1992,
+eqs. 1-3).
 
 Plain numpy, no ROS import: the observer's Kalman prediction, the laws' look-ahead, the vision
 node's search windows and the bag analysis all use these definitions of gravity and flight.
@@ -28,3 +29,25 @@ def predict_ball(w: np.ndarray, dt: float, gravity: float = GRAVITY) -> np.ndarr
     out[2] -= 0.5 * gravity * dt * dt
     out[5] -= gravity * dt
     return out
+
+
+def apex_height(z: float, vz: float, gravity: float = GRAVITY) -> float:
+    """Height of the apex of a flight that passes height z (m) with vertical velocity vz (m/s).
+
+    Eq. (2) at the time vz / gravity when the vertical velocity vanishes: z + vz^2 / (2 gravity).
+    For a falling ball (vz < 0) it is the apex the flight had already passed.
+    """
+    return float(z) + float(vz) ** 2 / (2.0 * gravity)
+
+
+def impact_velocity(bdot: np.ndarray, v: np.ndarray, n: np.ndarray, alpha: float) -> np.ndarray:
+    """Eq. (3): ball velocity after impact, bdot' = bdot + (1 + alpha) n n^T (v - bdot).
+
+    Tangential velocity is kept and the normal relative velocity reverses scaled by alpha; the
+    striker's velocity v at the contact point is unchanged by the impact (striker much heavier
+    than the ball). ``bdot`` and ``v`` may be batches (K, 3) of one normal n (3,).
+    """
+    n = np.asarray(n, dtype=float)
+    bdot = np.asarray(bdot, dtype=float)
+    relative_normal = (np.asarray(v, dtype=float) - bdot) @ n
+    return bdot + (1.0 + alpha) * n * np.expand_dims(relative_normal, -1)

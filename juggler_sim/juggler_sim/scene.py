@@ -1,9 +1,12 @@
 """Scene assembly: robot MJCF + ping-pong balls + stereo cameras -> one MuJoCo model (no ROS).
 
-The robot-specific facts (model file, joint/actuator names, the striking geom, home pose, where a
-ball starts, the default stereo rig) live in one :class:`RobotDescription`; everything else here is
-robot-agnostic, so a second arm (the 6-DOF wall-juggling arm, ``models/wall_arm.xml``) plugs in by
-adding one description to :data:`ROBOTS` (:data:`WALL_ARM`).
+The robot itself (links, joints, motors, geoms, the ``home`` keyframe) is its MJCF file in
+juggler_description; the world around it (floor, wall, physics options, rendering) is this
+package's scene file ``models/<robot>_scene.xml``, which includes the robot file. The other
+robot-specific facts (joint/actuator names, the striking geom, where a ball starts, the default
+stereo rig) live in one :class:`RobotDescription`; everything else here is robot-agnostic, so a
+second arm (the 6-DOF wall-juggling arm) plugs in by adding one description to :data:`ROBOTS`
+(:data:`WALL_ARM`).
 
 Contact model (measured in ``test/test_restitution.py``)
 --------------------------------------------------------
@@ -16,9 +19,10 @@ force-free. The striking geom (paddle, racket), the wall (if any) and the floor 
 arm geoms ``priority 1``, balls ``0``: the higher-priority geom's parameters decide each ball
 contact. Ball-ball contacts (equal priority) use the balls' own parameters.
 
-Robot MJCF conventions a robot file must follow
------------------------------------------------
-* world frame = robot base frame, z up; a floor geom; physics timestep set in ``<option>``;
+MJCF conventions the scene and robot files follow
+--------------------------------------------------
+* world frame = robot base frame, z up; the scene has a floor geom and sets the physics timestep
+  in ``<option>``; the robot file has a ``home`` keyframe (the pose the world starts in);
 * geoms that balls can hit: ``contype=2 conaffinity=0`` and ``priority >= 1`` (the striking geom,
   the wall and the floor ``priority 2``);
 * torque actuators (``motor``, gear 1) with ``ctrlrange`` = torque limits, one per joint;
@@ -27,7 +31,6 @@ Robot MJCF conventions a robot file must follow
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -36,6 +39,7 @@ from .stereo_rig import StereoConfig, add_stereo_cameras, configure_black_visual
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
+from juggler_description.robot_models import home_pose, robot_model_path  # noqa: E402
 
 MODELS_DIR = Path(__file__).resolve().parent / 'models'
 
@@ -59,13 +63,14 @@ class RobotDescription:
 
     Attributes:
         name: short name (``'buehgler'``).
-        model_file: the robot MJCF (must follow the conventions in this module's docstring).
+        scene_file: the scene MJCF around the robot (conventions in this module's docstring);
+            it includes the robot file as ``<name>.xml``.
         joint_names: actuated joints, in command order.
         actuator_names: the torque actuators, same order as ``joint_names``.
         striker_geom: the geom that bats the ball (paddle / racket); gets restitution ``alpha``.
         striker_body: the body carrying ``striker_geom``.
         floor_geom: the floor geom; gets the floor restitution.
-        home_q: joint positions the world starts in (rad).
+        home_q: joint positions the world starts in (rad): the robot file's ``home`` keyframe.
         ball_start: default spawn position of ball 0 (m, world); ball i is offset by
             ``ball_spacing * i`` along x.
         ball_spacing: spawn offset between consecutive default ball positions (m).
@@ -77,7 +82,7 @@ class RobotDescription:
     """
 
     name: str
-    model_file: Path
+    scene_file: Path
     joint_names: tuple[str, ...]
     actuator_names: tuple[str, ...]
     striker_geom: str
@@ -93,14 +98,13 @@ class RobotDescription:
 
 BUEHGLER = RobotDescription(
     name='buehgler',
-    model_file=MODELS_DIR / 'buehgler.xml',
+    scene_file=MODELS_DIR / 'buehgler_scene.xml',
     joint_names=('joint1', 'joint2', 'joint3'),
     actuator_names=('joint1', 'joint2', 'joint3'),
     striker_geom='paddle',
     striker_body='link3',
     floor_geom='floor',
-    # paddle horizontal, facing up, major axis along -x: paddle centre at (-0.45, 0.12, 0.05)
-    home_q=(0.0, -math.pi / 2, 0.0),
+    home_q=home_pose('buehgler'),
     ball_start=(-0.45, 0.12, 0.60),
     ball_spacing=0.1,
     surface_categories=(('paddle', 'paddle'), ('floor', 'floor')),
@@ -112,16 +116,14 @@ BUEHGLER = RobotDescription(
 
 WALL_ARM = RobotDescription(
     name='wall_arm',
-    model_file=MODELS_DIR / 'wall_arm.xml',
+    scene_file=MODELS_DIR / 'wall_arm_scene.xml',
     # joint 4 is a fixed weld in the MJCF (locked at 0): five actuated joints
     joint_names=('joint1', 'joint2', 'joint3', 'joint5', 'joint6'),
     actuator_names=('joint1', 'joint2', 'joint3', 'joint5', 'joint6'),
     striker_geom='racket',
     striker_body='racket',
     floor_geom='floor',
-    # racket level, its centre at (x_bd, y_bd, p_h - 0.0215) = (0.65, -0.25, 0.3285): a ball resting
-    # on it has its centre on the hitting plane p_h = 0.35 (Nakashima et al., sec. 5)
-    home_q=(-0.3672, 0.5323, 1.9394, -0.9008, 0.0),
+    home_q=home_pose('wall_arm'),
     ball_start=(0.65, -0.25, 0.70),
     ball_spacing=0.1,
     surface_categories=(('racket', 'racket'), ('wall', 'wall'), ('floor', 'floor')),
@@ -211,7 +213,9 @@ def _set_bounce(geom, restitution: float, timestep: float) -> None:
 def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
     """Assemble the scene as an (uncompiled) ``MjSpec``."""
     robot = options.robot_description
-    spec = mujoco.MjSpec.from_file(str(robot.model_file))
+    robot_file = robot_model_path(robot.name)
+    spec = mujoco.MjSpec.from_file(str(robot.scene_file),
+                                   include={robot_file.name: robot_file.read_bytes()})
     if options.timestep is not None:
         spec.option.timestep = options.timestep
     h = spec.option.timestep

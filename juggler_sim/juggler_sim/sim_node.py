@@ -45,11 +45,12 @@ from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
+from juggler_interfaces.parameters import describe as _describe
 from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray, ImpactEvent, JointTorqueCommand
 from juggler_msgs.srv import PerturbBall, ResetBalls, SpawnBall
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.clock import Clock as RosClock, ClockType
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -63,10 +64,6 @@ from juggler_sim.world import ImpactEvent as Impact, SimWorld
 
 #: lockstep start: wall seconds to wait for the tick writers to match the graph's readers
 MATCH_WAIT_S = 10.0
-
-
-def _describe(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text)
 
 
 class Schedule:
@@ -102,7 +99,7 @@ class SimNode(Node):
             _describe('initial balls, 6 numbers each: x y z (m) vx vy vz (m/s), world frame')
         ).value, dtype=float)
         self.initial_q = p('initial_joint_positions', [0.0],
-                           _describe('initial joint positions, rad ([0.0]: robot default)')).value
+                           _describe('initial joint positions, rad ([0.0]: the home keyframe)')).value
         self.safe_damping = p('safe_damping', 2.0,
                               _describe('dynamic braking on a rejected command, N m s/rad')).value
         self.command_timeout = p('command_timeout', 0.02,
@@ -208,8 +205,9 @@ class SimNode(Node):
     def _reset_scene(self) -> None:
         """Arm at its initial pose at rest, the initial balls in play, the other slots parked."""
         self._park_all()
-        if len(self.initial_q) == len(self.joint_names):
-            self.world.set_arm_state(np.asarray(self.initial_q, float))
+        given = len(self.initial_q) == len(self.joint_names)
+        self.world.set_arm_state(np.asarray(self.initial_q if given else self.world.robot.home_q,
+                                            float))
         balls = self.initial_balls.reshape(-1, 6)
         if len(balls) > self.world.n_balls:
             raise ValueError(f'initial_balls lists {len(balls)} balls but ball_count is '

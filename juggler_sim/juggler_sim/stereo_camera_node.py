@@ -26,19 +26,15 @@ from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
+from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from juggler_sim.scene import SceneOptions, get_robot
 from juggler_sim.stereo_rig import CameraModel, CameraNoise, StereoConfig, StereoRenderer
 from juggler_sim.window_render import DEFAULT_WINDOW, WindowedStereoRenderer
-
-
-def _d(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text)
 
 
 def camera_info_msg(camera: CameraModel, stamp_ns: int) -> CameraInfo:

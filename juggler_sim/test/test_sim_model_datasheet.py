@@ -3,9 +3,14 @@
 import mujoco
 import numpy as np
 import pytest
+from juggler_description.buehgler_kinematics import (
+    gripper_frame,
+    inverse_kinematics,
+    load_arm_datasheet,
+    paddle_normal,
+    paddle_point,
+)
 
-from juggler_control.buehgler_kinematics import (gripper_frame, inverse_kinematics,
-                                                 load_arm_datasheet, paddle_normal, paddle_point)
 from juggler_sim.scene import BUEHGLER, SceneOptions, build_model
 
 SHEET = load_arm_datasheet()

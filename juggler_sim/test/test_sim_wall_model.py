@@ -1,6 +1,7 @@
-"""The wall arm's MJCF agrees with the controller's datasheet (juggler_control/config/wall_arm.yaml):
-inertials, limits, damping, torque limits, the racket pose of eq. (2) vs wall_arm_kinematics at random
-configurations, and the dynamics of eq. (1) (MuJoCo's mass matrix and bias vs SerialChainDynamics)."""
+"""The wall arm's MJCF agrees with its datasheet (juggler_description config/wall_arm.yaml):
+inertials, limits, damping, torque limits and the racket pose of eq. (2) vs wall_arm_kinematics at
+random configurations. (The dynamics of eq. (1) against MuJoCo are control's test,
+juggler_control/test/test_arm_dynamics_vs_mujoco.py.)"""
 
 # juggler_sim first: it selects the headless GL backend (MUJOCO_GL) before mujoco is imported, which
 # later rendering tests in the same process need
@@ -10,10 +11,8 @@ from juggler_sim.world import SimWorld  # isort: skip
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-
-from juggler_control.serial_chain import SerialChain, tool_frame  # noqa: E402
-from juggler_control.task_space_control import wall_arm_dynamics  # noqa: E402
-from juggler_control.wall_arm_kinematics import default_wall_arm, racket_frame  # noqa: E402
+from juggler_description.serial_chain import SerialChain, tool_frame  # noqa: E402
+from juggler_description.wall_arm_kinematics import default_wall_arm, racket_frame  # noqa: E402
 
 ARM = default_wall_arm()
 LINK_BODIES = {'joint1': 'link1', 'joint2': 'link2', 'joint3': 'link3', 'joint4': 'link4',
@@ -48,8 +47,8 @@ def test_registered_with_five_actuated_joints_j4_welded(model):
 
 def test_inertials_limits_damping_torques_match_datasheet(model):
     import yaml
-    from juggler_control.wall_arm_kinematics import _datasheet_path
-    raw = yaml.safe_load(_datasheet_path().read_text())
+    from juggler_description.wall_arm_kinematics import DATASHEET_PATH
+    raw = yaml.safe_load(DATASHEET_PATH.read_text())
     for joint, body in list(LINK_BODIES.items()) + [('racket', 'racket')]:
         link, b = raw['links'][joint], model.body(body)
         assert b.mass[0] == link['mass'], body
@@ -100,24 +99,8 @@ def test_racket_pose_matches_eq2_kinematics(model):
         assert np.max(np.abs(d.site_xmat[flange].reshape(3, 3) - chain_flange[0])) < 1e-9
 
 
-def test_mass_matrix_bias_and_damping_match_serial_chain_dynamics(model):
-    qadr, dof = arm_index(model)
-    dyn = wall_arm_dynamics(ARM)
-    d = mujoco.MjData(model)
-    rng = np.random.default_rng(3)
-    for q in random_configs(20, seed=2):
-        qd = rng.normal(size=5) * 2.0
-        d.qpos[qadr], d.qvel[dof] = q, qd
-        mujoco.mj_forward(model, d)
-        full = np.zeros((model.nv, model.nv))
-        mujoco.mj_fullM(model, d, full)   # MuJoCo 4 signature (m, d, dst)
-        np.testing.assert_allclose(dyn.mass_matrix(q), full[np.ix_(dof, dof)], atol=1e-10)
-        np.testing.assert_allclose(dyn.rnea(q, qd, np.zeros(5)), d.qfrc_bias[dof], atol=1e-9)
-        np.testing.assert_allclose(-ARM.damping * qd, d.qfrc_passive[dof], atol=1e-12)
-
-
 def test_world_starts_in_the_home_pose_with_the_racket_level_under_the_ball():
-    from juggler_control.wall_arm_kinematics import racket_pose
+    from juggler_description.wall_arm_kinematics import racket_pose
     world = SimWorld(SceneOptions(robot='wall_arm'))
     x = racket_pose(world.joint_state().q, ARM)
     assert x[:3] == pytest.approx([0.65, -0.25, 0.35 - 0.0215], abs=2e-4)

@@ -4,9 +4,9 @@ the contact-point velocity (eq. 7); the smooth surfaces keep the tangential velo
 
 import numpy as np
 import pytest
-
+from juggler_description.wall_arm_kinematics import inverse_kinematics
 from wall_sim_helpers import racket_surface, servo_torque
-from juggler_control.wall_arm_kinematics import inverse_kinematics
+
 from juggler_sim.scene import BALL_RADIUS, WALL_ARM, SceneOptions
 from juggler_sim.world import SimWorld
 

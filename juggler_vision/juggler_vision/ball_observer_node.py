@@ -23,7 +23,7 @@ tick, exactly as in lockstep. The horizon must cover a frame period plus the fra
 Striker impact time (``striker_impact_time``, default on): the joint states are read in bulk
 once a frame (a subscription on a helper node that no executor spins, drained with
 ``take_message``: no wake-up per tick) into a ring buffer, and an impact re-fit asks, through
-the controller's forward kinematics of ``robot``'s striker (juggler_control.striker_surface),
+the controller's forward kinematics of ``robot``'s striker (juggler_description.striker_surface),
 when the pre-impact flight met the paddle / racket (or the wall): the post-impact velocity is
 then fitted from a known impact point. Off, or with no joint states, the re-fit is vision-only.
 The published states are carried through a contact the joint states predict (``predict_impacts``,
@@ -45,19 +45,15 @@ from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
+from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from juggler_vision.ball_filter import FilterConfig
 from juggler_vision.ball_observer import BallTracker, Measurement, TrackerConfig
 from juggler_vision.striker_contact import BALL_RADIUS, StrikerContact
-
-
-def _d(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text)
 
 
 class BallObserverNode(Node):
@@ -98,7 +94,7 @@ class BallObserverNode(Node):
                     _d('standard deviation of the effective e; <= 0: no restitution prior')).value
         model = None
         if use_striker:
-            from juggler_control.striker_surface import striker_model  # only when it is used
+            from juggler_description.striker_surface import striker_model  # only when it is used
             model = striker_model(robot)
             # the surfaces' names as the contacts report them ('paddle' / 'racket', 'wall')
             striker = model.surface(np.zeros(len(model.joint_names))).name

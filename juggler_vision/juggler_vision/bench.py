@@ -64,7 +64,7 @@ def bench(repeats: int = 200, balls: int = 1) -> dict[str, float]:
     out['observer_states_at_us'] = _median_us(lambda: tracker.states_at(t_last + 0.01), repeats)
     # With the striker (the node's default, predict_impacts): the Buehgler paddle's forward
     # kinematics at the ticks the contact search needs, 500 Hz joint states.
-    from juggler_control.striker_surface import striker_model
+    from juggler_description.striker_surface import striker_model
     model = striker_model('buehgler')
     striker = StrikerContact(model.surface, len(model.joint_names))
     for t in np.arange(t_last - 1.0, t_last + 0.002, 0.002):

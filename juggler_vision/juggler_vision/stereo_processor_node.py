@@ -40,9 +40,9 @@ from juggler_interfaces import qos, topics
 from juggler_interfaces.ballistics import predict_ball
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
+from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 
@@ -59,10 +59,6 @@ DEFAULT_CAMERA_POSE = [2.819, -1.0, 1.526, 0.57922593, 0.57922593, -0.4055827, -
 
 #: priors with more balls than this are refused (each one is a search window per frame)
 MAX_PRIOR_BALLS = 64
-
-
-def _d(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text)
 
 
 class StereoProcessorNode(Node):

@@ -30,7 +30,7 @@ _G = np.array([0.0, 0.0, -GRAVITY])
 
 
 class SurfaceLike(Protocol):
-    """What `juggler_control.striker_surface.Surface` provides (a bounded plane)."""
+    """What `juggler_description.striker_surface.Surface` provides (a bounded plane)."""
 
     name: str
     point: np.ndarray
@@ -143,7 +143,7 @@ class JointHistory:
 class StrikerContact:
     """`ContactFinder` from the robot's joint history, its face kinematics and fixed planes.
 
-    surface: joint positions -> the striking face (e.g. juggler_control.striker_surface).
+    surface: joint positions -> the striking face (e.g. juggler_description.striker_surface).
     static: fixed surfaces (the wall x = l). edge_margin: how far (m) beyond the face's edge the
     ball centre may be and still count as a face contact (beyond it the ball meets the rim at
     another normal, or misses: the filter then falls back on vision alone).

@@ -12,11 +12,19 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from juggler_interfaces.ballistics import impact_velocity
+from test_striker_contact import (
+    ALPHA,
+    NORMAL,
+    U,
+    paddle_finder,
+    post_impact_errors,
+    rms,
+    struck_flight,
+)
 
-from juggler_control.impact_model import impact_velocity
 from juggler_vision import flight_batch
 from juggler_vision.ball_filter import FilterConfig
-from test_striker_contact import ALPHA, NORMAL, U, paddle_finder, post_impact_errors, rms, struck_flight
 
 E_SIGMA = FilterConfig().restitution_sigma
 

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from juggler_description.robot_models import home_pose
+from juggler_description.striker_surface import buehgler_paddle, striker_model, wall
 
-from juggler_control.striker_surface import buehgler_paddle, striker_model, wall
 from juggler_vision.ball_filter import DEFAULT_CONTACTS, BallFilter, FilterConfig, ImpactHypothesis
 from juggler_vision.striker_contact import BALL_RADIUS, JointHistory, StrikerContact
 
@@ -198,7 +199,7 @@ def test_striker_surfaces_from_the_controller_datasheets():
     assert s.half_size == pytest.approx((0.10, 0.20))
     m = striker_model('wall_arm')
     assert m.joint_names == ('joint1', 'joint2', 'joint3', 'joint5', 'joint6')
-    r = m.surface(np.array([-0.3672, 0.5323, 1.9394, -0.9008, 0.0]))  # the sim's home: racket level
+    r = m.surface(np.array(home_pose('wall_arm')))  # the home keyframe: racket level
     assert r.normal[2] > 0.999 and r.half_size == pytest.approx((0.075, 0.075))
     assert r.point[2] == pytest.approx(0.35 - BALL_RADIUS, abs=1e-3)  # a resting ball's centre at p_h
     assert [s.name for s in m.static] == ['wall']

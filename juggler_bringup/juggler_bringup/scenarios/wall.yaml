@@ -25,8 +25,8 @@ parameters:
       ball_count: 1
       # x y z (m), vx vy vz (m/s): released at rest above the racket at (x_bd, y_bd) (sec. 5)
       initial_balls: [0.65, -0.25, 0.70, 0.0, 0.0, 0.0]
-      # racket level, its face on the hitting plane p_h = 0.35 under the ball (WALL_ARM.home_q)
-      initial_joint_positions: [-0.3672, 0.5323, 1.9394, -0.9008, 0.0]
+      # the arm starts in its home keyframe (juggler_description models/wall_arm.xml): racket level,
+      # its face on the hitting plane p_h = 0.35 under the ball
       # the cameras' trigger: exposure states at this rate (sim time)
       camera_rate: 120.0
       # lockstep nodes compute from their inputs' stamps; /clock only drives timers and log

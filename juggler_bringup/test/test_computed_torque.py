@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 import pytest
-
-from juggler_control import ideal_paddle_sim as sim
 from juggler_control.arm_dynamics import ArmDynamics
 from juggler_control.computed_torque import ComputedTorqueController, TrackingGains
 from juggler_control.impact_model import predict_ball
 from juggler_control.mirror_law import MirrorLaw
+
+from juggler_bringup.harness import ideal_paddle_sim as sim
 
 ARM = ArmDynamics()
 CTRL = ComputedTorqueController()

@@ -1,11 +1,12 @@
 <!--
   Wall-juggling arm (Nakashima, Kobayashi & Hayakawa, "Wall Juggling of one Ball by Robot Manipulator
-  with Visual Servo"): a 6-joint PA10-like arm with joint 4 locked, a 150 mm square aluminium racket,
-  a vertical wall parallel to the (y, z) plane at x = l = 0.9 m, and a floor.
+  with Visual Servo"): a 6-joint PA10-like arm with joint 4 locked and a 150 mm square aluminium
+  racket. The robot alone: the wall (x = l = 0.9 m) and the floor are the simulator's scene
+  (juggler_sim/models/wall_arm_scene.xml, which includes this file).
 
-  Written from the controller's datasheet juggler_control/config/wall_arm.yaml; the tests
-  juggler_sim/test/test_sim_wall_model.py check that the two agree (inertials, limits, damping, the
-  racket pose vs juggler_control.wall_arm_kinematics, the mass matrix vs SerialChainDynamics).
+  Written from the datasheet ../config/wall_arm.yaml; juggler_sim/test/test_sim_wall_model.py and
+  juggler_control/test/test_arm_dynamics_vs_mujoco.py check that the two agree (inertials, limits,
+  damping, the racket pose vs wall_arm_kinematics, the mass matrix vs SerialChainDynamics).
 
   Units: m, kg, kg m^2, rad, N m, s.
 
@@ -38,17 +39,6 @@
 <mujoco model="wall_arm">
   <compiler angle="radian" autolimits="true"/>
 
-  <!-- 1 ms physics step, semi-implicit Euler (implicit damping): the restitution model needs it. -->
-  <option timestep="0.001" gravity="0 0 -9.81" integrator="Euler"/>
-
-  <visual>
-    <!-- no headlight: the only bright things are the (emissive) balls -->
-    <headlight ambient="0 0 0" diffuse="0 0 0" specular="0 0 0" active="0"/>
-    <quality shadowsize="0" offsamples="0"/>
-    <rgba haze="0 0 0 1" fog="0 0 0 1"/>
-    <map znear="0.01" zfar="50"/>
-  </visual>
-
   <asset>
     <material name="black" rgba="0 0 0 1" specular="0" shininess="0" reflectance="0" emission="0"/>
   </asset>
@@ -71,14 +61,6 @@
   </default>
 
   <worldbody>
-    <!-- floor at the mounting flange (z = 0): a missed ball lands here (restitution set by scene.py) -->
-    <geom name="floor" type="plane" pos="0 0 0" size="4 4 0.05" material="black"
-          contype="2" conaffinity="0" priority="2" condim="3" friction="0.5 0.005 0.0001"/>
-
-    <!-- the wall: plane x = l = 0.9 m facing the arm (normal -x), frictionless (restitution e_w set by
-         scene.py). Size is for rendering only; a plane collides everywhere. -->
-    <geom name="wall" type="plane" pos="0.9 0 1.0" zaxis="-1 0 0" size="1.0 2.0 0.05" material="black"
-          contype="2" conaffinity="0" priority="2" condim="1"/>
 
     <!-- base housing of joint 1 (static) -->
     <geom name="base" class="wall_arm" type="cylinder" fromto="0 0 0 0 0 0.12" size="0.09"/>
@@ -152,4 +134,10 @@
     <motor name="joint5" class="wall_arm" joint="joint5" ctrlrange="-15 15"/>
     <motor name="joint6" class="wall_arm" joint="joint6" ctrlrange="-15 15"/>
   </actuator>
+
+  <keyframe>
+    <!-- racket level, its centre at (x_bd, y_bd, p_h - 0.0215) = (0.65, -0.25, 0.3285): a ball
+         resting on it has its centre on the hitting plane p_h = 0.35 (Nakashima et al., sec. 5) -->
+    <key name="home" qpos="-0.3672 0.5323 1.9394 -0.9008 0"/>
+  </keyframe>
 </mujoco>

@@ -19,7 +19,7 @@ exposure, so the estimate is stale by 10-20 ms through the impacts, as the real 
   ``noise_velocity``), predicted by the flight model (eqs. 5-6).
 
 Counts come from the simulator's impact events (the ground truth the bags record as /sim/impacts).
-Run ``python -m juggler_control.wall_mujoco_loop --help``.
+Run ``python -m juggler_bringup.harness.wall_mujoco_loop --help``.
 """
 
 from __future__ import annotations
@@ -30,14 +30,13 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-
 from juggler_control.impact_model import predict_ball
 from juggler_control.racket_reference import JointReference, pose_reference
 from juggler_control.task_space_control import TaskSpaceController, TaskSpaceGains
-from juggler_control.wall_arm_kinematics import default_wall_arm
 from juggler_control.wall_law import HitCommand, WallLaw, WallLawParams
 from juggler_control.wall_metrics import consecutive_wall_hits, hit_point_errors, wall_hit_flags
 from juggler_control.wall_reference import ReferenceConfig, WallReference
+from juggler_description.wall_arm_kinematics import default_wall_arm
 
 Array = np.ndarray
 
@@ -194,7 +193,7 @@ class StereoFilterFrames:
 def run(params: WallLawParams | None = None, cfg: LoopConfig | None = None,
         reference: ReferenceConfig | None = None, gains: TaskSpaceGains | None = None) -> LoopResult:
     """Simulate wall juggling from a ball released above the racket (sec. 5) for cfg.duration."""
-    from juggler_sim.scene import SceneOptions   # the simulator is only needed here
+    from juggler_sim.scene import SceneOptions  # the simulator is only needed here
     from juggler_sim.world import SimWorld
 
     params = WallLawParams(ball_radius=0.02) if params is None else params
@@ -273,7 +272,7 @@ def main(argv: list[str] | None = None) -> None:
     for r in results:
         print(r.summary())
     if a.plot:
-        from juggler_control.wall_sweep_plot import plot_sweep
+        from juggler_bringup.harness.wall_sweep_plot import plot_sweep
         plot_sweep(results, a.plot)
 
 

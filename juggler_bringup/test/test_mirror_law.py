@@ -7,13 +7,18 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-
-from juggler_control import ideal_paddle_sim as sim
-from juggler_control.buehgler_kinematics import paddle_normal
 from juggler_control.impact_model import GRAVITY, predict_ball
 from juggler_control.mirror_law import (
-    BALL_RADIUS, MirrorLaw, MirrorLawGains, ball_joint_coordinates, flow_derivatives, kappa0_for_restitution,
+    BALL_RADIUS,
+    MirrorLaw,
+    MirrorLawGains,
+    ball_joint_coordinates,
+    flow_derivatives,
+    kappa0_for_restitution,
 )
+from juggler_description.buehgler_kinematics import paddle_normal
+
+from juggler_bringup.harness import ideal_paddle_sim as sim
 
 ALPHA = 0.8
 LAW = MirrorLaw()  # apex 0.6 m above (0, 0.45)

@@ -6,10 +6,16 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-
-from juggler_control.ideal_wall_sim import (WallSimConfig, hit_point_map, simulate, start_state,
-                                            steady_incoming_velocity, sweep_x_bd)
 from juggler_control.wall_law import PAPER, WallLawParams, closed_loop_multiplier, x_bd_range
+
+from juggler_bringup.harness.ideal_wall_sim import (
+    WallSimConfig,
+    hit_point_map,
+    simulate,
+    start_state,
+    steady_incoming_velocity,
+    sweep_x_bd,
+)
 
 P = WallLawParams()
 RELEASE = np.array([0.65, -0.25, 0.6, 0.0, 0.0, 0.0])   # ball released above the racket (sec. 5)

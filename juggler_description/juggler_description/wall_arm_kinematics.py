@@ -24,11 +24,17 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from juggler_control.serial_chain import Joint, RigidBody, SerialChain, geometric_jacobian, tool_frame
+from juggler_description.serial_chain import (
+    Joint,
+    RigidBody,
+    SerialChain,
+    geometric_jacobian,
+    tool_frame,
+)
 
 Array = np.ndarray
 
-_DATASHEET = Path(__file__).parents[1] / 'config' / 'wall_arm.yaml'
+DATASHEET_PATH = Path(__file__).resolve().parent / 'config' / 'wall_arm.yaml'
 
 #: A seed near the nominal hitting pose (x_bd, y_bd, p_h, theta_Rx = 0, theta_Ry = -15 deg), elbow up.
 NOMINAL_SEED = np.array([-0.3672, 0.4299, 1.9128, -0.5269, -0.0930])
@@ -53,18 +59,9 @@ def _body(raw: dict) -> RigidBody:
     return RigidBody(float(raw['mass']), np.array(raw['com'], dtype=float), np.diag(np.array(raw['inertia'], float)))
 
 
-def _datasheet_path() -> Path:
-    """The datasheet next to the sources, else the installed share/ copy."""
-    if _DATASHEET.is_file():
-        return _DATASHEET
-    from ament_index_python.packages import get_package_share_directory  # installed layout only
-
-    return Path(get_package_share_directory('juggler_control')) / 'config' / _DATASHEET.name
-
-
 def load_wall_arm(path: str | Path | None = None) -> WallArm:
     """Read the wall-arm datasheet; the racket plate's mass is lumped into link 6."""
-    with open(_datasheet_path() if path is None else path, encoding='utf-8') as f:
+    with open(DATASHEET_PATH if path is None else path, encoding='utf-8') as f:
         raw = yaml.safe_load(f)
     racket = raw['geometry']['racket']
     tool_offset = np.array(racket['offset'], dtype=float)

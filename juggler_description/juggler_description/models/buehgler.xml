@@ -1,8 +1,9 @@
 <!--
   Buehgler arm (Rizzi & Koditschek 1992, "Progress in Spatial Robot Juggling") with a flat paddle.
 
-  Written from the controller's datasheet juggler_control/config/buehgler_arm.yaml; a test in
-  juggler_sim/test checks that the two agree (inertials, limits, damping, eq. (5) kinematics).
+  The robot alone: the floor is the simulator's scene (juggler_sim/models/buehgler_scene.xml, which
+  includes this file). Written from the datasheet ../config/buehgler_arm.yaml; tests in juggler_sim
+  and juggler_control check that the two agree (inertials, limits, damping, eq. (5) kinematics).
 
   Units: m, kg, kg m^2, rad, N m, s.
 
@@ -27,17 +28,6 @@
 <mujoco model="buehgler">
   <compiler angle="radian" autolimits="true"/>
 
-  <!-- 1 ms physics step, semi-implicit Euler (implicit damping): the restitution model needs it. -->
-  <option timestep="0.001" gravity="0 0 -9.81" integrator="Euler"/>
-
-  <visual>
-    <!-- no headlight: the only bright things are the (emissive) balls -->
-    <headlight ambient="0 0 0" diffuse="0 0 0" specular="0 0 0" active="0"/>
-    <quality shadowsize="0" offsamples="0"/>
-    <rgba haze="0 0 0 1" fog="0 0 0 1"/>
-    <map znear="0.01" zfar="50"/>
-  </visual>
-
   <asset>
     <material name="black" rgba="0 0 0 1" specular="0" shininess="0" reflectance="0" emission="0"/>
   </asset>
@@ -60,9 +50,6 @@
   </default>
 
   <worldbody>
-    <!-- floor 0.6 m below the joint-2 axis: a dropped ball lands here (restitution set by scene.py) -->
-    <geom name="floor" type="plane" pos="0 0 -0.6" size="4 4 0.05" material="black"
-          contype="2" conaffinity="0" priority="2" condim="3" friction="0.5 0.005 0.0001"/>
 
     <!-- pedestal: static column from the floor up to the joint-1 housing -->
     <geom name="pedestal" class="buehgler" type="cylinder" fromto="0 0 -0.6 0 0 -0.09" size="0.06"/>
@@ -106,4 +93,9 @@
     <motor name="joint2" class="buehgler" joint="joint2" ctrlrange="-60 60"/>
     <motor name="joint3" class="buehgler" joint="joint3" ctrlrange="-15 15"/>
   </actuator>
+
+  <keyframe>
+    <!-- paddle horizontal, facing up, major axis along -x: paddle centre at (-0.45, 0.12, 0.05) -->
+    <key name="home" qpos="0 -1.5707963267948966 0"/>
+  </keyframe>
 </mujoco>

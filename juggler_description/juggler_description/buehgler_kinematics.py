@@ -21,8 +21,7 @@ import yaml
 
 Array = np.ndarray
 
-_PACKAGE = 'juggler_control'
-_DATASHEET_NAME = 'buehgler_arm.yaml'
+DATASHEET_PATH = Path(__file__).resolve().parent / 'config' / 'buehgler_arm.yaml'
 
 
 @dataclass(frozen=True)
@@ -66,22 +65,6 @@ class ArmDatasheet:
     joints: JointLimits
 
 
-def _datasheet_path() -> Path:
-    """The datasheet next to the sources (a checkout), else the installed ``share/`` copy."""
-    local = Path(__file__).parents[1] / 'config' / _DATASHEET_NAME
-    if local.is_file():
-        return local
-    try:  # installed with colcon / pip: share/juggler_control/config
-        from ament_index_python.packages import get_package_share_directory
-
-        installed = Path(get_package_share_directory(_PACKAGE)) / 'config' / _DATASHEET_NAME
-        if installed.is_file():
-            return installed
-    except Exception:  # ament_index missing, or package not in the index: fall through
-        pass
-    raise FileNotFoundError(f'{_DATASHEET_NAME} not found next to {__file__} nor in the ament index')
-
-
 def _triple(values: list[float]) -> tuple[float, float, float]:
     if len(values) != 3:
         raise ValueError(f'expected 3 values, got {values!r}')
@@ -89,8 +72,8 @@ def _triple(values: list[float]) -> tuple[float, float, float]:
 
 
 def load_arm_datasheet(path: str | Path | None = None) -> ArmDatasheet:
-    """Read the arm datasheet YAML (default: the package's own ``config/buehgler_arm.yaml``)."""
-    path = _datasheet_path() if path is None else Path(path)
+    """Read the arm datasheet YAML (default: this package's ``config/buehgler_arm.yaml``)."""
+    path = DATASHEET_PATH if path is None else Path(path)
     with open(path, encoding='utf-8') as f:
         raw = yaml.safe_load(f)
     g = raw['geometry']

@@ -22,8 +22,8 @@ from typing import Callable
 
 import numpy as np
 
-from juggler_control import buehgler_kinematics as bk
-from juggler_control import wall_arm_kinematics as wk
+from juggler_description import buehgler_kinematics as bk
+from juggler_description import wall_arm_kinematics as wk
 
 Array = np.ndarray
 

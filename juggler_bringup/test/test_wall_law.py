@@ -6,15 +6,31 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-
 from juggler_control.impact_model import predict_ball
-from juggler_control.ideal_wall_sim import _fly, _state_at, steady_incoming_velocity
-from juggler_control.wall_arm_kinematics import normal_from_angles
 from juggler_control.wall_law import (
-    PAPER, WallLaw, WallLawParams, closed_loop_multiplier, equilibrium_product, gain_kx, hit_point_transition,
-    outgoing_jacobian, outgoing_velocity, predict_hit, product_gradient, racket_matrices,
-    racket_position_reference, racket_rebound, theta_rx_law, wall_hit_angles, wall_phase_ready, x_bd_range,
-    y_transition)
+    PAPER,
+    WallLaw,
+    WallLawParams,
+    closed_loop_multiplier,
+    equilibrium_product,
+    gain_kx,
+    hit_point_transition,
+    outgoing_jacobian,
+    outgoing_velocity,
+    predict_hit,
+    product_gradient,
+    racket_matrices,
+    racket_position_reference,
+    racket_rebound,
+    theta_rx_law,
+    wall_hit_angles,
+    wall_phase_ready,
+    x_bd_range,
+    y_transition,
+)
+from juggler_description.wall_arm_kinematics import normal_from_angles
+
+from juggler_bringup.harness.ideal_wall_sim import _fly, _state_at, steady_incoming_velocity
 
 P = WallLawParams()
 V_IN = np.array([-0.8, -2.9])          # (v_bx, v_bz) just before a hit

@@ -14,11 +14,22 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-
 from juggler_control.impact_model import predict_ball
-from juggler_control.wall_law import (HitCommand, HitPrediction, Unreachable, WallLaw, WallLawParams,
-                                      apex_height, closed_loop_multiplier, equilibrium_product, racket_normal,
-                                      racket_rebound, wall_hit_command, wall_rebound, x_bd_range)
+from juggler_control.wall_law import (
+    HitCommand,
+    HitPrediction,
+    Unreachable,
+    WallLaw,
+    WallLawParams,
+    apex_height,
+    closed_loop_multiplier,
+    equilibrium_product,
+    racket_normal,
+    racket_rebound,
+    wall_hit_command,
+    wall_rebound,
+    x_bd_range,
+)
 
 Array = np.ndarray
 

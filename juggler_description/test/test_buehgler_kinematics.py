@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from juggler_control import buehgler_kinematics as bk
+from juggler_description import buehgler_kinematics as bk
 
 GEOM = bk.default_datasheet().geometry
 
@@ -36,7 +36,7 @@ def test_datasheet_loads() -> None:
     assert ds.geometry.d2 == pytest.approx(0.12)
     assert ds.joints.names == ('joint1', 'joint2', 'joint3')
     assert len(ds.links) == 3 and ds.links[2].mass > 0
-    assert bk.load_arm_datasheet(Path(bk.__file__).parents[1] / 'config' / 'buehgler_arm.yaml') == ds
+    assert bk.load_arm_datasheet(bk.DATASHEET_PATH) == ds
 
 
 def test_forward_kinematics_is_eq5() -> None:

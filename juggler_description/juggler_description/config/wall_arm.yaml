@@ -1,6 +1,6 @@
-# Datasheet of the wall-juggling arm as the controller knows it (Nakashima, Kobayashi & Hayakawa,
+# Datasheet of the wall-juggling arm (Nakashima, Kobayashi & Hayakawa,
 # sec. 2 and 5): a 6-joint PA10-like arm with joint 4 locked, so 5 active joints J1 J2 J3 J5 J6, and a
-# 150 mm square aluminium racket. The simulator's MJCF (juggler_sim/models/wall_arm.xml) is to be
+# 150 mm square aluminium racket. The MJCF robot file (../models/wall_arm.xml) is
 # written from the same numbers.
 #
 # SI units: m, kg, kg m^2, rad, N m. World frame = the arm's base frame Sigma_B (REP-103: z up,

@@ -6,9 +6,18 @@ import math
 import numpy as np
 import pytest
 
-from juggler_control.wall_arm_kinematics import (
-    NOMINAL_SEED, default_wall_arm, inverse_kinematics, normal_angles, normal_from_angles, pose_error,
-    racket_frame, racket_jacobian, racket_jacobian_dot_qd, racket_pose)
+from juggler_description.wall_arm_kinematics import (
+    NOMINAL_SEED,
+    default_wall_arm,
+    inverse_kinematics,
+    normal_angles,
+    normal_from_angles,
+    pose_error,
+    racket_frame,
+    racket_jacobian,
+    racket_jacobian_dot_qd,
+    racket_pose,
+)
 
 NOMINAL = np.array([0.65, -0.25, 0.35, 0.0, math.radians(-15.0)])
 

@@ -1,5 +1,5 @@
-# Datasheet of the Buehgler arm as the controller knows it (its own copy: the simulator's MJCF in
-# juggler_sim/models is written from the same numbers, and a test checks that the two agree).
+# Datasheet of the Buehgler arm (the MJCF robot file ../models/buehgler.xml is written from the
+# same numbers, and tests check that the two agree).
 # SI units: m, kg, kg m^2, N m. Frames follow eq. (5) of Rizzi & Koditschek 1992:
 #   H(q) = Rz(q1) . Trans(0, d2, 0) . Ry(q2) . Rz(q3)   (ZYZ with a lateral offset d2)
 #   paddle normal = x axis of the gripper frame, paddle major axis = its z axis,

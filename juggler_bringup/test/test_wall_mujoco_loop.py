@@ -4,7 +4,6 @@ paddle phase, then wall hits near (x_bd, y_bd) with the apex held; and the score
 
 import numpy as np
 import pytest
-
 from juggler_control.wall_metrics import consecutive_wall_hits, hit_point_errors, wall_hit_flags
 
 pytest.importorskip('juggler_sim')
@@ -22,7 +21,7 @@ def test_scores_of_an_impact_sequence():
 
 
 def test_short_run_juggles_against_the_wall():
-    from juggler_control.wall_mujoco_loop import LoopConfig, run
+    from juggler_bringup.harness.wall_mujoco_loop import LoopConfig, run
     result = run(None, LoopConfig(duration=5.2, seed=3))
     assert not result.dropped() and result.ik_failures == 0
     assert result.consecutive_wall_hits() >= 6
