@@ -1,4 +1,7 @@
-"""Joint torque controller: computed torque (inverse dynamics + PD) on the arm model. No ROS imports.
+"""Joint torque controller: computed torque (inverse dynamics + PD) on an arm model. No ROS imports.
+
+One controller for every arm: the Buehgler (ArmDynamics, the default) and any serial chain such
+as the wall arm in joint space (SerialChainDynamics, eq. 1 of Nakashima et al. inverted).
 
 Section 2.4 of Rizzi & Koditschek 1992: the one-juggle worked with decoupled PD around the mirror-law
 trajectory; the two-juggle needed "an inverse dynamics scheme that matches exactly our model of the
@@ -10,8 +13,8 @@ robot's Lagrangian dynamics". Both are here:
 With an exact model, computed torque makes every joint's error obey e'' + Kd e' + Kp e = 0 (decoupled,
 independent of the configuration). pd_only keeps gravity compensation (only g(q), the best-known part
 of the model: without it the paddle rod sags by g/Kp) and uses fixed torque gains Kp_t = m_jj Kp,
-Kd_t = m_jj Kd with m_jj the diagonal of M at the nominal pose (paddle level, q = (0, -pi/2, 0)), so
-both modes have the same bandwidth there.
+Kd_t = m_jj Kd with m_jj the diagonal of M at the nominal pose (default the Buehgler's paddle level,
+q = (0, -pi/2, 0)), so both modes have the same bandwidth there.
 
 Reference safety: q_ref is clamped into [min + margin, max - margin] of the datasheet's joint range; on
 a clamped joint qd_ref and qdd_ref are zeroed, so the reference is a consistent "stop at the margin"
@@ -23,9 +26,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
-from juggler_description.buehgler_kinematics import JointLimits, default_datasheet
+from juggler_description.buehgler_kinematics import default_datasheet
 
 from juggler_control.arm_dynamics import ArmDynamics
 
@@ -47,18 +51,19 @@ DEFAULT_JOINT_MARGIN = 0.05
 class TrackingGains:
     """Per-joint error-dynamics gains e'' + Kd e' + Kp e = 0: kp (1/s^2), kd (1/s).
 
-    Defaults: Kp = w^2, Kd = 2 zeta w with w = 40 rad/s, zeta = 1 (critically damped); see
-    :meth:`from_frequency` for other bandwidths.
+    Defaults (three joints, the Buehgler): Kp = w^2, Kd = 2 zeta w with w = 40 rad/s, zeta = 1
+    (critically damped); see :meth:`from_frequency` for other bandwidths and joint counts.
     """
 
-    kp: tuple[float, float, float] = (DEFAULT_NATURAL_FREQUENCY**2,) * 3
-    kd: tuple[float, float, float] = (2.0 * DEFAULT_DAMPING_RATIO * DEFAULT_NATURAL_FREQUENCY,) * 3
+    kp: tuple[float, ...] = (DEFAULT_NATURAL_FREQUENCY**2,) * 3
+    kd: tuple[float, ...] = (2.0 * DEFAULT_DAMPING_RATIO * DEFAULT_NATURAL_FREQUENCY,) * 3
 
     @classmethod
-    def from_frequency(cls, natural_frequency: float | tuple[float, float, float],
-                       damping_ratio: float | tuple[float, float, float] = DEFAULT_DAMPING_RATIO) -> TrackingGains:
-        w = np.broadcast_to(np.asarray(natural_frequency, dtype=float), (3,))
-        z = np.broadcast_to(np.asarray(damping_ratio, dtype=float), (3,))
+    def from_frequency(cls, natural_frequency: float | tuple[float, ...],
+                       damping_ratio: float | tuple[float, ...] = DEFAULT_DAMPING_RATIO,
+                       dof: int = 3) -> TrackingGains:
+        w = np.broadcast_to(np.asarray(natural_frequency, dtype=float), (dof,))
+        z = np.broadcast_to(np.asarray(damping_ratio, dtype=float), (dof,))
         return cls(kp=tuple(float(v) for v in w**2), kd=tuple(float(v) for v in 2.0 * z * w))
 
     @property
@@ -80,18 +85,39 @@ class TorqueCommand:
     reference_clamped: Array
 
 
+class ArmModel(Protocol):
+    """What the controller needs of an arm's dynamics (ArmDynamics, SerialChainDynamics)."""
+
+    def inverse_dynamics(self, q: Array, qd: Array, qdd: Array) -> Array: ...
+
+    def gravity_torque(self, q: Array) -> Array: ...
+
+    def mass_matrix(self, q: Array) -> Array: ...
+
+
+class Limits(Protocol):
+    """Joint position range (rad) and torque limits (N m), one per actuated joint (a datasheet's
+    JointLimits, a WallArm)."""
+
+    position_min: Array
+    position_max: Array
+    torque_max: Array
+
+
 @dataclass
 class ComputedTorqueController:
     """tau(q, qd, reference): computed torque, or PD + gravity with ``pd_only``.
 
-    ``model`` and ``joints`` default to the packaged Buehgler datasheet.
+    ``model`` and ``joints`` default to the packaged Buehgler datasheet; ``nominal_pose`` is where
+    pd_only's torque gains are matched (default the Buehgler's paddle-level pose).
     """
 
-    model: ArmDynamics | None = None
-    joints: JointLimits | None = None
+    model: ArmModel | None = None
+    joints: Limits | None = None
     gains: TrackingGains = field(default_factory=TrackingGains)
     pd_only: bool = False
     joint_margin: float = DEFAULT_JOINT_MARGIN
+    nominal_pose: Array = field(default_factory=lambda: NOMINAL_POSE.copy())
 
     def __post_init__(self) -> None:
         self.model = ArmDynamics() if self.model is None else self.model
@@ -101,7 +127,13 @@ class ComputedTorqueController:
         self.tau_max = np.asarray(joints.torque_max)
         self.kp = np.asarray(self.gains.kp, dtype=float)
         self.kd = np.asarray(self.gains.kd, dtype=float)
-        m_nominal = np.diag(self.model.mass_matrix(NOMINAL_POSE))
+        dof = len(self.q_min)
+        for name, v in (('kp', self.kp), ('kd', self.kd), ('torque_max', self.tau_max),
+                        ('nominal_pose', np.asarray(self.nominal_pose))):
+            if v.shape != (dof,):
+                raise ValueError(f'{name} needs {dof} values (one per actuated joint), '
+                                 f'got {v.tolist()}')
+        m_nominal = np.diag(self.model.mass_matrix(self.nominal_pose))
         self.pd_kp = m_nominal * self.kp
         self.pd_kd = m_nominal * self.kd
 
@@ -139,7 +171,7 @@ class ComputedTorqueController:
 
     def hold(self, q: Array, qd: Array, q_hold: Array) -> TorqueCommand:
         """Gravity-compensated hold of q_hold (used before any reference exists)."""
-        zero = np.zeros(3)
+        zero = np.zeros(len(self.q_min))
         return self.command(q, qd, q_hold, zero, zero)
 
 
@@ -148,7 +180,9 @@ __all__ = [
     'DEFAULT_JOINT_MARGIN',
     'DEFAULT_NATURAL_FREQUENCY',
     'NOMINAL_POSE',
+    'ArmModel',
     'ComputedTorqueController',
+    'Limits',
     'TorqueCommand',
     'TrackingGains',
 ]

@@ -3,10 +3,9 @@
     tau = M(q) qdd + C(q, qd) qd + N(q) (+ D qd)
 
 by recursive Newton-Euler in world coordinates, for a :class:`~juggler_description.serial_chain.SerialChain`
-(locked joints are rigid: zero rate, and their torque is the brake's, not returned). The API matches
-``arm_dynamics.ArmDynamics`` (rnea, inverse_dynamics, mass_matrix, coriolis, gravity_torque, bias,
-forward_dynamics) so the Buehgler arm, which is the chain Rz(q1) . Trans(0, d2, 0) Ry(q2) . Rz(q3), can
-use this one implementation (a test checks the two agree on the Buehgler datasheet).
+(locked joints are rigid: zero rate, and their torque is the brake's, not returned). The Buehgler arm
+is the chain Rz(q1) . Trans(0, d2, 0) Ry(q2) . Rz(q3): ``arm_dynamics.ArmDynamics`` is this model
+with its RNEA pass written out in floats (a test checks the two agree on the Buehgler datasheet).
 """
 
 from __future__ import annotations
@@ -116,6 +115,21 @@ class SerialChainDynamics:
     def forward_dynamics(self, q: Array, qd: Array, tau: Array) -> Array:
         """qdd = M^-1 (tau - C qd - N - D qd)."""
         return np.linalg.solve(self.mass_matrix(q), np.asarray(tau, dtype=float) - self.bias(q, qd))
+
+    def step_rk4(self, q: Array, qd: Array, tau: Array, dt: float) -> tuple[Array, Array]:
+        """One classical Runge-Kutta step under constant torque (a pure-numpy arm simulator)."""
+        n = self.chain.dof
+
+        def f(x: Array) -> Array:
+            return np.concatenate([x[n:], self.forward_dynamics(x[:n], x[n:], tau)])
+
+        x = np.concatenate([np.asarray(q, dtype=float), np.asarray(qd, dtype=float)])
+        k1 = f(x)
+        k2 = f(x + 0.5 * dt * k1)
+        k3 = f(x + 0.5 * dt * k2)
+        k4 = f(x + dt * k3)
+        x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return x[:n], x[n:]
 
     def kinetic_energy(self, q: Array, qd: Array) -> float:
         """Sum of 1/2 m v_com^2 + 1/2 omega^T I omega (for checks: independent of M)."""

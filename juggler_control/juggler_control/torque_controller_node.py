@@ -30,6 +30,7 @@ import time
 
 import numpy as np
 from juggler_description.buehgler_kinematics import load_arm_datasheet
+from juggler_description.robot_models import home_pose
 from juggler_description.wall_arm_kinematics import load_wall_arm
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
@@ -50,7 +51,6 @@ from juggler_control.computed_torque import (
 )
 from juggler_control.racket_reference import JointReference as JointRef
 from juggler_control.racket_reference import pose_reference
-from juggler_control.serial_computed_torque import SerialComputedTorque
 from juggler_control.task_space_control import (
     TaskSpaceController,
     TaskSpaceGains,
@@ -138,9 +138,11 @@ class TorqueControllerNode(Node):
             w = DEFAULT_NATURAL_FREQUENCY
             kp = p('kp', [w * w] * 5, _d('position gains, 1/s^2 (per joint)')).value
             kd = p('kd', [2.0 * w] * 5, _d('velocity gains, 1/s (per joint)')).value
-            self.controller = SerialComputedTorque(wall_arm_dynamics(arm), arm.position_min,
-                                                   arm.position_max, arm.torque_max, kp, kd)
-            self._torque = lambda q, qd, ref: self.controller.torque(q, qd, *ref)
+            self.controller = ComputedTorqueController(
+                wall_arm_dynamics(arm), arm, TrackingGains(kp=tuple(kp), kd=tuple(kd)),
+                nominal_pose=np.array(home_pose('wall_arm')))
+            self._torque = lambda q, qd, ref: self.controller.torque(q, qd, *ref,
+                                                                     pd_only=self.pd_only)
         else:
             raise ValueError(f'control_space must be "joint" or "task", got {space!r}')
 

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from juggler_description.wall_arm_kinematics import normal_from_angles
+from juggler_interfaces.ballistics import apex_height
 
 from juggler_control.impact_model import GRAVITY, impact_velocity
 
@@ -243,11 +244,6 @@ def theta_rx_law(y_b: float, theta_b: float, p: WallLawParams) -> float:
 
 # --- prediction: eqs. (27)-(29) --------------------------------------------------------------------
 
-def apex_height(p_b: Array, v_b: Array, gravity: float = GRAVITY) -> float:
-    """Apex height of the current flight (already passed or still to come): z + v_z^2 / (2 g)."""
-    return float(p_b[2]) + float(v_b[2]) ** 2 / (2.0 * gravity)
-
-
 def predict_hit(p_b: Array, v_b: Array, p: WallLawParams) -> HitPrediction:
     """Eqs. (27)-(29) from the ball position / velocity now.
 
@@ -322,7 +318,7 @@ class WallLaw:
 
     def command(self, p_b: Array, v_b: Array) -> HitCommand:
         p = self.params
-        if not self.wall_phase and wall_phase_ready(apex_height(p_b, v_b, p.gravity), p):
+        if not self.wall_phase and wall_phase_ready(apex_height(p_b[2], v_b[2], p.gravity), p):
             self.wall_phase = True
         pred = predict_hit(p_b, v_b, p)
         return wall_hit_command(pred, p) if self.wall_phase else paddle_hit_command(pred, p)
@@ -348,7 +344,6 @@ __all__ = [
     'Unreachable',
     'WallLaw',
     'WallLawParams',
-    'apex_height',
     'closed_loop_multiplier',
     'equilibrium_product',
     'gain_kx',

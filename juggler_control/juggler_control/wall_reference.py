@@ -46,6 +46,7 @@ from juggler_description.wall_arm_kinematics import (
     inverse_kinematics,
     normal_from_angles,
 )
+from juggler_interfaces.ballistics import apex_height
 
 from juggler_control.racket_recoil import effective_restitution, racket_effective_mass
 from juggler_control.racket_reference import JointReference, PoseReference, joint_reference
@@ -55,7 +56,6 @@ from juggler_control.wall_law import (
     HitPrediction,
     Unreachable,
     WallLaw,
-    apex_height,
     predict_hit,
     racket_position_reference,
 )
@@ -174,7 +174,7 @@ class WallReference:
                 self._met_wall |= pred.wall_ahead
                 self.command, self._time_to_hit = cmd, pred.time
                 if self._met_wall and not pred.wall_ahead and v_b[2] < 0.0:
-                    self._last = (pred, apex_height(p_b, v_b, p.gravity))   # past the wall, falling
+                    self._last = (pred, apex_height(p_b[2], v_b[2], p.gravity))   # past the wall, falling
         except Unreachable:
             pass
         if self.command is None:

@@ -16,21 +16,15 @@ def random_q(rng: np.random.Generator) -> np.ndarray:
     return rng.uniform(LIM.position_min, LIM.position_max)
 
 
-def test_link3_frame_is_gripper_frame() -> None:
-    q = np.array([0.3, -1.2, 0.4])
-    kin = ARM.link_kinematics(q)
-    h = bk.gripper_frame(q)
-    np.testing.assert_allclose(kin.rotations[2], h[:3, :3], atol=1e-15)
-    np.testing.assert_allclose(kin.origins[2], h[:3, 3], atol=1e-15)
-
-
 def test_mass_matrix_symmetric_positive_definite_and_kinetic_energy() -> None:
     rng = np.random.default_rng(0)
     for _ in range(50):
         q, qd = random_q(rng), rng.normal(size=3)
         m = ARM.mass_matrix(q)
         np.testing.assert_allclose(m, m.T, atol=1e-12)
-        np.testing.assert_allclose(m, ARM.mass_matrix_rnea(q), atol=1e-12)
+        # the serial chain's M (com Jacobians) against the float RNEA's columns M e_j
+        columns = [ARM.rnea(q, np.zeros(3), e, gravity=False) for e in np.eye(3)]
+        np.testing.assert_allclose(m, np.column_stack(columns), atol=1e-12)
         assert np.min(np.linalg.eigvalsh(m)) > 0
         # 1/2 qd^T M qd equals the kinetic energy summed over the links.
         assert 0.5 * qd @ m @ qd == pytest.approx(ARM.kinetic_energy(q, qd), rel=1e-12)

@@ -138,7 +138,8 @@ def test_trim_once_per_wall_flight_from_the_ball_past_the_wall():
     """The trim measures the hit point and apex from the last estimate of the ball past the wall and
     falling, once per flight: unsettled post-impact estimates that make the predicted time to the hit
     jump twice (two "new flights" within 4 ms of a hit) must not trim again."""
-    from juggler_control.wall_law import apex_height, predict_hit
+    from juggler_control.wall_law import predict_hit
+    from juggler_interfaces.ballistics import apex_height
     gain, step = 0.3, 0.02
     ref = WallReference(WallLaw(P, wall_phase=True),
                         config=ReferenceConfig(trim_gain=gain, trim_step=step, ball_mass=0.0))
@@ -149,7 +150,7 @@ def test_trim_once_per_wall_flight_from_the_ball_past_the_wall():
         ref.pose(t, p_b, v_b)
     expected_pred = predict_hit(p_b, v_b, ref.law.params)
     err = np.array([expected_pred.position[0] - P.x_bd, expected_pred.position[1] - P.y_bd,
-                    apex_height(p_b, v_b, P.gravity) - P.apex_height])
+                    apex_height(p_b[2], v_b[2], P.gravity) - P.apex_height])
     # after the hit: one unsettled estimate (rising too slowly: the wall ahead, a hit 0.42 s away at
     # x = 0.78, reachable), then good ones (0.60 s away: a second "new flight")
     p_b, v_b = _wall_flight_state(0.004, vx, vz)

@@ -3,7 +3,7 @@ and agreement with the Buehgler ArmDynamics (the same equations, so the Buehgler
 
 import numpy as np
 import pytest
-from juggler_description.buehgler_kinematics import default_datasheet
+from juggler_description.buehgler_kinematics import buehgler_chain, default_datasheet
 from juggler_description.serial_chain import Joint, RigidBody, SerialChain
 from juggler_description.wall_arm_kinematics import NOMINAL_SEED, default_wall_arm
 
@@ -48,19 +48,16 @@ def test_power_balance_and_gravity_gradient():
 
 
 def test_same_as_the_buehgler_arm_dynamics():
-    """The Buehgler datasheet as a chain: Rz(q1) . Trans(0, d2, 0) Ry(q2) . Rz(q3)."""
+    """ArmDynamics' float RNEA pass (its fast path) against the generic pass on the same chain."""
     ds = default_datasheet()
-    links = [RigidBody(l.mass, np.array(l.com), np.diag(l.inertia)) for l in ds.links]
-    z, y = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
-    chain = SerialChain((Joint('joint1', np.zeros(3), z, links[0]),
-                         Joint('joint2', np.array([0.0, ds.geometry.d2, 0.0]), y, links[1]),
-                         Joint('joint3', np.zeros(3), z, links[2])))
+    chain = buehgler_chain(ds)
     ours, theirs = SerialChainDynamics(chain, np.array(ds.joints.damping)), ArmDynamics(ds)
     rng = np.random.default_rng(2)
     for _ in range(5):
         q, qd, qdd = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
         assert ours.inverse_dynamics(q, qd, qdd) == pytest.approx(theirs.inverse_dynamics(q, qd, qdd), abs=1e-12)
-        assert ours.mass_matrix(q) == pytest.approx(theirs.mass_matrix(q), abs=1e-12)
+        assert ours.rnea(q, qd, qdd, gravity=False) == pytest.approx(
+            theirs.rnea(q, qd, qdd, gravity=False), abs=1e-12)
 
 
 def test_locked_joint_is_rigid():

@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from juggler_description.serial_chain import Joint, RigidBody, SerialChain
+
 Array = np.ndarray
 
 DATASHEET_PATH = Path(__file__).resolve().parent / 'config' / 'buehgler_arm.yaml'
@@ -101,6 +103,21 @@ def load_arm_datasheet(path: str | Path | None = None) -> ArmDatasheet:
 def default_datasheet() -> ArmDatasheet:
     """The package datasheet, read once."""
     return load_arm_datasheet()
+
+
+def buehgler_chain(datasheet: ArmDatasheet | None = None) -> SerialChain:
+    """The arm as a serial chain: Rz(q1) . Trans(0, d2, 0) Ry(q2) . Rz(q3), tool = gripper frame.
+
+    The same frames as eq. (5) (tool_frame(chain, q) is H(q), checked in the tests), with each
+    link's mass, centre of mass and principal inertia from the datasheet.
+    """
+    ds = default_datasheet() if datasheet is None else datasheet
+    links = [RigidBody(link.mass, np.array(link.com), np.diag(link.inertia)) for link in ds.links]
+    z, y = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
+    names = ds.joints.names
+    return SerialChain((Joint(names[0], np.zeros(3), z, links[0]),
+                        Joint(names[1], np.array([0.0, ds.geometry.d2, 0.0]), y, links[1]),
+                        Joint(names[2], np.zeros(3), z, links[2])))
 
 
 def _geom(geom: BuehglerGeometry | None) -> BuehglerGeometry:
@@ -221,6 +238,7 @@ def hit_point_jacobian(q: Array, s2: float, geom: BuehglerGeometry | None = None
 __all__ = [
     'ArmDatasheet',
     'BuehglerGeometry',
+    'buehgler_chain',
     'cross3',
     'JointLimits',
     'LinkInertia',

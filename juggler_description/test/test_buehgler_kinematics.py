@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from juggler_description import buehgler_kinematics as bk
+from juggler_description.serial_chain import tool_frame
 
 GEOM = bk.default_datasheet().geometry
 
@@ -97,3 +98,14 @@ def test_hit_point_jacobian_eq7() -> None:
             (bk.paddle_point(q + h * e, s2) - bk.paddle_point(q - h * e, s2)) / (2 * h) for e in np.eye(3)
         ])
         np.testing.assert_allclose(bk.hit_point_jacobian(q, s2), fd, atol=1e-8)
+
+
+def test_the_serial_chain_has_the_frames_of_eq5() -> None:
+    """buehgler_chain's tool frame is H(q) (the chain the dynamics are computed on)."""
+    chain = bk.buehgler_chain()
+    rng = np.random.default_rng(7)
+    for q in random_configurations(rng, 20):
+        r, p = tool_frame(chain, q)
+        h = bk.gripper_frame(q)
+        np.testing.assert_allclose(r, h[:3, :3], atol=1e-15)
+        np.testing.assert_allclose(p, h[:3, 3], atol=1e-15)

@@ -21,13 +21,16 @@ def flight_matrices(s: float, gravity: float = GRAVITY) -> tuple[np.ndarray, np.
     return a, np.array([0.0, 0.0, -0.5 * gravity * s * s, 0.0, 0.0, -gravity * s])
 
 
-def predict_ball(w: np.ndarray, dt: float, gravity: float = GRAVITY) -> np.ndarray:
-    """Ballistic prediction of eq. (2): the state dt seconds later (dt may be negative), exact."""
+def predict_ball(w: np.ndarray, dt: float | np.ndarray, gravity: float = GRAVITY) -> np.ndarray:
+    """Ballistic prediction of eq. (2): the state dt seconds later (dt may be negative), exact.
+
+    ``w`` may be a batch (K, 6) with one interval each in ``dt`` (K,).
+    """
     w = np.asarray(w, dtype=float)
     out = w.copy()
-    out[:3] += dt * w[3:]
-    out[2] -= 0.5 * gravity * dt * dt
-    out[5] -= gravity * dt
+    out[..., :3] += np.expand_dims(dt, -1) * w[..., 3:]
+    out[..., 2] -= 0.5 * gravity * dt * dt
+    out[..., 5] -= gravity * dt
     return out
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from juggler_interfaces.ballistics import GRAVITY
+from juggler_interfaces.ballistics import impact_velocity, predict_ball
 
 LOG_2PI = math.log(2.0 * math.pi)
 _I3 = np.eye(3)
@@ -25,11 +25,7 @@ _I3 = np.eye(3)
 
 def predict(x: np.ndarray, p: np.ndarray, s: np.ndarray, q: float) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (2) over per-candidate intervals s (K,) >= 0: states (K, 6), covariances (K, 6, 6)."""
-    s3 = s[:, None]
-    x = x.copy()
-    x[:, :3] += s3 * x[:, 3:]
-    x[:, 2] -= 0.5 * GRAVITY * s * s
-    x[:, 5] -= GRAVITY * s
+    x = predict_ball(x, s)
     s33 = s[:, None, None]
     ppp, ppv, pvv = p[:, :3, :3], p[:, :3, 3:], p[:, 3:, 3:]
     out = np.empty_like(p)
@@ -96,7 +92,7 @@ def restitution_jump(x: np.ndarray, p: np.ndarray, n: np.ndarray, e: float, u_n:
     """
     m = _I3 - (1.0 + e) * np.outer(n, n)
     x = x.copy()
-    x[:, 3:] = x[:, 3:] @ m.T + (1.0 + e) * u_n * n
+    x[:, 3:] = impact_velocity(x[:, 3:], u_n * n, n, e)
     p = p.copy()
     p[:, :3, 3:] = p[:, :3, 3:] @ m.T
     p[:, 3:, :3] = p[:, :3, 3:].transpose(0, 2, 1)

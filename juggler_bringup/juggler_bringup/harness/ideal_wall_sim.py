@@ -15,13 +15,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from juggler_control.impact_model import predict_ball
+from juggler_interfaces.ballistics import apex_height
 from juggler_control.wall_law import (
     HitCommand,
     HitPrediction,
     Unreachable,
     WallLaw,
     WallLawParams,
-    apex_height,
     closed_loop_multiplier,
     equilibrium_product,
     racket_normal,
@@ -84,7 +84,7 @@ class WallRun:
 
     def apexes(self) -> Array:
         """Apex height of each flight after a hit."""
-        return np.array([h.position[2] + h.v_out[2] ** 2 / (2.0 * 9.81) for h in self.hits])
+        return np.array([apex_height(h.position[2], h.v_out[2]) for h in self.hits])
 
 
 def _fly(w: Array, p: WallLawParams) -> tuple[float, float | None]:

@@ -37,6 +37,7 @@ from juggler_control.wall_law import HitCommand, WallLaw, WallLawParams
 from juggler_control.wall_metrics import consecutive_wall_hits, hit_point_errors, wall_hit_flags
 from juggler_control.wall_reference import ReferenceConfig, WallReference
 from juggler_description.wall_arm_kinematics import default_wall_arm
+from juggler_interfaces.ballistics import apex_height
 
 Array = np.ndarray
 
@@ -107,7 +108,8 @@ class LoopResult:
     def apexes(self, skip: int = 5) -> Array:
         """Apex heights of the ball centre after the wall-phase racket hits (ballistic from v_after)."""
         hits = [ev for ev, after_wall in self.racket_hits() if after_wall][skip:]
-        return np.array([ev.centre[2] + max(ev.v_after[2], 0.0) ** 2 / (2.0 * self.params.gravity) for ev in hits])
+        return np.array([apex_height(ev.centre[2], max(ev.v_after[2], 0.0), self.params.gravity)
+                         for ev in hits])
 
     def summary(self) -> str:
         mean, rms = self.hit_point_errors()
