@@ -9,11 +9,14 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <!-- the ros2_control bridge: forward_command_controller takes Float64MultiArray -->
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>juggler_msgs</exec_depend>
   <exec_depend>juggler_description</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <!-- the dynamics against MuJoCo on the robot files -->

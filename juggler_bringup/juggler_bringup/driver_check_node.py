@@ -37,9 +37,19 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from juggler_bringup.driver_check import (CameraStream, Check, JointStream, Limits, check_camera,
-                                          check_hold, check_joint_stream, check_refusals,
-                                          check_stale, check_stereo_pair, sustained_zero)
+from juggler_bringup.driver_check import (
+    CameraStream,
+    Check,
+    JointStream,
+    Limits,
+    check_camera,
+    check_hold,
+    check_joint_stream,
+    check_refusals,
+    check_stale,
+    check_stereo_pair,
+    sustained_zero,
+)
 
 COMMANDER_ID = '/juggler_check_driver'
 
@@ -49,22 +59,25 @@ def hold_controller(robot: str) -> tuple[list[str], Callable[[np.ndarray, np.nda
     """Joint names and the hold torque(q, qd, q_hold) of the controller's model of ``robot``."""
     if robot == 'buehgler':
         from juggler_control.arm_dynamics import ArmDynamics
-        from juggler_control.buehgler_kinematics import load_arm_datasheet
         from juggler_control.computed_torque import ComputedTorqueController, TrackingGains
+        from juggler_description.buehgler_kinematics import load_arm_datasheet
         sheet = load_arm_datasheet(None)
         ctl = ComputedTorqueController(ArmDynamics(sheet), sheet.joints, TrackingGains())
         return list(sheet.joints.names), lambda q, qd, qh: ctl.hold(q, qd, qh).tau
     if robot == 'wall_arm':
-        from juggler_control.computed_torque import DEFAULT_NATURAL_FREQUENCY as w
-        from juggler_control.serial_computed_torque import SerialComputedTorque
+        from juggler_control.computed_torque import (
+            DEFAULT_NATURAL_FREQUENCY,
+            ComputedTorqueController,
+            TrackingGains,
+        )
         from juggler_control.task_space_control import wall_arm_dynamics
-        from juggler_control.wall_arm_kinematics import load_wall_arm
+        from juggler_description.robot_models import home_pose
+        from juggler_description.wall_arm_kinematics import load_wall_arm
         arm = load_wall_arm(None)
-        n = len(arm.names)
-        ctl = SerialComputedTorque(wall_arm_dynamics(arm), arm.position_min, arm.position_max,
-                                   arm.torque_max, [w * w] * n, [2.0 * w] * n)
-        zero = np.zeros(n)
-        return list(arm.names), lambda q, qd, qh: ctl.torque(q, qd, qh, zero, zero)
+        gains = TrackingGains.from_frequency(DEFAULT_NATURAL_FREQUENCY, dof=len(arm.names))
+        ctl = ComputedTorqueController(wall_arm_dynamics(arm), arm, gains,
+                                       nominal_pose=np.array(home_pose('wall_arm')))
+        return list(arm.names), lambda q, qd, qh: ctl.hold(q, qd, qh).tau
     raise ValueError(f'robot must be buehgler or wall_arm, got {robot!r}')
 
 

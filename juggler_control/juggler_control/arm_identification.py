@@ -24,11 +24,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from juggler_description.serial_chain import RigidBody
 
 from juggler_control.arm_parameter_file import ArmModel, check_physical
 from juggler_control.base_parameters import BaseParameters, base_parameters
 from juggler_control.dynamic_regressor import PARAMETERS_PER_LINK, link_parameters, regressor
-from juggler_control.serial_chain import RigidBody
 
 Array = np.ndarray
 

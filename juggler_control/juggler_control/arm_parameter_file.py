@@ -16,13 +16,13 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from juggler_description.buehgler_kinematics import DATASHEET_PATH as BUEHGLER_DATASHEET
+from juggler_description.buehgler_kinematics import load_arm_datasheet
+from juggler_description.serial_chain import Joint, RigidBody, SerialChain
+from juggler_description.wall_arm_kinematics import DATASHEET_PATH as WALL_ARM_DATASHEET
+from juggler_description.wall_arm_kinematics import load_wall_arm, rigid_body
 
-from juggler_control.buehgler_kinematics import _datasheet_path as buehgler_datasheet_path
-from juggler_control.buehgler_kinematics import load_arm_datasheet
 from juggler_control.dynamic_regressor import PARAMETERS_PER_LINK, body_from_parameters, link_parameters
-from juggler_control.serial_chain import Joint, RigidBody, SerialChain
-from juggler_control.wall_arm_kinematics import _body, _datasheet_path as wall_datasheet_path
-from juggler_control.wall_arm_kinematics import load_wall_arm
 
 Array = np.ndarray
 ROBOTS = ('buehgler', 'wall_arm')
@@ -76,27 +76,27 @@ def _coulomb(raw: dict, n: int) -> Array:
 def load_arm_model(robot: str, path: str | Path | None = None) -> ArmModel:
     """The datasheet of ``robot`` (default: the packaged one) as an :class:`ArmModel`."""
     if robot == 'buehgler':
-        source = Path(path) if path else buehgler_datasheet_path()
+        source = Path(path) if path else BUEHGLER_DATASHEET
         ds = load_arm_datasheet(source)
         raw = yaml.safe_load(source.read_text(encoding='utf-8'))
         z, y = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
         offsets = (np.zeros(3), np.array([0.0, ds.geometry.d2, 0.0]), np.zeros(3))
         keys = ('link1', 'link2', 'link3')
-        joints = tuple(Joint(name, off, axis, _body(raw['links'][key]))
+        joints = tuple(Joint(name, off, axis, rigid_body(raw['links'][key]))
                        for name, off, axis, key in zip(ds.joints.names, offsets, (z, y, z), keys))
         j = ds.joints
         return ArmModel('buehgler', SerialChain(joints), keys, tuple(j.names), np.array(j.position_min),
                         np.array(j.position_max), np.array(j.torque_max), np.array(j.damping),
                         _coulomb(raw['joints'], 3), np.zeros(PARAMETERS_PER_LINK * 3), source)
     if robot == 'wall_arm':
-        source = Path(path) if path else wall_datasheet_path()
+        source = Path(path) if path else WALL_ARM_DATASHEET
         arm = load_wall_arm(source)
         raw = yaml.safe_load(source.read_text(encoding='utf-8'))
         keys = tuple(j.name for j in arm.chain.joints)
         # The chain's own links without the racket (load_wall_arm lumps it into link 6).
-        joints = tuple(replace(j, link=_body(raw['links'][key])) for j, key in zip(arm.chain.joints, keys))
+        joints = tuple(replace(j, link=rigid_body(raw['links'][key])) for j, key in zip(arm.chain.joints, keys))
         racket = raw['geometry']['racket']
-        plate = _body(raw['links']['racket']).transformed(np.array(racket['rotation'], float),
+        plate = rigid_body(raw['links']['racket']).transformed(np.array(racket['rotation'], float),
                                                           np.array(racket['offset'], float))
         fixed = np.zeros(PARAMETERS_PER_LINK * len(joints))
         fixed[-PARAMETERS_PER_LINK:] = link_parameters(plate)

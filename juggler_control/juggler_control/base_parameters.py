@@ -17,9 +17,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from juggler_description.serial_chain import SerialChain
 
 from juggler_control.dynamic_regressor import parameter_names, regressor
-from juggler_control.serial_chain import SerialChain
 
 Array = np.ndarray
 

@@ -12,7 +12,7 @@ Newton-Euler about the joint origin is then linear in phi_i:
     n_i = I_o omega_dot + omega x (I_o omega) + h x a_o                   (about o_i, world)
 
 so :func:`rnea` (vectorised over samples) evaluated with unit parameter vectors gives the columns of
-the regressor Y: no symbolic algebra, any :class:`~juggler_control.serial_chain.SerialChain`.
+the regressor Y: no symbolic algebra, any :class:`~juggler_description.serial_chain.SerialChain`.
 Friction adds per active joint a viscous column qd_i and a Coulomb column sign(qd_i).
 
 The Slotine-Li regressor Y(q, qd, v, a) theta = M a + C(q, qd) v + g (with the Christoffel C, so
@@ -23,9 +23,9 @@ C(q, x) y = C(q, y) x, so C(q, qd) v = (c(qd + v) - c(qd) - c(v)) / 2 with c(x) 
 from __future__ import annotations
 
 import numpy as np
+from juggler_description.serial_chain import RigidBody, SerialChain
 
 from juggler_control.impact_model import GRAVITY
-from juggler_control.serial_chain import RigidBody, SerialChain
 
 Array = np.ndarray
 

@@ -26,31 +26,27 @@ Every refusal is counted on /diagnostics (``rejected/<reason>``), as are ``comma
 
 from __future__ import annotations
 
+from juggler_description.buehgler_kinematics import load_arm_datasheet
+from juggler_description.wall_arm_kinematics import load_wall_arm
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
+from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import to_ns
 from juggler_msgs.msg import JointTorqueCommand
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from juggler_control.buehgler_kinematics import load_arm_datasheet
 from juggler_control.effort_bridge import EffortBridge
-from juggler_control.wall_arm_kinematics import load_wall_arm
 
 #: what the broadcaster publishes on with ``use_local_topics: true``
 DEFAULT_HARDWARE_JOINT_STATES = '/joint_state_broadcaster/joint_states'
 #: best effort subscribes to reliable and best-effort publishers alike (drivers differ)
 HARDWARE_STATE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
-
-
-def _d(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text)
 
 
 def robot_joints(robot: str) -> tuple[list[str], list[float]]:

@@ -3,21 +3,32 @@ least-squares and physically consistent fits, the excitation checks and the writ
 
 import numpy as np
 import pytest
+from juggler_description.buehgler_kinematics import load_arm_datasheet
+from juggler_description.serial_chain import RigidBody
+from juggler_description.wall_arm_kinematics import load_wall_arm
 
 from juggler_control.arm_dynamics import ArmDynamics
-from juggler_control.arm_identification import (MotionData, PoorExcitationError, fit_base, identify,
-                                                physically_consistent, torque_rms)
+from juggler_control.arm_identification import (
+    MotionData,
+    PoorExcitationError,
+    fit_base,
+    identify,
+    physically_consistent,
+    torque_rms,
+)
 from juggler_control.arm_parameter_file import check_physical, load_arm_model, write_parameter_file
 from juggler_control.arm_perturbation import perturbed_arm
 from juggler_control.base_parameters import base_parameters
-from juggler_control.buehgler_kinematics import load_arm_datasheet
-from juggler_control.dynamic_regressor import (ChainKinematics, regressor, rigid_body_regressor, rnea,
-                                               slotine_li_regressor)
+from juggler_control.dynamic_regressor import (
+    ChainKinematics,
+    regressor,
+    rigid_body_regressor,
+    rnea,
+    slotine_li_regressor,
+)
 from juggler_control.excitation_trajectory import design_excitation
-from juggler_control.serial_chain import RigidBody
 from juggler_control.serial_chain_dynamics import SerialChainDynamics
 from juggler_control.task_space_control import wall_arm_dynamics
-from juggler_control.wall_arm_kinematics import load_wall_arm
 
 ROBOTS = ('buehgler', 'wall_arm')
 

@@ -55,8 +55,10 @@ class WallArm:
     damping: Array
 
 
-def _body(raw: dict) -> RigidBody:
-    return RigidBody(float(raw['mass']), np.array(raw['com'], dtype=float), np.diag(np.array(raw['inertia'], float)))
+def rigid_body(raw: dict) -> RigidBody:
+    """A datasheet link entry {mass, com, inertia (principal, diagonal)} as a RigidBody."""
+    return RigidBody(float(raw['mass']), np.array(raw['com'], dtype=float),
+                     np.diag(np.array(raw['inertia'], float)))
 
 
 def load_wall_arm(path: str | Path | None = None) -> WallArm:
@@ -68,9 +70,9 @@ def load_wall_arm(path: str | Path | None = None) -> WallArm:
     tool_rotation = np.array(racket['rotation'], dtype=float)
     joints = []
     for spec in raw['joints']:
-        link = _body(raw['links'][spec['name']])
+        link = rigid_body(raw['links'][spec['name']])
         if spec is raw['joints'][-1]:  # the racket is rigid on the last link
-            link = link.combined(_body(raw['links']['racket']).transformed(tool_rotation, tool_offset))
+            link = link.combined(rigid_body(raw['links']['racket']).transformed(tool_rotation, tool_offset))
         locked = spec.get('locked_at')
         joints.append(Joint(spec['name'], np.array(spec['offset'], float), np.array(spec['axis'], float), link,
                             None if locked is None else float(locked)))
@@ -182,4 +184,5 @@ __all__ = [
     'racket_jacobian',
     'racket_jacobian_dot_qd',
     'racket_pose',
+    'rigid_body',
 ]
