@@ -3,7 +3,7 @@
 import numpy as np
 from juggler_interfaces.conversions import pose_matrix
 from juggler_sim.scene import BUEHGLER
-from juggler_sim.stereo_rig import StereoGeometry
+from juggler_sim.stereo_geometry import StereoGeometry
 from juggler_vision.stereo_processor_node import DEFAULT_CAMERA_POSE
 
 

@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Callable
 
 # picks MUJOCO_GL (EGL, else OSMesa) before mujoco is imported
-from juggler_sim.stereo_rig import select_gl_backend  # isort: skip
+from juggler_sim.gl_backend import select_gl_backend  # isort: skip
 
 import cv2  # noqa: E402
 import mujoco  # noqa: E402

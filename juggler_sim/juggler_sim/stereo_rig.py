@@ -1,24 +1,17 @@
-"""Simulated stereo camera pair: geometry (ROS CameraInfo), MJCF cameras, rendering, noise (no ROS).
+"""Simulated stereo camera pair: MJCF cameras, rendering, noise (no ROS).
 
-Geometry
---------
-Two pinhole cameras with the same orientation (a rectified pair, no distortion), the right one
-``baseline`` metres along the left one's x axis. Optical frames follow ROS: z forward, x right,
-y down. Pixel coordinates follow ROS/OpenCV: the centre of pixel (col, row) is at (col, row), so
-an image of width W has its optical centre at ``cx = (W - 1) / 2``. CameraInfo:
-
-* ``K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]``, ``D = 0`` (plumb_bob), ``R = I``;
-* ``P_left = [K | 0]``, ``P_right = [K | (-fx * baseline, 0, 0)]``: both project points
-  expressed in the **left** optical frame (``stereo_left_optical``), as ROS stereo does.
+The pair's geometry (intrinsics, poses, projection, CameraInfo) is
+:mod:`juggler_sim.stereo_geometry` (re-exported here); the headless GL set-up is
+:mod:`juggler_sim.gl_backend`.
 
 Rendering
 ---------
 White, self-luminous balls on black (everything else has zero colour and emission, no lights, no
 headlight); shadows, reflections, skybox and MSAA off. ``mujoco.Renderer`` on EGL (OSMesa
-fallback, chosen in :mod:`juggler_sim.scene` before ``import mujoco``); a renderer must be created
-and used in the same thread. :class:`StereoRenderer` owns a private model and ``MjData``, so a
-separate process that only knows the joint positions and the ball positions can render
-(:meth:`StereoRenderer.render_pair`).
+fallback, chosen by :mod:`juggler_sim.gl_backend` before ``import mujoco``); a renderer must
+be created and used in the same thread. :class:`StereoRenderer` owns a private model and
+``MjData``, so a separate process that only knows the joint positions and the ball positions can
+render (:meth:`StereoRenderer.render_pair`).
 
 Noise (:class:`CameraNoise`)
 ----------------------------
@@ -26,7 +19,7 @@ Noise (:class:`CameraNoise`)
   shift ``(du, dv) ~ N(0, sigma^2)`` per axis (camera vibration / read-out jitter), realised by
   moving the principal point the renderer uses, while the published CameraInfo keeps the nominal
   one. Every blob centroid in that image then scatters by ``sigma`` px per axis.
-* ``intensity_sigma``: additive Gaussian grey-level noise (0 = off; costs ~3 ms per image).
+* ``intensity_sigma``: additive Gaussian grey-level noise (0 = off).
 * ``drop_probability``: a frame (both images) is lost with this probability; a dropped frame is
   not rendered.
 All random draws come from one ``numpy.random.Generator`` seeded at construction.
@@ -34,180 +27,23 @@ All random draws come from one ``numpy.random.Generator`` seeded at construction
 
 from __future__ import annotations
 
-import ctypes.util
-import math
-import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-
-def select_gl_backend() -> str:
-    """Pick MuJoCo's headless GL backend: EGL, else OSMesa; a ``MUJOCO_GL`` already set wins.
-
-    Must run before the first ``import mujoco`` (it runs when this module is imported, and
-    :mod:`juggler_sim.scene` and :mod:`juggler_sim.world` import this module first).
-    """
-    # Mesa's software rasteriser (llvmpipe, what EGL is without a GPU) splits each frame over
-    # worker threads; for two 640x480 images that costs more CPU than it saves: 4.2 ms -> 3.3 ms
-    # CPU per stereo pair measured with rendering in the calling thread. A GPU ignores it.
-    os.environ.setdefault('LP_NUM_THREADS', '0')
-    if 'MUJOCO_GL' not in os.environ:
-        if ctypes.util.find_library('EGL') is None and ctypes.util.find_library('OSMesa'):
-            os.environ['MUJOCO_GL'] = 'osmesa'
-        else:
-            os.environ['MUJOCO_GL'] = 'egl'
-    return os.environ['MUJOCO_GL']
-
-
-select_gl_backend()
+# the GL backend (MUJOCO_GL) must be chosen before anything imports mujoco
+from juggler_sim.gl_backend import select_gl_backend  # noqa: F401  # isort: skip
 
 import numpy as np  # noqa: E402
 
-
-@dataclass(frozen=True)
-class CameraNoise:
-    """Camera noise model (see module docstring). Defaults: 0.5 px jitter, nothing else."""
-
-    pixel_sigma: float = 0.5
-    intensity_sigma: float = 0.0
-    drop_probability: float = 0.0
-
-
-#: noise switched off (geometry tests, ground-truth renders)
-NO_NOISE = CameraNoise(pixel_sigma=0.0, intensity_sigma=0.0, drop_probability=0.0)
-
-
-@dataclass(frozen=True)
-class StereoConfig:
-    """Stereo rig: resolution, focal length, baseline, pose, noise.
-
-    The defaults see the Buehgler juggling volume (cylinder of radius 0.66 m about the z axis,
-    z from dg - 0.1 to dg + 1.0 m) whole in both cameras with >= 20 px margin: the rig stands
-    3 m from (0, 0, 0.5) at 20 deg elevation on the +x side, looking at it.
-
-    Attributes:
-        width, height: image size (px).
-        fx: focal length in pixels (square pixels: fy = fx).
-        baseline: distance between the optical centres along the left camera's x axis (m).
-        position: midpoint of the two optical centres (m, world).
-        target: point the optical axes are parallel to the direction to (m, world).
-        up: world direction that appears up in the image (the image y axis points against it).
-        name: camera prefix: cameras ``{name}_left``/``{name}_right``, optical frames
-            ``{name}_left_optical``/``{name}_right_optical``.
-        noise: noise model.
-        off_axis: shift the principal points (``cx`` of the left camera down, of the right one
-            up, by ``fx * baseline / 2 / distance to target``) so the target is at the centre of
-            both images, as in the rectified pair of a toed-in rig; it keeps the volume in view
-            with a baseline wide enough for millimetre depth. Rows stay identical (rectified).
-    """
-
-    width: int = 640
-    height: int = 480
-    fx: float = 700.0
-    baseline: float = 0.8
-    position: tuple[float, float, float] = (2.819, 0.0, 1.526)
-    target: tuple[float, float, float] = (0.0, 0.0, 0.5)
-    up: tuple[float, float, float] = (0.0, 0.0, 1.0)
-    name: str = 'stereo'
-    noise: CameraNoise = field(default_factory=CameraNoise)
-    off_axis: bool = False
-
-
-@dataclass(frozen=True)
-class CameraModel:
-    """One rectified pinhole camera of the pair, with its ROS CameraInfo matrices.
-
-    Attributes:
-        name: MuJoCo camera name (``stereo_left``).
-        frame_id: ROS optical frame (``stereo_left_optical``).
-        width, height: image size (px).
-        K: 3x3 intrinsics. P: 3x4 projection of points in the *left* optical frame.
-        position: optical centre (m, world).
-        R_world_optical: 3x3 rotation whose columns are the optical x, y, z axes in world.
-    """
-
-    name: str
-    frame_id: str
-    width: int
-    height: int
-    K: np.ndarray
-    P: np.ndarray
-    position: np.ndarray
-    R_world_optical: np.ndarray
-
-    def camera_info(self) -> dict:
-        """CameraInfo fields (flattened row-major, as in ``sensor_msgs/CameraInfo``)."""
-        return {
-            'frame_id': self.frame_id,
-            'width': self.width,
-            'height': self.height,
-            'distortion_model': 'plumb_bob',
-            'd': [0.0] * 5,
-            'k': self.K.reshape(-1).tolist(),
-            'r': np.eye(3).reshape(-1).tolist(),
-            'p': self.P.reshape(-1).tolist(),
-        }
-
-    def quaternion_xyzw(self) -> np.ndarray:
-        """Orientation of the optical frame in world as a unit quaternion (x, y, z, w)."""
-        w, x, y, z = _mat_to_quat_wxyz(self.R_world_optical)
-        return np.array([x, y, z, w])
-
-
-class StereoGeometry:
-    """Poses, CameraInfo and projections of a :class:`StereoConfig`."""
-
-    def __init__(self, config: StereoConfig = StereoConfig()):
-        self.config = config
-        c = np.asarray(config.position, float)
-        R = look_at_rotation(c, np.asarray(config.target, float), np.asarray(config.up, float))
-        fx = float(config.fx)
-        cx = (config.width - 1) / 2.0
-        cy = (config.height - 1) / 2.0
-        # Off-axis (shifted principal point) so the target is at the centre of both images: the
-        # rectified image pair of a toed-in rig. It lets a wide baseline -- depth precision goes
-        # as 1 / baseline -- keep the whole volume in both views.
-        shift = fx * 0.5 * config.baseline / float(np.linalg.norm(
-            np.asarray(config.target, float) - c)) if config.off_axis else 0.0
-        K_left = np.array([[fx, 0.0, cx - shift], [0.0, fx, cy], [0.0, 0.0, 1.0]])
-        K_right = np.array([[fx, 0.0, cx + shift], [0.0, fx, cy], [0.0, 0.0, 1.0]])
-        half = 0.5 * config.baseline * R[:, 0]
-        P_left = np.hstack([K_left, np.zeros((3, 1))])
-        P_right = np.hstack([K_right, np.zeros((3, 1))])
-        P_right[0, 3] = -fx * config.baseline
-        self.left = CameraModel(f'{config.name}_left', f'{config.name}_left_optical',
-                                config.width, config.height, K_left, P_left, c - half, R)
-        self.right = CameraModel(f'{config.name}_right', f'{config.name}_right_optical',
-                                 config.width, config.height, K_right, P_right, c + half, R.copy())
-
-    @property
-    def cameras(self) -> tuple[CameraModel, CameraModel]:
-        return (self.left, self.right)
-
-    def to_left_optical(self, points_world: np.ndarray) -> np.ndarray:
-        """World points (N, 3) -> coordinates in the left optical frame (N, 3)."""
-        p = np.atleast_2d(np.asarray(points_world, float))
-        return (p - self.left.position) @ self.left.R_world_optical
-
-    def project(self, points_world: np.ndarray, camera: str = 'left') -> np.ndarray:
-        """Pixel coordinates (N, 2) of world points through CameraInfo ``P`` of ``camera``."""
-        cam = self.left if camera == 'left' else self.right
-        X = self.to_left_optical(points_world)
-        uvw = X @ cam.P[:, :3].T + cam.P[:, 3]
-        return uvw[:, :2] / uvw[:, 2:3]
-
-
-def look_at_rotation(position: np.ndarray, target: np.ndarray,
-                     up: np.ndarray = np.array([0.0, 0.0, 1.0])) -> np.ndarray:
-    """Rotation (columns = optical x, y, z in world) of a camera at ``position`` facing ``target``."""
-    z = target - position
-    z = z / np.linalg.norm(z)
-    x = np.cross(z, up)
-    nx = np.linalg.norm(x)
-    if nx < 1e-9:
-        raise ValueError('camera looks along its up vector')
-    x = x / nx
-    y = np.cross(z, x)
-    return np.column_stack([x, y, z])
+from juggler_sim.stereo_geometry import (  # noqa: E402, F401  (re-exported)
+    NO_NOISE,
+    CameraModel,
+    CameraNoise,
+    StereoConfig,
+    StereoGeometry,
+    cylinder_points,
+    fits_in_view,
+    look_at_rotation,
+)
 
 
 def _mat_to_quat_wxyz(R: np.ndarray) -> np.ndarray:
@@ -292,9 +128,9 @@ class StereoRenderer:
     """
 
     def __init__(self, options=None, seed: int = 0, noise: CameraNoise | None = None):
-        from .scene import SceneOptions, build_model  # (import cycle: scene imports this module)
-
         import mujoco
+
+        from .scene import SceneOptions, build_model  # (import cycle: scene imports this module)
         self._mujoco = mujoco
         self.options = options if options is not None else SceneOptions()
         self.config = self.options.stereo_config
@@ -413,28 +249,6 @@ def _shift_to_principal(shift: tuple[float, float]) -> np.ndarray:
     du, dv = shift
     # measured: MuJoCo's principal offset moves the image content against both pixel axes
     return -np.array([du, dv]) * _PIXEL_PITCH
-
-
-def fits_in_view(geometry: StereoGeometry, points_world: np.ndarray, margin_px: float = 0.0
-                 ) -> bool:
-    """True if every point projects into both images with ``margin_px`` to spare (and in front)."""
-    X = geometry.to_left_optical(points_world)
-    if np.any(X[:, 2] <= 0):
-        return False
-    w, h = geometry.config.width, geometry.config.height
-    for cam in ('left', 'right'):
-        uv = geometry.project(points_world, cam)
-        if (np.any(uv[:, 0] < margin_px) or np.any(uv[:, 0] > w - 1 - margin_px)
-                or np.any(uv[:, 1] < margin_px) or np.any(uv[:, 1] > h - 1 - margin_px)):
-            return False
-    return True
-
-
-def cylinder_points(radius: float, z_min: float, z_max: float, n: int = 72) -> np.ndarray:
-    """Points on the rims of a z-axis cylinder (for view checks of the juggling volume)."""
-    t = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
-    rim = np.column_stack([radius * np.cos(t), radius * np.sin(t)])
-    return np.vstack([np.column_stack([rim, np.full(n, z)]) for z in (z_min, z_max)])
 
 
 __all__ = [

@@ -142,3 +142,16 @@ def test_planes_left_out_of_the_render_change_no_pixel():
         assert (a.left > 128).sum() > 50                   # the ball is in view
         np.testing.assert_array_equal(a.left, b.left)
         np.testing.assert_array_equal(a.right, b.right)
+
+
+def test_quaternion_of_the_geometry_equals_mujocos() -> None:
+    """stereo_geometry's numpy quaternion (no MuJoCo there) against mju_mat2Quat."""
+    from juggler_sim.stereo_geometry import rotation_to_quaternion_xyzw
+    from juggler_sim.stereo_rig import _mat_to_quat_wxyz
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        q *= np.sign(np.linalg.det(q))
+        w, x, y, z = _mat_to_quat_wxyz(q)
+        expected = np.array([x, y, z, w]) * (1.0 if w >= 0.0 else -1.0)
+        np.testing.assert_allclose(rotation_to_quaternion_xyzw(q), expected, atol=1e-12)

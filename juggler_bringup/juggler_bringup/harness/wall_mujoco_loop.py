@@ -153,7 +153,7 @@ class StereoFilterFrames:
 
     def __init__(self, cfg: LoopConfig) -> None:
         from juggler_sim.scene import WALL_ARM
-        from juggler_sim.stereo_rig import StereoGeometry
+        from juggler_sim.stereo_geometry import StereoGeometry
         from juggler_vision.ball_filter import DEFAULT_IMPACTS, FilterConfig, ImpactHypothesis
         from juggler_vision.triangulation import StereoRig
 
