@@ -1,0 +1,365 @@
+"""The impact re-fit of one ball's filter: which impact explains the frames, and when.
+
+At an impact (Rizzi & Koditschek 1992, eq. 3) the velocity jumps and the flight model of
+eq. (2) breaks; :class:`ImpactRefit` (the re-fitting half of ball_filter.BallFilter) replays
+the frames around the flagged one under each velocity-jump hypothesis and impact time and
+averages them by marginal likelihood (see ball_filter's module docstring for the model).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import flight_batch
+from .kalman_flight import Record, flight_transition, kf_step, process_noise
+from .striker_contact import Contact, ContactFinder
+
+
+@dataclass(frozen=True)
+class ImpactHypothesis:
+    """Prior on the velocity jump Delta at an impact: N(0, sigma_axial^2 a a^T + sigma_lateral^2 (I - a a^T)).
+
+    axis None means isotropic (sigma_axial everywhere). prior is the hypothesis' prior probability.
+    """
+
+    name: str
+    axis: tuple[float, float, float] | None
+    sigma_axial: float
+    sigma_lateral: float
+    prior: float
+    # Eq. (3)'s restitution law (contacts only): the normal jump is predicted from the
+    # pre-impact state and the face's speed, sigma_axial is replaced by the law's own spread.
+    restitution_law: bool = False
+
+    def covariance(self) -> np.ndarray:
+        if self.axis is None:
+            return self.sigma_axial**2 * np.eye(3)
+        a = np.asarray(self.axis, dtype=float)
+        a = a / np.linalg.norm(a)
+        aa = np.outer(a, a)
+        return self.sigma_axial**2 * aa + self.sigma_lateral**2 * (np.eye(3) - aa)
+
+
+# Defaults for paddle juggling (eq. 3 with a near-horizontal paddle: Delta along z). "tilted"
+# covers a paddle a few degrees off horizontal (the mirror law tilts it to steer), "general" any
+# impact (arm, wall, racket). A wall juggle adds ImpactHypothesis('wall', (1, 0, 0), ...).
+DEFAULT_IMPACTS = (
+    ImpactHypothesis('paddle', (0.0, 0.0, 1.0), 10.0, 0.02, 0.4),
+    ImpactHypothesis('tilted', (0.0, 0.0, 1.0), 10.0, 0.5, 0.3),
+    ImpactHypothesis('general', None, 10.0, 10.0, 0.3),
+)
+
+
+# Contact hypotheses (a striker contact predicted from the joint states): the jump is along the
+# contact normal (axis None here = "the contact's normal"). 'contact': eq. (3) as it stands, a
+# frictionless face changes only the normal velocity (the simulator's striker and wall are
+# condim 1); 'contact_spin': a real ball's friction and spin change the tangential one too.
+# 'contact_e3': 'contact' with eq. (3)'s restitution law as the prior on the normal speed (when
+# the surface has a restitution in FilterConfig.restitution; else its prior goes to the others),
+# and a tangential jump of 2 mm/s only: the pre-impact flight's tangential velocity then carries
+# through the impact, so the frames of every flight keep counting in depth (the stereo's noisy
+# axis, horizontal here). The simulator's paddle changes the tangential velocity by < 0.02 mm/s
+# (one_ball bag, /sim/impacts against the FK normal); 20 mm/s here cost 0.3 mm of in-flight
+# position RMS (docs/results.md). A real ball's friction and spin fall to 'contact_spin'.
+DEFAULT_CONTACTS = (
+    ImpactHypothesis('contact_e3', None, 0.0, 0.002, 0.4, restitution_law=True),
+    ImpactHypothesis('contact', None, 10.0, 0.02, 0.2),
+    ImpactHypothesis('contact_spin', None, 10.0, 0.5, 0.2),
+)
+
+
+def _jump_covariance(h: ImpactHypothesis, normal: np.ndarray) -> np.ndarray:
+    """h's covariance with its axis set to the contact normal."""
+    return ImpactHypothesis(h.name, tuple(normal), h.sigma_axial, h.sigma_lateral, h.prior).covariance()
+
+
+@dataclass(frozen=True)
+class ImpactEstimate:
+    """Result of an impact re-fit: the most probable explanation and the collapsed state."""
+
+    time: float  # most probable impact time (nan for 'none' / 'outlier')
+    hypothesis: str  # most probable: 'none', 'outlier' or an ImpactHypothesis name
+    probability: float  # posterior probability of that hypothesis
+    velocity_before: np.ndarray | None
+    velocity_after: np.ndarray
+
+
+@dataclass(frozen=True)
+class _ContactPrior:
+    """A predicted striker contact, its time's standard deviation (s), and eq. (3)'s
+    restitution there (None: no restitution law for this surface)."""
+
+    contact: Contact
+    sigma_t: float
+    restitution: float | None = None
+
+
+class ImpactRefit:
+    """The re-fit half of BallFilter (its state: cfg, x, p, t, the re-fit's records, the contact).
+
+    Needs the host's `_carry` (eq. 2 with process noise) and `_eq3` (eq. 3 on candidates).
+    """
+
+    def _anchor(self, t_i: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """The contact's plane measurement for impact times t_i: (n, targets of n . b, variance).
+
+        When the velocity turns, the ball centre is one radius off the face minus how far the
+        gap has closed since the touch: closing speed x delay, delay uniform on
+        [0, contact_duration] (mean and variance of that uniform; eq. 3's impact is where the
+        pre- and post-impact flights meet). The face moves with its normal speed meanwhile.
+        """
+        cfg, c = self.cfg, self._contact.contact
+        closing_len = c.closing_speed * cfg.contact_duration
+        target = (float(c.normal @ c.position) + c.surface_speed * (t_i - c.time) - 0.5 * closing_len)
+        return c.normal, target, closing_len**2 / 12.0 + cfg.contact_surface_sigma**2
+
+    def _find_contact(self, finder: ContactFinder) -> _ContactPrior | None:
+        """The contact of the pre-impact flight with a striking surface before the flagged
+        frame, with the standard deviation (s) of its time and the face's normal speed.
+
+        Asked from the re-fit's base state, then once more from the base updated with the
+        look-back frames that came before that contact (pre-impact frames: their flight is the
+        better one to extrapolate, by ~1 frame less).
+        """
+        recs = self._refit
+        lo, hi = recs[0].t_before, recs[-1].t
+        x, p, t = recs[0].x_before, recs[0].p_before, recs[0].t_before
+        c = finder.first_contact(x, t, lo, hi)
+        pre = [rec for rec in recs[:-1] if c is not None and rec.t < c.time]
+        if pre:
+            for rec in pre:
+                x, p, _ = kf_step(x, p, t, rec.t, rec.z, rec.r, self.cfg.accel_noise_density, rec.b)
+                t = rec.t
+            c = finder.first_contact(x, t, t, hi) or c
+        if c is None or not c.closing_speed > 0.0:
+            return None
+        p_pos = self._carry(x, p, c.time - t)[1][:3, :3]
+        sigma_t = math.sqrt(float(c.normal @ p_pos @ c.normal)) / c.closing_speed
+        return _ContactPrior(c, sigma_t, self._restitution(c))
+
+    def _law_jump(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. (3) with the contact's restitution and face speed on candidates (K, 6) / (K, 6, 6)."""
+        return self._eq3(x, p, self._contact.contact, self._contact.restitution)
+
+    def _replay(self, jump_cov: np.ndarray | None, t_i: float, skip: int = -1, keep: bool = False,
+                anchored: bool = False, law: bool = False):
+        """Run the buffered measurements from the base state, adding jump_cov to the velocity
+        covariance at t_i (None: no jump) and leaving out record `skip`; anchored: the contact's
+        plane measurement at t_i first (`_anchor`); law: eq. (3)'s map before the jump (`_law_jump`).
+
+        Returns (log-likelihood of the used measurements, x, p, kept records).
+        """
+        q = self.cfg.accel_noise_density
+        recs = self._refit
+        x, p, t = recs[0].x_before, recs[0].p_before, recs[0].t_before
+        total, jumped, kept = 0.0, jump_cov is None, []
+        for k, rec in enumerate(recs):
+            if not jumped and rec.t > t_i:
+                # Eq. (2) to the impact, then the velocity jump of eq. (3) with unknown n, alpha, v.
+                a, b = flight_transition(t_i - t)
+                x = a @ x + b
+                p = a @ p @ a.T + process_noise(t_i - t, q)
+                if anchored:
+                    n, target, var = self._anchor(np.array([t_i]))
+                    xs, ps, ll = flight_batch.plane_update(x[None], p[None], n, target, var)
+                    x, p, total = xs[0], ps[0], total + float(ll[0])
+                if law:
+                    xs, ps = self._law_jump(x[None], p[None])
+                    x, p = xs[0], ps[0]
+                p = p.copy()
+                p[3:, 3:] += jump_cov
+                t, jumped = t_i, True
+            if k == skip:
+                continue
+            if keep:
+                kept.append(Record(rec.t, rec.z, rec.r, x, p, t, rec.b))
+            x, p, ll = kf_step(x, p, t, rec.t, rec.z, rec.r, q, rec.b)
+            t = rec.t
+            total += ll
+        return total, x, p, kept
+
+    def _replay_batch(self, jump_covs: np.ndarray, t_is: np.ndarray, anchored: np.ndarray | None = None,
+                      law: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`_replay` for K (jump covariance (K, 3, 3), impact time (K,), anchored (K,) bool,
+        law (K,) bool) candidates at once.
+
+        Returns (log-likelihoods (K,), states (K, 6), covariances (K, 6, 6)); see flight_batch.
+        """
+        q = self.cfg.accel_noise_density
+        recs = self._refit
+        k = len(t_is)
+        x = np.repeat(recs[0].x_before[None, :], k, axis=0)
+        p = np.repeat(recs[0].p_before[None, :, :], k, axis=0)
+        t = np.full(k, recs[0].t_before)
+        jumped = np.zeros(k, dtype=bool)
+        total = np.zeros(k)
+        for rec in recs:
+            now = ~jumped & (rec.t > t_is)
+            if now.any():
+                # Eq. (2) to the impact (position continuous), then eq. (3)'s velocity jump.
+                xj, pj = flight_batch.predict(x[now], p[now], t_is[now] - t[now], q)
+                if anchored is not None and (now & anchored).any():
+                    at = anchored[now]
+                    n, target, var = self._anchor(t_is[now][at])
+                    xj[at], pj[at], ll = flight_batch.plane_update(xj[at], pj[at], n, target, var)
+                    total[np.flatnonzero(now)[at]] += ll
+                if law is not None and (now & law).any():
+                    lw = law[now]
+                    xj[lw], pj[lw] = self._law_jump(xj[lw], pj[lw])
+                pj[:, 3:, 3:] += jump_covs[now]
+                x[now], p[now], t[now], jumped[now] = xj, pj, t_is[now], True
+            x, p = flight_batch.predict(x, p, rec.t - t, q)
+            x, p, ll = flight_batch.update(x, p, rec.z, rec.r, rec.b)
+            t[:] = rec.t
+            total += ll
+        return total, x, p
+
+    def _peak_time(self, cov: np.ndarray, a: float, b: float, points: int = 9, levels: int = 4) -> float:
+        """Impact time of largest likelihood on [a, b]: nested grids, each +-1 cell of the last.
+
+        Batched grids instead of a golden-section search: 4 levels of 9 candidates resolve
+        (b - a) / 8 / 4^3 (~20 us for a 60 Hz frame interval) in 4 batched replays, where the
+        golden section needed 14 sequential ones. Grids also do not assume a unimodal peak.
+        """
+        best = 0.5 * (a + b)
+        for _ in range(levels):
+            ts = np.linspace(a, b, points)
+            ll = self._replay_batch(np.repeat(cov[None], points, axis=0), ts)[0]
+            j = int(np.argmax(ll))
+            best, step = float(ts[j]), (b - a) / (points - 1)
+            a, b = max(a, best - step), min(b, best + step)
+        return best
+
+    def _refit_impact(self) -> ImpactEstimate:
+        """Bayesian model average over {no impact, outlier, impact hypothesis x impact time}.
+
+        Every candidate explains the same buffered measurements, so their log-likelihoods (the
+        marginal likelihoods of linear-Gaussian models) are comparable. The impact time has a
+        uniform prior between the base state and the first flagged measurement and is integrated
+        on a grid, the best hypothesis' peak by Laplace's method. The filter takes the moment-matched mixture: with one
+        post-impact frame the impact time is unknown and the covariance says so.
+
+        Position continuity at the impact (the replay carries the pre-impact state to t_i and
+        only the velocity jumps) constrains the impact time, not the post-impact normal speed:
+        any post-impact line meets the pre-impact parabola somewhere, so t_i moves with it
+        (test_impact_information.py shows the normal-speed error equals a free fit's).
+
+        A predicted striker contact (self._contact) adds the contact hypotheses: impact time
+        uniform over the contact duration (widened by the contact time's uncertainty), integrated on a grid of
+        cfg.contact_time_steps points; jump along the contact normal (eq. 3). They take
+        their priors' share of the impact probability, the vision-only hypotheses the rest.
+        """
+        cfg, recs = self.cfg, self._refit
+        i_flag = len(recs) - self._n_after_flag
+        lo, hi = recs[0].t_before, recs[i_flag].t
+        # candidates: (log weight, x, p, name, t_i)
+        cands = []
+        ll, x, p, _ = self._replay(None, math.inf)
+        cands.append((ll + math.log(cfg.no_impact_prior), x, p, 'none', math.nan))
+        ll, x, p, _ = self._replay(None, math.inf, skip=i_flag)
+        cands.append((ll + math.log(cfg.outlier_prior * cfg.clutter_density), x, p, 'outlier', math.nan))
+        n = cfg.impact_time_steps * (i_flag + 1)
+        width = (hi - lo) / n
+        covs = {h.name: h.covariance() for h in cfg.impact_hypotheses}
+        grid = lo + (np.arange(n) + 0.5) * width
+        # Candidate batches: (hypothesis, its covariance, its impact-time grid, log prior per point).
+        vision_share = 1.0
+        batches = []
+        laws: set[str] = set()  # names of the candidates with eq. (3)'s restitution prior
+        if self._contact is not None and cfg.contact_hypotheses:
+            c, sigma_t = self._contact.contact, self._contact.sigma_t
+            m, spread = cfg.contact_time_steps, cfg.contact_time_sigmas * sigma_t
+            t0, t1 = max(lo, c.time - spread), min(hi, c.time + cfg.contact_duration + spread)
+            if t1 > t0:
+                share = sum(h.prior for h in cfg.contact_hypotheses)
+                vision_share = max(0.0, 1.0 - share)
+                used = [h for h in cfg.contact_hypotheses
+                        if not h.restitution_law or self._contact.restitution is not None]
+                # A law-less surface: the contact hypotheses left keep the contacts' share.
+                scale = share / max(sum(h.prior for h in used), 1e-300)
+                c_grid = t0 + (np.arange(m) + 0.5) * ((t1 - t0) / m)
+                for h in used:
+                    name = f'{h.name}:{c.surface}'
+                    covs[name] = _jump_covariance(h, c.normal)
+                    if h.restitution_law:
+                        laws.add(name)
+                    batches.append((name, covs[name], c_grid, math.log(scale * h.prior / m)))
+        if vision_share > 0.0:
+            for h in cfg.impact_hypotheses:
+                batches.append((h.name, covs[h.name], grid, math.log(vision_share * h.prior / n)))
+        lls, xs, ps = self._replay_batch(
+            np.concatenate([np.repeat(cv[None], len(g), axis=0) for _, cv, g, _ in batches]),
+            np.concatenate([g for _, _, g, _ in batches]),
+            np.concatenate([np.full(len(g), ':' in name) for name, _, g, _ in batches]),
+            np.concatenate([np.full(len(g), name in laws) for name, _, g, _ in batches]) if laws else None)
+        k = 0
+        for name, _, g, log_w in batches:
+            for j in range(len(g)):
+                cands.append((float(lls[k]) + log_w, xs[k], ps[k], name, float(g[j])))
+                k += 1
+        best = 2 + int(np.argmax([c[0] for c in cands[2:]]))
+        best_name = cands[best][3]
+        if best_name in {h.name for h in cfg.impact_hypotheses}:
+            self._laplace(cands, best, lo, hi, width, vision_share)
+        log_ws = np.array([c[0] for c in cands])
+        w = np.exp(log_ws - log_ws.max())
+        w /= w.sum()
+        xs = np.array([c[1] for c in cands])
+        x_mean = w @ xs
+        dx = xs - x_mean
+        p_mean = np.einsum('k,kij->ij', w, np.array([c[2] for c in cands])) + (dx.T * w) @ dx
+        names = [c[3] for c in cands]
+        probs = {nm: float(w[[k for k, q in enumerate(names) if q == nm]].sum()) for nm in set(names)}
+        map_name = max(probs, key=probs.get)
+        i_map = int(np.argmax(np.where([q == map_name for q in names], w, -1.0)))
+        t_map = cands[i_map][4]
+        # The records of the most probable explanation seed the next impact's look-back.
+        if map_name == 'none':
+            kept = self._replay(None, math.inf, keep=True)[3]
+        elif map_name == 'outlier':
+            kept = self._replay(None, math.inf, skip=i_flag, keep=True)[3]
+        else:
+            kept = self._replay(covs[map_name], t_map, keep=True, anchored=':' in map_name,
+                                law=map_name in laws)[3]
+        self._map_kept = kept[-cfg.impact_lookback :]
+        self.x, self.p, self.t = x_mean, 0.5 * (p_mean + p_mean.T), recs[-1].t
+        v_before = None
+        if map_name not in ('none', 'outlier'):
+            v_before = self.predict_base(t_map)[3:]
+        return ImpactEstimate(t_map, map_name, probs[map_name], v_before, x_mean[3:].copy())
+
+    def _laplace(self, cands: list, best: int, lo: float, hi: float, width: float, share: float) -> None:
+        """Replace the best vision-only hypothesis' grid by its refined peak (Laplace's method).
+
+        Maximise, then integrate when the peak is narrower than a grid cell (the usual case
+        from 2 post-impact frames on). The velocity depends strongly on the impact time, so its
+        uncertainty must enter the covariance: P + var_t (dx/dt)(dx/dt)^T. Without it the
+        filter is overconfident in v_z.
+        """
+        h = next(h for h in self.cfg.impact_hypotheses if h.name == cands[best][3])
+        cov = h.covariance()
+        t_c = cands[best][4]
+        t_star = self._peak_time(cov, max(lo, t_c - width), min(hi, t_c + width))
+        eps = min(2e-4, 0.25 * width)
+        (l0, lm, lp), (x0, xm, xp), (p0, _, _) = self._replay_batch(
+            np.repeat(cov[None], 3, axis=0), np.array([t_star, t_star - eps, t_star + eps]))
+        curv = (2.0 * l0 - lm - lp) / eps**2
+        if curv > 0.0 and curv * (0.5 * width) ** 2 > 1.0:
+            var_t = 1.0 / curv
+            dxdt = (xp - xm) / (2.0 * eps)
+            log_ev = l0 + math.log(share * h.prior / (hi - lo)) + 0.5 * math.log(2.0 * math.pi * var_t)
+            cands[:] = [c for c in cands if c[3] != h.name]
+            cands.append((log_ev, x0, p0 + var_t * np.outer(dxdt, dxdt), h.name, t_star))
+
+    def predict_base(self, t: float) -> np.ndarray:
+        """State of the re-fit's base (pre-impact) estimate carried to t by eq. (2)."""
+        rec = self._refit[0]
+        a, b = flight_transition(t - rec.t_before)
+        return a @ rec.x_before + b
+
+
+__all__ = ['DEFAULT_CONTACTS', 'DEFAULT_IMPACTS', 'ImpactEstimate', 'ImpactHypothesis',
+           'ImpactRefit']

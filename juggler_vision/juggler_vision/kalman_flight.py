@@ -1,0 +1,83 @@
+"""Kalman steps on eq. (2) for one ball state (the batched candidates: flight_batch).
+
+Rizzi & Koditschek 1992, eq. (2): w_{j+1} = A_s w_j + a_s with b_j = C w_j, C = [I, 0]; white
+acceleration noise of density q gives the process noise of `process_noise`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from juggler_interfaces.ballistics import GRAVITY
+from juggler_interfaces.ballistics import flight_matrices as flight_transition
+
+from .triangulation import inv3 as _inv3
+
+ACCEL = np.array([0.0, 0.0, -GRAVITY])
+LOG_2PI = math.log(2.0 * math.pi)
+
+
+_I3 = np.eye(3)
+# process_noise = q (s^3/3 Q3 + s^2/2 Q2 + s Q1): constant patterns, so no np.block per call.
+_Q3 = np.kron(np.array([[1.0, 0.0], [0.0, 0.0]]), _I3)
+_Q2 = np.kron(np.array([[0.0, 1.0], [1.0, 0.0]]), _I3)
+_Q1 = np.kron(np.array([[0.0, 0.0], [0.0, 1.0]]), _I3)
+
+
+def process_noise(s: float, q: float) -> np.ndarray:
+    """Covariance gained over |s| from white acceleration noise of density q (m^2/s^3).
+
+    Discretisation of eq. (1) with b'' = a'' + w, E[w w^T] = q I delta(t):
+    Q = q [[s^3/3 I, s^2/2 I], [s^2/2 I, s I]].
+    """
+    s = abs(s)
+    return (q * s**3 / 3.0) * _Q3 + (q * s * s / 2.0) * _Q2 + (q * s) * _Q1
+
+
+@dataclass
+class Record:
+    """A measurement and the filter state (at its own time) just before it was applied."""
+
+    t: float
+    z: np.ndarray
+    r: np.ndarray
+    x_before: np.ndarray
+    p_before: np.ndarray
+    t_before: float
+    b: np.ndarray | None = None  # velocity sensitivity: z = p + b v (None: z = p)
+
+
+def kf_step(
+    x: np.ndarray, p: np.ndarray, t: float, t_new: float, z: np.ndarray, r: np.ndarray, q: float,
+    b: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Predict by eq. (2) to t_new and update with position z (covariance r).
+
+    b: the measurement's velocity sensitivity (cameras exposed at different times): then
+    z = p + b v, H = [I, b] instead of C = [I, 0].
+    Returns the updated state, covariance and the log-likelihood of z under the prediction.
+    """
+    a, tb = flight_transition(t_new - t)
+    x = a @ x + tb
+    p = a @ p @ a.T + process_noise(t_new - t, q)
+    if b is None:
+        y = z - x[:3]
+        ph = p[:, :3]  # P C^T
+        s_inv, s_det = _inv3(p[:3, :3] + r)
+    else:
+        h = np.hstack([_I3, b])
+        y = z - h @ x
+        ph = p @ h.T
+        s_inv, s_det = _inv3(h @ ph + r)
+    k_gain = ph @ s_inv  # P H^T S^-1
+    nis = float(y @ s_inv @ y)
+    x = x + k_gain @ y
+    p = p - k_gain @ ph.T
+    p = 0.5 * (p + p.T)
+    loglik = -0.5 * (nis + math.log(s_det) + 3 * LOG_2PI)
+    return x, p, loglik
+
+
+__all__ = ['ACCEL', 'LOG_2PI', 'Record', 'flight_transition', 'kf_step', 'process_noise']
