@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from juggler_interfaces.ballistics import impact_velocity, predict_ball
+from juggler_interfaces.ballistics import predict_ball
 
 LOG_2PI = math.log(2.0 * math.pi)
 _I3 = np.eye(3)
@@ -88,11 +88,14 @@ def restitution_jump(x: np.ndarray, p: np.ndarray, n: np.ndarray, e: float, u_n:
     (1 + e) u_n with the tangential velocity kept: v+ = M v- + (1 + e) u_n n, M = I - (1 + e)
     n n^T. The pre-impact velocity's covariance goes through M (a well-fitted v- gives a
     well-known v_n+), and var, the stated uncertainty of the law itself (restitution, the
-    face's speed), is added along n. The position is continuous and untouched.
+    face's speed), is added along n. The position is continuous and untouched. The velocity is
+    ballistics.impact_velocity written as this linear map (test_flight_batch pins the two
+    equal); computing it through impact_velocity moves the observer's output by rounding,
+    which the closed loop amplifies into a different (equally good) run.
     """
     m = _I3 - (1.0 + e) * np.outer(n, n)
     x = x.copy()
-    x[:, 3:] = impact_velocity(x[:, 3:], u_n * n, n, e)
+    x[:, 3:] = x[:, 3:] @ m.T + (1.0 + e) * u_n * n
     p = p.copy()
     p[:, :3, 3:] = p[:, :3, 3:] @ m.T
     p[:, 3:, :3] = p[:, :3, 3:].transpose(0, 2, 1)
