@@ -16,6 +16,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <!-- rosdep keys "-pip": wheels from PyPI (requirements.txt) -->
   <exec_depend>python3-mujoco-pip</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-opencv</test_depend>

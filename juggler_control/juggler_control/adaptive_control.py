@@ -29,7 +29,7 @@ import numpy as np
 from juggler_control.base_parameters import BaseParameters
 from juggler_control.dynamic_regressor import slotine_li_regressor
 from juggler_control.excitation_trajectory import FourierExcitation
-from juggler_control.serial_chain import SerialChain
+from juggler_description.serial_chain import SerialChain
 
 Array = np.ndarray
 

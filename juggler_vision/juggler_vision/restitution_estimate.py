@@ -28,7 +28,7 @@ from typing import Callable, Sequence
 import numpy as np
 from juggler_interfaces.ballistics import GRAVITY
 
-from juggler_control.striker_surface import Surface
+from juggler_description.striker_surface import Surface
 
 Array = np.ndarray
 

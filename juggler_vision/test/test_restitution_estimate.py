@@ -5,7 +5,7 @@ noise, and on the static wall."""
 import numpy as np
 import pytest
 
-from juggler_control.striker_surface import Surface, buehgler_paddle
+from juggler_description.striker_surface import Surface, buehgler_paddle
 from juggler_vision.restitution_estimate import (JointTrack, estimate_impacts, face_velocity,
                                                  fit_parabola, summarize)
 

@@ -16,7 +16,7 @@ from .set_point import DEFAULT_SET_POINT, SetPoint
 
 def ideal_sweep(values: Sequence[float], set_point: SetPoint, record: int) -> list[np.ndarray]:
     """The ideal-paddle core's apex heights (the closed loop (11) with perfect tracking)."""
-    from juggler_control.ideal_paddle_sim import apex_height_sweep
+    from juggler_bringup.harness.ideal_paddle_sim import apex_height_sweep
     from juggler_control.mirror_law import MirrorLaw
     law = MirrorLaw(apex_height=set_point.z, apex_position=(set_point.x, set_point.y))
     return apex_height_sweep(law, 'kappa1', np.asarray(values, float), transient=200,

@@ -55,7 +55,7 @@ DEFAULT_SET_POINT = SetPoint(0.0, 0.45, 0.62)
 
 def ready_pose(x: float, y: float) -> list[float]:
     """Joint positions of the level paddle whose surface is under (x, y)."""
-    from juggler_control.buehgler_kinematics import inverse_kinematics, load_arm_datasheet
+    from juggler_description.buehgler_kinematics import inverse_kinematics, load_arm_datasheet
     geometry = load_arm_datasheet(None).geometry
     q1, q2, _ = inverse_kinematics(np.array([x, y, geometry.dg]), 0.0, geometry)
     return [float(q1), float(q2), 0.0]
