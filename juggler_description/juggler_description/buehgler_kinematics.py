@@ -125,7 +125,7 @@ def _geom(geom: BuehglerGeometry | None) -> BuehglerGeometry:
 
 
 def cross3(a: Array, b: Array) -> Array:
-    """a x b for 3-vectors; ~15x faster than np.cross, whose generality costs ~20 us per call."""
+    """a x b for 3-vectors, written out: np.cross's generality costs far more than the arithmetic."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 

@@ -26,9 +26,8 @@ def make_executor(context: rclpy.Context | None = None) -> Executor:
     """rclpy's EventsExecutor unless ``JUGGLER_EXECUTOR=single``.
 
     Why EventsExecutor: it dispatches in C++ from the middleware's event callbacks instead of
-    rebuilding a wait set in Python per callback. A 1 kHz JointState ping-pong costs ~35 us CPU
-    per round with it against ~155 us with SingleThreadedExecutor on this machine, and every
-    lockstep node handles 500-1000 messages per sim second. SingleThreadedExecutor stays
+    rebuilding a wait set in Python per callback, several times cheaper per message (measured
+    in docs/results.md), and every lockstep node handles 500-1000 messages per sim second. SingleThreadedExecutor stays
     available as the reference (and for A/B measurements).
     """
     if os.environ.get(EXECUTOR_ENV, 'events') == 'single':

@@ -15,9 +15,5 @@ def from_ns(ns: int) -> Time:
     return Time(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)
 
 
-def to_sec(stamp: Time) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 def sec_to_ns(t: float) -> int:
     return int(round(t * NS_PER_S))

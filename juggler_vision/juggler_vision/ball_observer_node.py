@@ -10,9 +10,8 @@ Lockstep: the states for tick t use only frames exposed at or before t - vision_
 are known as soon as a frame later than that has arrived (frames arrive in order, one per frame,
 dropped ones included): each frame releases, in one burst, the states of every tick up to its
 stamp + vision_delay. The output does not depend on CPU load, and downstream nodes wake once a
-frame instead of once a tick (on this 2-core machine a wake-up costs ~3x a message: 8 messages
-in one wake-up took 120 us CPU each end to end, one at a time 315 us). Before the first frame,
-nothing is published: the scenarios start the simulator only when the whole vision chain is
+frame instead of once a tick (a wake-up costs more than a message; measured in docs/results.md).
+Before the first frame, nothing is published: the scenarios start the simulator only when the whole vision chain is
 matched (``wait_for_subscribers``). Real time: every frame is used as soon as it arrives, and
 in the same way releases in one burst the states of the control ticks from now (one tick back)
 to ``realtime_horizon`` ahead, on the simulator's tick grid (the phase of the newest joint

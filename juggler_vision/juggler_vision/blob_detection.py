@@ -10,7 +10,7 @@ Two paths:
   the expected blob radius plus the prediction uncertainty. Cheap (tens of microseconds), used for
   every tracked ball every frame.
 * full-frame path (`detect_full_frame`): `cv2.connectedComponentsWithStats` over the whole image,
-  to acquire new balls and re-acquire lost ones (~1 ms on 640x480).
+  to acquire new balls and re-acquire lost ones (the dearer path: run only when needed).
 
 Both run every candidate through the same area and shape checks, so a spurious blob (a
 reflection, a bright arm part, two balls merged in the image) is rejected with a reason instead

@@ -16,7 +16,7 @@ each measurement's velocity_sensitivity for the observer), empty when nothing is
 
 One node for the pair rather than one per camera: a measurement needs both images of a frame,
 so splitting would only add a hop and a second pairing step; the CYCLOPS split was forced by
-Transputer compute, and one process here handles a pair in ~0.3 ms (window path).
+Transputer compute, and one process handles a pair well within a frame (docs/results.md).
 
 Priors for the windows come from the observer's ``ball/states`` predicted to the exposure time.
 They only choose where to look: a blob cut by the window border falls back to the full frame,

@@ -52,7 +52,7 @@ def validate_transform(t: np.ndarray, name: str = 'T') -> np.ndarray:
 
 
 def inv3(m: np.ndarray) -> tuple[np.ndarray, float]:
-    """Inverse and determinant of a 3x3 matrix by cofactors (numpy's LAPACK call costs ~8 us)."""
+    """Inverse and determinant of a 3x3 matrix by cofactors (cheaper than numpy's LAPACK call)."""
     (a, b, c), (d, e, f), (g, h, i) = m.tolist()
     c00, c01, c02 = e * i - f * h, f * g - d * i, d * h - e * g
     det = a * c00 + b * c01 + c * c02
@@ -70,13 +70,6 @@ def project(p: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Pixel (u, v) of the 3-D point x under the 3x4 projection p (pinhole)."""
     h = p[:, :3] @ x + p[:, 3]
     return h[:2] / h[2]
-
-
-def projection_jacobian(p: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """d(u, v)/dx, 2x3: (P^i - u P^3) / (P^3 [x; 1]) for rows i = 1, 2."""
-    h = p[:, :3] @ x + p[:, 3]
-    u, v = h[0] / h[2], h[1] / h[2]
-    return np.stack([p[0, :3] - u * p[2, :3], p[1, :3] - v * p[2, :3]]) / h[2]
 
 
 def triangulate_dlt(p_left: np.ndarray, p_right: np.ndarray, uv_left, uv_right) -> np.ndarray:
