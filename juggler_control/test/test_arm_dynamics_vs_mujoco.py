@@ -4,7 +4,6 @@ M(q), the bias C qd + g and the joint damping of the Buehgler (ArmDynamics) and 
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 from juggler_description.robot_models import robot_model_path
 from juggler_description.wall_arm_kinematics import default_wall_arm
@@ -15,11 +14,19 @@ from juggler_control.task_space_control import wall_arm_dynamics
 MJCF = robot_model_path('buehgler')
 
 
-def arm_dofs(model: 'mujoco.MjModel') -> np.ndarray:
+def _mujoco():
+    """MuJoCo, imported when a test runs: importing it at collection, before juggler_sim chose
+    the headless GL backend, would break the rendering tests of the same pytest process."""
+    import mujoco
+    return mujoco
+
+
+def arm_dofs(model) -> np.ndarray:
     return np.array([model.jnt_dofadr[model.joint(f'joint{i}').id] for i in (1, 2, 3)])
 
 
 def test_mass_matrix_bias_and_damping_match_mujoco() -> None:
+    mujoco = _mujoco()
     model = mujoco.MjModel.from_xml_path(str(MJCF))
     data = mujoco.MjData(model)
     dofs = arm_dofs(model)
@@ -43,6 +50,7 @@ def test_mass_matrix_bias_and_damping_match_mujoco() -> None:
 
 
 def test_wall_arm_mass_matrix_bias_and_damping_match_serial_chain_dynamics() -> None:
+    mujoco = _mujoco()
     arm = default_wall_arm()
     model = mujoco.MjModel.from_xml_path(str(robot_model_path('wall_arm')))
     qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in arm.names])
