@@ -12,8 +12,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from juggler_description.buehgler_kinematics import (
+    paddle_normal,
+    point_jacobian,
+    rotation,
+    shoulder_origin,
+)
 
-from juggler_control.buehgler_kinematics import paddle_normal, point_jacobian, rotation, shoulder_origin
 from juggler_control.impact_model import impact_velocity, predict_ball
 from juggler_control.mirror_law import DEFAULT_ALPHA
 from juggler_control.two_juggle import TwoJuggleLaw

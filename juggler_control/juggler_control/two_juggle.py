@@ -60,11 +60,17 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from juggler_description.buehgler_kinematics import BuehglerGeometry, default_datasheet
 
-from juggler_control.buehgler_kinematics import BuehglerGeometry, default_datasheet
 from juggler_control.impact_model import GRAVITY, predict_ball
-from juggler_control.mirror_law import (BALL_RADIUS, DERIVATIVE_STEP, MirrorLaw, MirrorLawGains,
-                                        flow_derivatives, mirror_law_position)
+from juggler_control.mirror_law import (
+    BALL_RADIUS,
+    DERIVATIVE_STEP,
+    MirrorLaw,
+    MirrorLawGains,
+    flow_derivatives,
+    mirror_law_position,
+)
 
 Array = np.ndarray
 
