@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from juggler_bringup.bag_analysis.reading import read_bag as read_run
 from juggler_bringup import launcher
-from juggler_control.buehgler_kinematics import load_arm_datasheet
+from juggler_description.buehgler_kinematics import load_arm_datasheet
 from rosbags.highlevel import AnyReader
 
 pytestmark = pytest.mark.integration
