@@ -17,6 +17,7 @@
   <!-- rosdep keys "-pip": wheels from PyPI (requirements.txt) -->
   <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-opencv</test_depend>

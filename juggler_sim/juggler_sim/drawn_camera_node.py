@@ -22,19 +22,15 @@ from juggler_interfaces import qos, topics
 from juggler_interfaces.ballistics import predict_ball
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
+from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 
 from juggler_sim.drawn_camera import DEFAULT_DISTORTION, DrawnStereo
 from juggler_sim.scene import get_robot
 from juggler_sim.stereo_rig import StereoGeometry
-
-
-def _d(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text)
 
 
 class DrawnCameraNode(Node):
