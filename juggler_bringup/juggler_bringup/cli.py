@@ -15,6 +15,7 @@
     juggler check-driver [--robot buehgler|wall_arm] [--listen S] [--pair-tolerance S] ...
     juggler bench
     juggler experiment {juggle,setpoints,kicks,bifurcation,observer,wall,realtime,two_ball} [options]
+    juggler calibrate {perturb,arm,cameras,restitution} [options]
 """
 
 from __future__ import annotations
@@ -446,6 +447,10 @@ def build_parser() -> argparse.ArgumentParser:
                                 help='the issue\'s experiments through the graph (see '
                                      'juggler experiment --help)')
     experiment.add_argument('rest', nargs=argparse.REMAINDER)
+    calibrate = sub.add_parser('calibrate', add_help=False,
+                               help='arm dynamics, camera pose, restitution from data (see '
+                                    'juggler calibrate --help)')
+    calibrate.add_argument('rest', nargs=argparse.REMAINDER)
     return parser
 
 
@@ -460,6 +465,9 @@ def main(argv: list[str] | None = None) -> int:
         # Everything after ``experiment`` is the experiment's own command line.
         from juggler_bringup import experiments
         return experiments.main(argv[1:])
+    if argv[:1] == ['calibrate']:
+        from juggler_bringup import calibrate
+        return calibrate.main(argv[1:])
     args = parser.parse_args(argv)
     from juggler_bringup.rerun import run_cli as _rerun
     handlers = {'run': _run, 'record': _record, 'replay': _replay, 'analyze': _analyze,

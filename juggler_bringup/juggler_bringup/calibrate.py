@@ -1,0 +1,309 @@
+"""``juggler calibrate``: the arm's dynamics, the cameras' pose and the restitution from data.
+
+    juggler calibrate perturb --robot R --output-dir DIR [--seed N] [--spread 0.25]
+                              [--camera-shift 0.05] [--camera-turn 2] [--restitution 0.75]
+    juggler calibrate arm --robot R --output FILE.yaml (--bag BAG | --simulate [--sim-arm FILE])
+                          [--duration S] [--max-condition C] [--held-out F] [--write-excitation F]
+    juggler calibrate cameras --points FILE.yaml --output FILE.yaml
+    juggler calibrate restitution BAG --robot R [--output FILE.yaml]
+
+``perturb`` writes a deliberately wrong rig for the simulator (the arm file for ``juggler_sim``'s
+``arm_parameters``, camera ``position``/``target`` and ``restitution`` overrides), never for the
+controller, processor or observer. ``arm`` fits the dynamics (``juggler_control.arm_identification``)
+from a bag of ``/joint_states`` and ``/joint_torque_cmd`` recorded while the arm followed an
+excitation (``--write-excitation`` writes one within the limits), or runs the excitation itself on
+the MuJoCo arm in-process (``--simulate``); it writes the controller's datasheet. ``cameras``
+registers the stereo pair from marker correspondences; ``restitution`` estimates each striker's
+coefficient from the observer's ``/ball/states`` and ``/joint_states`` (no ground truth).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROBOTS = ('buehgler', 'wall_arm')
+
+
+# --- reading bags (rosbags, no rclpy) -------------------------------------------------------------
+
+def _stamp(header) -> float:
+    return header.stamp.sec + 1e-9 * header.stamp.nanosec
+
+
+def read_arm_bag(bag: str | Path, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(t, q, qd, tau) of the joint states that have a torque command stamped for them."""
+    from rosbags.highlevel import AnyReader
+
+    states: dict[int, tuple[list[float], list[float]]] = {}
+    torques: dict[int, list[float]] = {}
+    with AnyReader([Path(bag)]) as reader:
+        wanted = [c for c in reader.connections if c.topic in ('/joint_states', '/joint_torque_cmd')]
+        for conn, _, raw in reader.messages(connections=wanted):
+            msg = reader.deserialize(raw, conn.msgtype)
+            key = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            order = [list(msg.name).index(n) for n in names]
+            if conn.topic == '/joint_states':
+                states[key] = ([float(msg.position[i]) for i in order], [float(msg.velocity[i]) for i in order])
+            else:
+                torques[key] = [float(msg.effort[i]) for i in order]
+    stamps = sorted(set(states) & set(torques))
+    if len(stamps) < 3:
+        raise ValueError(f'{bag}: {len(stamps)} joint states with a matching torque command; record '
+                         f'/joint_states and /joint_torque_cmd while the arm moves')
+    t = np.array(stamps, dtype=float) * 1e-9
+    return (t, np.array([states[s][0] for s in stamps]), np.array([states[s][1] for s in stamps]),
+            np.array([torques[s] for s in stamps]))
+
+
+def read_ball_states(bag: str | Path) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """Per ball id: (t, positions) of the observer's tracked (not lost) states."""
+    from rosbags.highlevel import AnyReader
+
+    out: dict[int, tuple[list[float], list[list[float]]]] = {}
+    with AnyReader([Path(bag)]) as reader:
+        wanted = [c for c in reader.connections if c.topic == '/ball/states']
+        if not wanted:
+            raise ValueError(f'{bag} has no /ball/states (the observer\'s estimates)')
+        for conn, _, raw in reader.messages(connections=wanted):
+            msg = reader.deserialize(raw, conn.msgtype)
+            for ball in msg.balls:
+                if ball.status == 2:   # LOST
+                    continue
+                t, p = out.setdefault(int(ball.id), ([], []))
+                t.append(_stamp(msg.header))
+                p.append([ball.position.x, ball.position.y, ball.position.z])
+    return {k: (np.array(t), np.array(p)) for k, (t, p) in out.items()}
+
+
+def read_joint_track(bag: str | Path, names: tuple[str, ...]):
+    from rosbags.highlevel import AnyReader
+
+    from juggler_vision.restitution_estimate import JointTrack
+
+    rows: dict[float, tuple[list[float], list[float]]] = {}
+    with AnyReader([Path(bag)]) as reader:
+        wanted = [c for c in reader.connections if c.topic == '/joint_states']
+        for conn, _, raw in reader.messages(connections=wanted):
+            msg = reader.deserialize(raw, conn.msgtype)
+            order = [list(msg.name).index(n) for n in names]
+            rows[_stamp(msg.header)] = ([msg.position[i] for i in order], [msg.velocity[i] for i in order])
+    t = sorted(rows)
+    return JointTrack(np.array(t), np.array([rows[s][0] for s in t]), np.array([rows[s][1] for s in t]))
+
+
+# --- the in-process MuJoCo driver ------------------------------------------------------------------
+
+def simulate_excitation(world, nominal, excitation, rate: float = 500.0):
+    """Track ``excitation`` on a :class:`juggler_sim.world.SimWorld` with computed torque on the
+    *nominal* model (what the controller knows; 40 rad/s critically damped), the torque held per
+    control period as the simulator node holds it; returns (t, q, qd, tau) at the control rate."""
+    from juggler_control.serial_chain_dynamics import SerialChainDynamics
+
+    dyn = SerialChainDynamics(nominal.dynamics_chain(), nominal.damping)
+    steps = int(round(1.0 / rate / world.timestep))
+    t = np.arange(0.0, excitation.duration, 1.0 / rate)
+    q_ref, qd_ref, qdd_ref = excitation.sample(t)
+    world.set_arm_state(q_ref[0], np.zeros(nominal.dof))
+    qs, qds, taus = [], [], []
+    for k in range(len(t)):
+        state = world.joint_state()
+        e, ed = q_ref[k] - state.q, qd_ref[k] - state.qd
+        tau = np.clip(dyn.inverse_dynamics(state.q, state.qd, qdd_ref[k] + 1600.0 * e + 80.0 * ed),
+                      -nominal.torque_max, nominal.torque_max)
+        qs.append(state.q.copy())
+        qds.append(state.qd.copy())
+        taus.append(tau)
+        world.step(tau, steps)
+    return t, np.array(qs), np.array(qds), np.array(taus)
+
+
+# --- subcommands -------------------------------------------------------------------------------------
+
+def _perturb(args: argparse.Namespace) -> int:
+    from juggler_control.arm_parameter_file import load_arm_model, write_parameter_file
+    from juggler_control.arm_perturbation import perturbed_arm
+    from juggler_sim.scene import get_robot
+
+    out = Path(args.output_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    truth = perturbed_arm(load_arm_model(args.robot), seed=args.seed, spread=args.spread)
+    arm = write_parameter_file(truth, out / 'arm_truth.yaml',
+                               f'# perturbed {args.robot} (seed {args.seed}, spread {args.spread}): the '
+                               f'simulator\'s truth, never the controller\'s file')
+    stereo = get_robot(args.robot).stereo
+    rng = np.random.default_rng(args.seed)
+    direction = rng.normal(size=3)
+    direction /= np.linalg.norm(direction)
+    position = np.asarray(stereo.position, float) + args.camera_shift * direction
+    # Turn the view by camera_turn degrees: move the target sideways at its distance.
+    target = np.asarray(stereo.target, float)
+    view = target - position
+    side = np.cross(view, rng.normal(size=3))
+    side /= np.linalg.norm(side)
+    target = position + view + math.tan(math.radians(args.camera_turn)) * np.linalg.norm(view) * side
+    overrides = [f'juggler_sim.arm_parameters={arm.resolve()}',
+                 f'juggler_sim.restitution={args.restitution}',
+                 f'stereo_camera.position=[{",".join(f"{v:.6f}" for v in position)}]',
+                 f'stereo_camera.target=[{",".join(f"{v:.6f}" for v in target)}]']
+    (out / 'sim_overrides.txt').write_text('\n'.join(overrides) + '\n', encoding='utf-8')
+    print(f'wrote {arm} and {out / "sim_overrides.txt"}; run the perturbed rig with')
+    print('  juggler run SCENARIO ' + ' '.join(f'--param {o}' for o in overrides))
+    return 0
+
+
+def _arm(args: argparse.Namespace) -> int:
+    from juggler_control.arm_identification import MotionData, PoorExcitationError, identify, torque_rms
+    from juggler_control.arm_parameter_file import load_arm_model, write_parameter_file
+    from juggler_control.excitation_trajectory import design_excitation
+
+    nominal = load_arm_model(args.robot, args.datasheet or None)
+    started = time.monotonic()
+    if args.write_excitation:
+        exc, cond = design_excitation(nominal, duration=args.duration, seed=args.seed)
+        t = np.arange(0.0, exc.duration, 0.002)
+        q, qd, qdd = exc.sample(t)
+        np.savez(args.write_excitation, t=t, q=q, qd=qd, qdd=qdd, names=np.array(nominal.names))
+        print(f'excitation ({exc.duration:.1f} s, condition {cond:.1f}) written to {args.write_excitation}')
+        if not (args.bag or args.simulate):
+            return 0
+    if args.bag:
+        t, q, qd, tau = read_arm_bag(args.bag, nominal.names)
+        split = int(len(t) * (1.0 - args.held_out))
+        fit_data = MotionData.from_states(t[:split], q[:split], qd[:split], tau[:split])
+        held = MotionData.from_states(t[split:], q[split:], qd[split:], tau[split:]) if args.held_out > 0 else None
+        source = f'bag {args.bag}'
+    elif args.simulate:
+        from juggler_sim.scene import SceneOptions
+        from juggler_sim.world import SimWorld
+
+        world = SimWorld(SceneOptions(robot=args.robot, n_balls=1, cameras=False),
+                         arm_parameters=args.sim_arm or '')
+        exc, _ = design_excitation(nominal, duration=args.duration, seed=args.seed)
+        fit_data = MotionData.from_states(*simulate_excitation(world, nominal, exc))
+        held_exc, _ = design_excitation(nominal, duration=max(8.0, 0.5 * args.duration), seed=args.seed + 100,
+                                        candidates=1)
+        held = MotionData.from_states(*simulate_excitation(world, nominal, held_exc))
+        source = f'simulated MuJoCo arm {args.sim_arm or "(nominal MJCF)"}'
+    else:
+        print('juggler calibrate arm: give --bag BAG or --simulate', file=sys.stderr)
+        return 2
+    try:
+        base, fit, phys = identify(nominal, fit_data, max_condition=args.max_condition)
+    except PoorExcitationError as exc_error:
+        print(f'juggler calibrate arm: {exc_error}', file=sys.stderr)
+        return 3
+    lines = [f'# identified by juggler calibrate arm from {source}',
+             f'# {len(fit_data.q)} samples, {base.count} base parameters, condition number {fit.condition:.1f}',
+             f'# least-squares torque residual RMS per joint (N m): {np.round(fit.rms, 4).tolist()}',
+             f'# physically consistent fit adds {100 * phys.gap:.3f} % to it']
+    if held is not None and len(held.q) > 10:
+        lines.append(f'# held-out torque RMS (N m): nominal {np.round(torque_rms(base, nominal, held), 4).tolist()}'
+                     f' -> calibrated {np.round(torque_rms(base, phys.model, held), 4).tolist()}')
+    if args.sim_arm:
+        from juggler_control.arm_parameter_file import load_arm_model as load
+
+        truth = load(args.robot, args.sim_arm)
+        bt = base.of(truth.theta())
+        err = lambda b: float(np.linalg.norm(b - bt) / np.linalg.norm(bt))  # noqa: E731
+        lines.append(f'# base parameter error vs the simulator truth (relative norm): nominal '
+                     f'{err(base.of(nominal.theta())):.4f} -> calibrated {err(phys.beta):.4f}')
+    path = write_parameter_file(phys.model, args.output, '\n'.join(lines))
+    print('\n'.join(line[2:] for line in lines))
+    print(f'wrote {path} ({time.monotonic() - started:.0f} s)')
+    return 0
+
+
+def _cameras(args: argparse.Namespace) -> int:
+    from juggler_vision.camera_registration import register_stereo, pose_vector
+
+    raw = yaml.safe_load(Path(args.points).read_text(encoding='utf-8'))
+    try:
+        reg = register_stereo(np.array(raw['world']), np.array(raw['left']), np.array(raw['right']),
+                              np.array(raw['p_left']), np.array(raw['p_right']))
+    except (KeyError, ValueError) as exc:
+        print(f'juggler calibrate cameras: {exc}', file=sys.stderr)
+        return 3
+    pose = pose_vector(reg.camera_to_world)
+    Path(args.output).write_text(
+        f'# juggler calibrate cameras: {reg.points} markers, reprojection RMS {reg.rms_px:.3f} px\n'
+        + yaml.safe_dump({'stereo_processor': {'ros__parameters': {'camera_pose': pose}}},
+                         default_flow_style=None), encoding='utf-8')
+    print(f'camera_pose {np.round(pose, 6).tolist()} (reprojection RMS {reg.rms_px:.3f} px), wrote {args.output}')
+    return 0
+
+
+def _restitution(args: argparse.Namespace) -> int:
+    from juggler_control.striker_surface import striker_model
+    from juggler_vision.restitution_estimate import estimate_impacts, summarize
+
+    model = striker_model(args.robot)
+    track = read_joint_track(args.bag, model.joint_names)
+    name = 'paddle' if args.robot == 'buehgler' else 'racket'
+    impacts = []
+    for t, p in read_ball_states(args.bag).values():
+        impacts += estimate_impacts(t, p, track, moving=[(name, model.surface)], static=model.static)
+    if not impacts:
+        print(f'juggler calibrate restitution: no impacts found in {args.bag}', file=sys.stderr)
+        return 3
+    summary = summarize(impacts)
+    params = {}
+    for s in summary:
+        print(f'{s.surface}: restitution {s.restitution:.4f} (spread {s.spread:.4f}, {s.impacts} impacts)')
+        params['wall_restitution' if s.surface == 'wall' else 'restitution'] = round(s.restitution, 4)
+    if args.output:
+        Path(args.output).write_text(
+            '# juggler calibrate restitution: the observer\'s eq. (3) priors (ball_observer) and the laws\'\n'
+            + yaml.safe_dump({'ball_observer': {'ros__parameters': params}}, default_flow_style=None),
+            encoding='utf-8')
+        print(f'wrote {args.output}')
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog='juggler calibrate', description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest='what', required=True)
+    p = sub.add_parser('perturb', help='write a deliberately wrong simulated rig')
+    p.add_argument('--robot', choices=ROBOTS, default='buehgler')
+    p.add_argument('--output-dir', required=True)
+    p.add_argument('--seed', type=int, default=13)
+    p.add_argument('--spread', type=float, default=0.25, help='mass / inertia factors in 1 +- spread')
+    p.add_argument('--camera-shift', type=float, default=0.05, help='m')
+    p.add_argument('--camera-turn', type=float, default=2.0, help='deg')
+    p.add_argument('--restitution', type=float, default=0.75)
+    a = sub.add_parser('arm', help='identify the arm dynamics, write the controller datasheet')
+    a.add_argument('--robot', choices=ROBOTS, default='buehgler')
+    a.add_argument('--output', required=True)
+    a.add_argument('--datasheet', help='nominal datasheet (default: the packaged one)')
+    a.add_argument('--bag', help='recorded /joint_states and /joint_torque_cmd')
+    a.add_argument('--simulate', action='store_true', help='run the excitation on the MuJoCo arm here')
+    a.add_argument('--sim-arm', help='with --simulate: the simulated arm\'s true parameters')
+    a.add_argument('--duration', type=float, default=20.0, help='excitation seconds')
+    a.add_argument('--seed', type=int, default=1)
+    a.add_argument('--max-condition', type=float, default=1000.0)
+    a.add_argument('--held-out', type=float, default=0.25, help='with --bag: fraction kept for validation')
+    a.add_argument('--write-excitation', metavar='FILE.npz', help='write the excitation (t, q, qd, qdd)')
+    c = sub.add_parser('cameras', help='register the stereo pair from marker correspondences')
+    c.add_argument('--points', required=True, help='YAML: world (N,3), left, right (N,2), p_left, p_right')
+    c.add_argument('--output', required=True)
+    r = sub.add_parser('restitution', help='each striker\'s restitution from a juggle bag')
+    r.add_argument('bag')
+    r.add_argument('--robot', choices=ROBOTS, default='buehgler')
+    r.add_argument('--output')
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
+    handlers = {'perturb': _perturb, 'arm': _arm, 'cameras': _cameras, 'restitution': _restitution}
+    return handlers[args.what](args)
+
+
+__all__ = ['main', 'read_arm_bag', 'read_ball_states', 'simulate_excitation']
