@@ -2,7 +2,7 @@
 
     juggler calibrate perturb --robot R --output-dir DIR [--seed N] [--spread 0.25]
                               [--camera-shift 0.05] [--camera-turn 2] [--restitution 0.75]
-    juggler calibrate arm --robot R --output FILE.yaml (--bag BAG | --simulate [--sim-arm FILE])
+    juggler calibrate arm --robot R --output FILE.yaml (--bag BAG | --live | --simulate) [--sim-arm FILE]
                           [--duration S] [--max-condition C] [--held-out F] [--write-excitation F]
     juggler calibrate cameras --points FILE.yaml --output FILE.yaml
     juggler calibrate restitution BAG --robot R [--output FILE.yaml]
@@ -11,8 +11,9 @@
 ``arm_parameters``, camera ``position``/``target`` and ``restitution`` overrides), never for the
 controller, processor or observer. ``arm`` fits the dynamics (``juggler_control.arm_identification``)
 from a bag of ``/joint_states`` and ``/joint_torque_cmd`` recorded while the arm followed an
-excitation (``--write-excitation`` writes one within the limits), or runs the excitation itself on
-the MuJoCo arm in-process (``--simulate``); it writes the controller's datasheet. ``cameras``
+excitation (``--write-excitation`` writes one within the limits), or runs it through the real
+simulator and torque-controller processes (``--live``: this process publishes the reference and
+records), or on the MuJoCo arm in-process (``--simulate``); it writes the controller's datasheet. ``cameras``
 registers the stereo pair from marker correspondences; ``restitution`` estimates each striker's
 coefficient from the observer's ``/ball/states`` and ``/joint_states`` (no ground truth).
 """
@@ -124,6 +125,85 @@ def simulate_excitation(world, nominal, excitation, rate: float = 500.0):
     return t, np.array(qs), np.array(qds), np.array(taus)
 
 
+#: Ball parked on the floor far from the arm during arm calibration (x y z vx vy vz, m, m/s).
+_FAR_BALL = {'buehgler': [3.0, 3.0, -0.58, 0.0, 0.0, 0.0], 'wall_arm': [3.0, 3.0, 0.02, 0.0, 0.0, 0.0]}
+
+
+def live_excitation(robot: str, nominal, excitation, sim_params: dict | None = None,
+                    log_dir: Path | None = None, datasheet: str = '', timeout_factor: float = 60.0):
+    """Run ``excitation`` through the real graph: the simulator and the torque controller as
+    processes (lockstep), this process publishing the reference one control period ahead of each
+    joint state (as a law does) and recording the states and the commands; returns (t, q, qd, tau).
+
+    ``sim_params``: extra simulator parameters (the perturbed rig's ``arm_parameters``, say).
+    """
+    import os
+
+    from juggler_bringup import launcher
+    from juggler_bringup.scenario import NodeSpec, Scenario
+
+    env = launcher.isolated_ros_env()
+    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    rate, delay = 500.0, 0.002
+    sim = {'robot': robot, 'control_rate': rate, 'physics_rate': 1000.0, 'camera_rate': 0.0,
+           'ball_count': 1, 'initial_balls': _FAR_BALL[robot],
+           'initial_joint_positions': [float(v) for v in excitation.centre],
+           'wait_for_subscribers': ['joint_states:2', 'joint_reference:1', 'joint_torque_cmd:2'],
+           'startup_delay': 0.5, 'end_time': float(excitation.duration + 0.1)} | (sim_params or {})
+    controller = {'robot': robot, 'reference_source': 'topic', 'reference_delay': delay, 'datasheet': datasheet}
+    scenario = Scenario('calibrate_arm', 'excitation for arm identification',
+                        [NodeSpec('juggler_sim', 'sim', 'juggler_sim'),
+                         NodeSpec('juggler_control', 'torque_controller', 'torque_controller')],
+                        {'/**': {'ros__parameters': {'use_sim_time': True, 'lockstep': True}},
+                         'juggler_sim': {'ros__parameters': sim},
+                         'torque_controller': {'ros__parameters': controller}})
+    import rclpy
+    from juggler_interfaces import conversions as conv
+    from juggler_interfaces import qos, topics
+    from juggler_interfaces.stamps import to_ns
+    from juggler_msgs.msg import JointReference, JointTorqueCommand
+    from sensor_msgs.msg import JointState
+
+    states: dict[int, tuple] = {}
+    torques: dict[int, list[float]] = {}
+    names = list(nominal.names)
+    rclpy.init()
+    node = rclpy.create_node('arm_calibration')
+    pub = node.create_publisher(JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
+
+    def on_state(msg: JointState) -> None:
+        stamp = to_ns(msg.header.stamp)
+        q, qd = conv.joint_state_from_msg(msg, names)
+        states[stamp] = (q, qd)
+        ahead = stamp + int(round(delay * 1e9))
+        ref = [x[0] for x in excitation.sample(np.array([min(ahead * 1e-9, excitation.duration)]))]
+        pub.publish(conv.joint_reference(ahead, names, *ref))
+
+    def on_torque(msg: JointTorqueCommand) -> None:
+        torques[to_ns(msg.header.stamp)] = [float(msg.effort[list(msg.name).index(n)]) for n in names]
+
+    node.create_subscription(JointState, topics.JOINT_STATES, on_state, qos.SENSOR)
+    node.create_subscription(JointTorqueCommand, topics.JOINT_TORQUE_CMD, on_torque, qos.COMMAND)
+    log_dir = log_dir or launcher.default_log_dir('calibrate_arm')
+    end_ns = int(excitation.duration * 1e9)
+    deadline = time.monotonic() + 30.0 + timeout_factor * excitation.duration
+    try:
+        with launcher.GraphProcesses(scenario, log_dir, env) as graph:
+            while not states or max(states) < end_ns:
+                rclpy.spin_once(node, timeout_sec=0.1)
+                if graph.dead():
+                    raise RuntimeError(f'a graph node died (logs in {log_dir})')
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f'the excitation did not finish in time (logs in {log_dir})')
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    stamps = sorted(set(states) & set(torques))
+    t = np.array(stamps, dtype=float) * 1e-9
+    return (t, np.array([states[s][0] for s in stamps]), np.array([states[s][1] for s in stamps]),
+            np.array([torques[s] for s in stamps]))
+
+
 # --- subcommands -------------------------------------------------------------------------------------
 
 def _perturb(args: argparse.Namespace) -> int:
@@ -179,6 +259,14 @@ def _arm(args: argparse.Namespace) -> int:
         fit_data = MotionData.from_states(t[:split], q[:split], qd[:split], tau[:split])
         held = MotionData.from_states(t[split:], q[split:], qd[split:], tau[split:]) if args.held_out > 0 else None
         source = f'bag {args.bag}'
+    elif args.live:
+        exc, _ = design_excitation(nominal, duration=args.duration, seed=args.seed)
+        sim_params = {'arm_parameters': str(Path(args.sim_arm).resolve())} if args.sim_arm else {}
+        t, q, qd, tau = live_excitation(args.robot, nominal, exc, sim_params, datasheet=args.datasheet or '')
+        split = int(len(t) * (1.0 - args.held_out))
+        fit_data = MotionData.from_states(t[:split], q[:split], qd[:split], tau[:split])
+        held = MotionData.from_states(t[split:], q[split:], qd[split:], tau[split:]) if args.held_out > 0 else None
+        source = f'the simulator and torque controller processes (arm {args.sim_arm or "nominal"})'
     elif args.simulate:
         from juggler_sim.scene import SceneOptions
         from juggler_sim.world import SimWorld
@@ -192,7 +280,7 @@ def _arm(args: argparse.Namespace) -> int:
         held = MotionData.from_states(*simulate_excitation(world, nominal, held_exc))
         source = f'simulated MuJoCo arm {args.sim_arm or "(nominal MJCF)"}'
     else:
-        print('juggler calibrate arm: give --bag BAG or --simulate', file=sys.stderr)
+        print('juggler calibrate arm: give --bag BAG, --live or --simulate', file=sys.stderr)
         return 2
     try:
         base, fit, phys = identify(nominal, fit_data, max_condition=args.max_condition)
@@ -284,7 +372,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument('--datasheet', help='nominal datasheet (default: the packaged one)')
     a.add_argument('--bag', help='recorded /joint_states and /joint_torque_cmd')
     a.add_argument('--simulate', action='store_true', help='run the excitation on the MuJoCo arm here')
-    a.add_argument('--sim-arm', help='with --simulate: the simulated arm\'s true parameters')
+    a.add_argument('--live', action='store_true',
+                   help='start the simulator and torque controller processes and run the excitation')
+    a.add_argument('--sim-arm', help='with --simulate / --live: the simulated arm\'s true parameters')
     a.add_argument('--duration', type=float, default=20.0, help='excitation seconds')
     a.add_argument('--seed', type=int, default=1)
     a.add_argument('--max-condition', type=float, default=1000.0)
