@@ -26,11 +26,11 @@ def load_average() -> float:
 
 
 def run_realtime(scenario: str, duration: float, bag: Path, seed: int,
-                 params: list[str]) -> int:
+                 params: list[str], rt_priority: int = 0) -> int:
     """``juggler run SCENARIO --realtime`` as a subprocess (its own process group of nodes)."""
     cmd = [sys.executable, '-m', 'juggler_bringup.cli', 'run', scenario, '--realtime',
            '--duration', str(duration), '--seed', str(seed), '--record', str(bag),
-           '--record-topics', *RECORDED]
+           '--record-topics', *RECORDED, '--rt-priority', str(rt_priority)]
     for p in params:
         cmd += ['--param', p]
     return subprocess.run(cmd).returncode
@@ -51,12 +51,14 @@ def exp_realtime(args: argparse.Namespace) -> int:
             if bag.exists():
                 raise SystemExit(f'{bag} exists: remove it or pass --reuse')
             before = load_average()
-            rc = run_realtime(scenario, args.duration, bag, args.seed, args.param)
+            rc = run_realtime(scenario, args.duration, bag, args.seed, args.param,
+                              args.rt_priority)
             after = load_average()
             print(f'{scenario}: juggler run --realtime exited {rc}; load average (1 min) '
                   f'{before:.2f} before, {after:.2f} after, {os.cpu_count()} CPUs')
             code = code or rc
-        print(f'== {scenario} (real time, {args.duration:g} s, seed {args.seed}): {bag}')
+        print(f'== {scenario} (real time, {args.duration:g} s, seed {args.seed}, SCHED_FIFO '
+              f'priority {args.rt_priority or "none"}): {bag}')
         print('\n'.join(report(bag)))
     return code
 
@@ -68,3 +70,5 @@ def add_parser(add) -> None:
     p.add_argument('--scenarios', nargs='+', default=['one_ball'], help='(one_ball)')
     p.add_argument('--duration', type=float, default=240.0, help='seconds per run (240)')
     p.add_argument('--param', action='append', default=[], metavar='NODE.NAME=VALUE')
+    p.add_argument('--rt-priority', type=int, default=0, metavar='P',
+                   help='nodes under SCHED_FIFO priority P, as juggler run --rt-priority (0: no)')

@@ -17,6 +17,9 @@ from juggler_interfaces.dds_profile import ensure_fastdds_profile
 
 #: ``events`` (default) or ``single``: which rclpy executor the nodes spin on.
 EXECUTOR_ENV = 'JUGGLER_EXECUTOR'
+#: a directory: every node profiles its spin with cProfile and writes NODE-PID.prof there at exit
+#: (``python -m pstats FILE``); where a node's CPU goes, measured in the running graph
+PROFILE_ENV = 'JUGGLER_PROFILE'
 #: Wall seconds per spin slice. EventsExecutor needs a finite timeout (see :func:`spin`); the
 #: slice only bounds how late a shutdown is noticed, it costs nothing per callback.
 SPIN_SLICE_S = 0.5
@@ -71,6 +74,19 @@ def spin(executor: Executor, stop: threading.Event | None = None) -> None:
         executor.spin_once(timeout_sec=SPIN_SLICE_S)
 
 
+def _spin_profiled(executor: Executor, stop: threading.Event, path: str) -> None:
+    """:func:`spin` under cProfile (the executor's callbacks run in this thread), dumped to path."""
+    import cProfile
+    profiler = cProfile.Profile()
+    profiler.enable()
+    try:
+        spin(executor, stop)
+    finally:
+        profiler.disable()
+        os.makedirs(os.path.dirname(path) or '.', exist_ok=True)
+        profiler.dump_stats(path)
+
+
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> None:
     """Init rclpy, build the node, spin until Ctrl-C/SIGTERM/shutdown, clean up.
 
@@ -85,7 +101,12 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> None
         node = factory()
         executor = make_executor()
         executor.add_node(node)
-        spin(executor, stop)
+        profile_dir = os.environ.get(PROFILE_ENV)
+        if profile_dir:
+            _spin_profiled(executor, stop, os.path.join(
+                profile_dir, f'{node.get_name()}-{os.getpid()}.prof'))
+        else:
+            spin(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
