@@ -164,8 +164,12 @@ class GraphProcesses:
             table.write(f'{name}\t{proc.pid}\t{shlex.join(command)}\n')
 
     def add(self, name: str, command: list[str]) -> None:
-        """Start one more process (a recorder, say) that is stopped with the graph."""
-        self._start(name, command, self.rt_priority)
+        """Start one more process (a recorder, say) that is stopped with the graph.
+
+        Not under ``rt_priority``: the kernel's RT throttling (95 % of each second) bounds what
+        all real-time tasks together may use, and a recorder there pushed the graph over it
+        (measured: every node frozen 50 ms once a second, docs/results.md)."""
+        self._start(name, command)
 
     def dead(self) -> list[NodeProcess]:
         return [p for p in self.processes if p.process.poll() is not None]

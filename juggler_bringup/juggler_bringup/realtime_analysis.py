@@ -9,6 +9,10 @@
 * **Missed control cycles**: from the simulator's joint-state stamps (a gap of n periods is
   n - 1 missed ticks) and, when the bag has them, the simulator's ``missed_cycles`` and
   ``cycles`` counters on /diagnostics.
+* **Observer error of the states in use**: in real time each frame's burst supersedes the
+  states an earlier frame gave the same ticks, so for each tick the state published last is the
+  one the controller tracked; it is compared with the truth of that very tick (the same stamp:
+  one grid), over all ticks and over those more than ``FLIGHT_MARGIN_S`` from an impact.
 * **CPU per node**: every node's /diagnostics carries ``cpu_s`` (its process's CPU seconds);
   the growth over the run divided by the simulated seconds in between is CPU-s per sim-s.
 """
@@ -27,6 +31,11 @@ COMMAND_TOPIC = '/joint_torque_cmd'
 JOINT_STATES_TOPIC = '/joint_states'
 DIAGNOSTICS_TOPIC = '/diagnostics'
 SIM_NODE = 'juggler_sim'
+STATES_TOPIC = '/ball/states'
+TRUTH_TOPIC = '/sim/ball_truth'
+IMPACTS_TOPIC = '/sim/impacts'
+#: "in flight": states further than this from every impact (s)
+FLIGHT_MARGIN_S = 0.02
 
 
 def _ns(stamp: Any) -> int:
@@ -42,6 +51,38 @@ class LatencyStats:
 
 
 @dataclass
+class ObserverInUse:
+    states: int
+    position_rms_mm: float
+    velocity_rms_cm_s: float
+    in_flight_states: int
+    in_flight_position_rms_mm: float
+    in_flight_velocity_rms_cm_s: float
+
+
+def observer_in_use(states: dict[tuple[int, int], tuple], truth: dict[tuple[int, int], tuple],
+                    impacts_ns: list[int]) -> ObserverInUse | None:
+    """``states``/``truth``: (stamp, ball id) -> (position, velocity); the last state per key."""
+    keys = sorted(k for k in states if k in truth)
+    if not keys:
+        return None
+    dp = np.array([np.subtract(states[k][0], truth[k][0]) for k in keys])
+    dv = np.array([np.subtract(states[k][1], truth[k][1]) for k in keys])
+    stamps = np.array([k[0] for k in keys])
+    hits = np.sort(np.asarray(impacts_ns, dtype=np.int64))
+    flight = np.ones(len(stamps), dtype=bool)
+    if len(hits):
+        i = np.searchsorted(hits, stamps)
+        left, right = hits[np.clip(i - 1, 0, len(hits) - 1)], hits[np.clip(i, 0, len(hits) - 1)]
+        flight = np.minimum(np.abs(stamps - left), np.abs(stamps - right)) > FLIGHT_MARGIN_S * 1e9
+
+    def rms(d: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(np.sum(d * d, axis=1)))) if len(d) else float('nan')
+    return ObserverInUse(len(keys), rms(dp) * 1e3, rms(dv) * 1e2, int(flight.sum()),
+                         rms(dp[flight]) * 1e3, rms(dv[flight]) * 1e2)
+
+
+@dataclass
 class RealtimeAnalysis:
     latency: LatencyStats | None
     ticks_published: int = 0
@@ -50,6 +91,9 @@ class RealtimeAnalysis:
     sim_missed_cycles: int | None = None     # the simulator's own counter (diagnostics)
     sim_cycles: int | None = None
     cpu_per_sim_s: dict[str, float] = field(default_factory=dict)
+    observer: ObserverInUse | None = None
+    #: the torque controller's own count (its /diagnostics), lossless whatever the recorder kept
+    controller_latency: str = ''
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -93,13 +137,29 @@ def analyze_realtime(bag: str | Path) -> RealtimeAnalysis:
     joint_stamps: list[int] = []
     cpu: dict[str, list[tuple[int, float]]] = defaultdict(list)
     sim_counters: dict[str, int] = {}
+    states: dict[tuple[int, int], tuple] = {}
+    truth: dict[tuple[int, int], tuple] = {}
+    impacts: list[int] = []
+    controller_latency = ''
     with AnyReader([Path(bag)]) as reader:
         wanted = [c for c in reader.connections
-                  if c.topic in (COMMAND_TOPIC, JOINT_STATES_TOPIC, DIAGNOSTICS_TOPIC)]
-        # (rosbags reads every connection when given none: a bag without these topics has none)
+                  if c.topic in (COMMAND_TOPIC, JOINT_STATES_TOPIC, DIAGNOSTICS_TOPIC,
+                                 STATES_TOPIC, TRUTH_TOPIC, IMPACTS_TOPIC)]
+        # in log-time order (rosbags reads every connection when given none: a bag without
+        # these topics has none)
         for conn, _, raw in reader.messages(connections=wanted) if wanted else ():
             msg = reader.deserialize(raw, conn.msgtype)
-            if conn.topic == COMMAND_TOPIC:
+            if conn.topic in (STATES_TOPIC, TRUTH_TOPIC):
+                target = states if conn.topic == STATES_TOPIC else truth
+                t = _ns(msg.header.stamp)
+                for b in msg.balls:
+                    if conn.topic == STATES_TOPIC and b.status == 2:   # LOST: no estimate
+                        continue
+                    target[(t, int(b.id))] = ((b.position.x, b.position.y, b.position.z),
+                                              (b.velocity.x, b.velocity.y, b.velocity.z))
+            elif conn.topic == IMPACTS_TOPIC:
+                impacts.append(_ns(msg.header.stamp))
+            elif conn.topic == COMMAND_TOPIC:
                 exposure = getattr(msg, 'source_exposure', None)   # older bags lack it
                 commands.append((_ns(msg.header.stamp), _ns(exposure) if exposure else 0))
             elif conn.topic == JOINT_STATES_TOPIC:
@@ -111,6 +171,8 @@ def analyze_realtime(bag: str | Path) -> RealtimeAnalysis:
                     values = {kv.key: kv.value for kv in status.values}
                     if 'cpu_s' in values:
                         cpu[node].append((t, float(values['cpu_s'])))
+                    if values.get('exposure_to_torque_ms'):
+                        controller_latency = values['exposure_to_torque_ms']
                     if node == SIM_NODE:
                         for key in ('missed_cycles', 'cycles'):
                             if key in values:
@@ -128,7 +190,8 @@ def analyze_realtime(bag: str | Path) -> RealtimeAnalysis:
     else:
         per_1000 = 1000.0 * missing / total if total else float('nan')
     return RealtimeAnalysis(latency_stats(commands), seen, missing, per_1000, missed_cycles,
-                            cycles, cpu_per_sim_second(samples))
+                            cycles, cpu_per_sim_second(samples),
+                            observer_in_use(states, truth, impacts), controller_latency)
 
 
 def format_realtime(rt: RealtimeAnalysis) -> list[str]:
@@ -137,6 +200,9 @@ def format_realtime(rt: RealtimeAnalysis) -> list[str]:
         lat = rt.latency
         lines.append(f'exposure-to-torque latency: p50 {lat.p50_ms:.1f} ms, p99 {lat.p99_ms:.1f} '
                      f'ms, max {lat.max_ms:.1f} ms over {lat.frames} frames')
+    if rt.controller_latency:
+        lines.append(f'exposure-to-torque latency, the controller\'s own count: '
+                     f'{rt.controller_latency} (ms, newest frames)')
     if rt.sim_cycles is not None:
         lines.append(f'missed control cycles: {rt.sim_missed_cycles or 0} of '
                      f'{rt.sim_cycles + (rt.sim_missed_cycles or 0)} '
@@ -144,6 +210,13 @@ def format_realtime(rt: RealtimeAnalysis) -> list[str]:
     if rt.ticks_published:
         lines.append(f'joint states: {rt.ticks_published} ticks, {rt.missed_from_stamps} '
                      f'missing between their stamps')
+    if rt.observer is not None:
+        o = rt.observer
+        lines.append(f'observer, the state in use per tick (the newest burst\'s) vs truth: '
+                     f'position RMS {o.position_rms_mm:.2f} mm, velocity RMS '
+                     f'{o.velocity_rms_cm_s:.2f} cm/s over {o.states} ticks; in flight '
+                     f'(> {FLIGHT_MARGIN_S * 1e3:.0f} ms from an impact) {o.in_flight_position_rms_mm:.2f} mm, '
+                     f'{o.in_flight_velocity_rms_cm_s:.2f} cm/s ({o.in_flight_states} ticks)')
     if rt.cpu_per_sim_s:
         cpu = ', '.join(f'{n} {v:.2f}' for n, v in sorted(rt.cpu_per_sim_s.items()))
         lines.append(f'CPU-s per sim-s: {cpu} (total {sum(rt.cpu_per_sim_s.values()):.2f})')

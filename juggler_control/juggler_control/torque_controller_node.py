@@ -49,6 +49,7 @@ from juggler_control.computed_torque import (
     ComputedTorqueController,
     TrackingGains,
 )
+from juggler_control.frame_latency import FrameLatency
 from juggler_control.racket_reference import JointReference as JointRef
 from juggler_control.racket_reference import pose_reference
 from juggler_control.task_space_control import (
@@ -98,6 +99,7 @@ class TorqueControllerNode(Node):
                              f'got {self.hold.size}')
 
         self.diag = NodeDiagnostics(self)
+        self.diag.add_gauge('exposure_to_torque_ms', lambda: self.latency.summary())
         self.commander_id = self.get_fully_qualified_name()
         self.cmd_pub = self.create_publisher(JointTorqueCommand, topics.JOINT_TORQUE_CMD,
                                              qos.COMMAND)
@@ -106,6 +108,7 @@ class TorqueControllerNode(Node):
                                  qos.COMMAND)
         self.references: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.exposures: dict[int, int] = {}      # reference stamp -> its source_exposure (ns)
+        self.latency = FrameLatency()
         self.pending: tuple[int, np.ndarray, np.ndarray] | None = None
         self.start_q: np.ndarray | None = None
         self._last_state_wall = time.monotonic()
@@ -230,7 +233,9 @@ class TorqueControllerNode(Node):
         self.pending = None
         self.newest_commanded = stamp
         tau = self._torque(q, qd, ref)
-        cmd = conv.torque_command(stamp, self.joint_names, tau, self.exposures.get(ref_stamp, 0))
+        exposure = self.exposures.get(ref_stamp, 0)
+        self.latency.command(stamp, exposure)
+        cmd = conv.torque_command(stamp, self.joint_names, tau, exposure)
         cmd.header.frame_id = self.commander_id   # the hardware boundary's commander check
         self.cmd_pub.publish(cmd)
         self.diag.count('commands')
