@@ -104,6 +104,8 @@ class NodeProcess:
 
 #: with ``rt_priority``, these nodes (the hardware's cycle and its controller) run one above
 TORQUE_LOOP_EXECUTABLES = ('sim', 'torque_controller')
+#: with ``rt_priority``, the nice value of the graph's extra processes (the recorder)
+EXTRA_NICE = -10
 
 
 @dataclass
@@ -146,7 +148,7 @@ class GraphProcesses:
             return 0
         return self.rt_priority + (node.executable in TORQUE_LOOP_EXECUTABLES)
 
-    def _start(self, name: str, command: list[str], rt_priority: int = 0) -> None:
+    def _start(self, name: str, command: list[str], rt_priority: int = 0, nice: int = 0) -> None:
         log_path = self.log_dir / f'{name}.log'
         log = open(log_path, 'wb')
 
@@ -154,6 +156,8 @@ class GraphProcesses:
             die_with_parent()
             if rt_priority > 0:   # PermissionError (no CAP_SYS_NICE) fails the start loudly
                 os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
+            if nice:
+                os.nice(nice)
         # Own session: Ctrl-C in the terminal reaches the launcher only, which then stops the
         # nodes in order instead of all of them racing.
         proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=self.env,
@@ -168,8 +172,10 @@ class GraphProcesses:
 
         Not under ``rt_priority``: the kernel's RT throttling (95 % of each second) bounds what
         all real-time tasks together may use, and a recorder there pushed the graph over it
-        (measured: every node frozen 50 ms once a second, docs/results.md)."""
-        self._start(name, command)
+        (measured: every node frozen 50 ms once a second, docs/results.md). With it, nice
+        ``EXTRA_NICE`` instead: a larger fair share (a recorder at nice 0 on the loaded machine
+        lost 95 % of the joint states), never above the graph's cycle."""
+        self._start(name, command, nice=EXTRA_NICE if self.rt_priority > 0 else 0)
 
     def dead(self) -> list[NodeProcess]:
         return [p for p in self.processes if p.process.poll() is not None]

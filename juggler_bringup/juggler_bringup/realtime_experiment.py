@@ -16,9 +16,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-#: what the analysis needs, without the 2 x 300 KB images per frame
-RECORDED = ['/joint_states', '/sim/ball_truth', '/sim/impacts', '/ball/states',
-            '/ball/measurements', '/joint_reference', '/joint_torque_cmd', '/diagnostics']
+#: what the analysis needs, and no more: the recorder competes for the CPU with the graph (no
+#: images, joint states, measurements or references; latency comes from the commands and the
+#: controller's own count on /diagnostics)
+RECORDED = ['/sim/ball_truth', '/sim/impacts', '/ball/states', '/joint_torque_cmd',
+            '/diagnostics']
 
 
 def load_average() -> float:

@@ -175,8 +175,20 @@ class SimNode(Node):
         self.exposure_truth_pub = self.create_publisher(
             BallStateArray, topics.SIM_EXPOSURE_BALL_TRUTH, qos.SENSOR)
         self.impact_pub = self.create_publisher(ImpactEvent, topics.SIM_IMPACTS, qos.EVENTS)
-        self.create_subscription(JointTorqueCommand, topics.JOINT_TORQUE_CMD, self._on_command,
-                                 qos.COMMAND)
+        self._command_node: Node | None = None
+        if self.lockstep:   # each command advances the simulation: it must wake us
+            self.create_subscription(JointTorqueCommand, topics.JOINT_TORQUE_CMD,
+                                     self._on_command, qos.COMMAND)
+        else:
+            # Real time: a driver reads the newest command at its cycle, so commands are taken
+            # in bulk at each tick from a reader no executor spins (a helper node): no wake-up
+            # per command, half the simulator's wake-ups. Its own __node remap (a command
+            # line's `-r __node:=...` would otherwise name both nodes alike).
+            name = f'{self.get_name()}_commands'
+            self._command_node = Node(name, namespace=self.get_namespace(), context=self.context,
+                                      cli_args=['--ros-args', '-r', f'__node:={name}'])
+            self._command_sub = self._command_node.create_subscription(
+                JointTorqueCommand, topics.JOINT_TORQUE_CMD, lambda _msg: None, qos.COMMAND)
         self.create_service(SpawnBall, topics.SIM_SPAWN_BALL, self._spawn)
         self.create_service(PerturbBall, topics.SIM_PERTURB_BALL, self._perturb)
         self.create_service(ResetBalls, topics.SIM_RESET_BALLS, self._reset)
@@ -380,10 +392,18 @@ class SimNode(Node):
             return np.zeros(len(self.joint_names))
         return cmd
 
+    def _take_commands(self) -> None:
+        """Every command received since the last tick, in order (the newest wins)."""
+        handle = self._command_sub.handle
+        with handle:
+            while (taken := handle.take_message(JointTorqueCommand, False)) is not None:
+                self._on_command(taken[0])
+
     def _realtime_tick(self) -> None:
         ticks, missed = self.pacer.serve(time.monotonic_ns())
         if ticks == 0:
             return
+        self._take_commands()
         impacts: list[Impact] = []
         for _ in range(ticks):   # the world does not wait: physics runs through missed ticks
             impacts += self.world.step(self._realtime_torque(), self.steps_per_tick)
@@ -420,6 +440,11 @@ class SimNode(Node):
                 ball_velocity_after=conv.vector3(e.ball_velocity_after),
                 body_velocity=conv.vector3(e.body_velocity), normal=conv.vector3(e.normal)))
             self.diag.count(f'impacts/{e.body}')
+
+    def destroy_node(self) -> None:
+        if self._command_node is not None:
+            self._command_node.destroy_node()
+        super().destroy_node()
 
     # --- services -----------------------------------------------------------------------
     def _spawn(self, req: SpawnBall.Request, res: SpawnBall.Response) -> SpawnBall.Response:
