@@ -247,7 +247,7 @@ def format_summary(run) -> str:
 
 def _analyze(args: argparse.Namespace) -> int:
     from juggler_bringup.bag_analysis import analyze_bag
-    from juggler_bringup.realtime_analysis import analyze_realtime, format_realtime
+    from juggler_bringup.bag_analysis.realtime import analyze_realtime, format_realtime
     run = analyze_bag(args.bag_dir, apex_set_point=args.set_point)
     timing = analyze_realtime(args.bag_dir)
     if args.json:

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from juggler_bringup.realtime_analysis import cpu_per_sim_second, latency_stats, missed_ticks
+from juggler_bringup.bag_analysis.realtime import cpu_per_sim_second, latency_stats, missed_ticks
 
 MS = 1_000_000
 
@@ -31,7 +31,7 @@ def test_cpu_per_sim_second():
 
 
 def test_observer_error_of_the_states_in_use():
-    from juggler_bringup.realtime_analysis import observer_in_use
+    from juggler_bringup.bag_analysis.realtime import observer_in_use
     truth = {(t * MS, 0): ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0)) for t in (0, 2, 4, 100)}
     states = {(0, 0): ((0.003, 0.0, 1.0), (0.0, 0.0, 0.0)),      # 3 mm off, at the impact
               (2 * MS, 0): ((0.0, 0.004, 1.0), (0.0, 0.0, 0.0)),
