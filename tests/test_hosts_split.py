@@ -39,8 +39,9 @@ def juggler_run(tmp: Path, name: str, *extra: str) -> subprocess.Popen:
 def leftovers(run_id: int) -> list[str]:
     names = subprocess.run(['ip', 'netns', 'list'], capture_output=True, text=True).stdout
     links = subprocess.run(['ip', '-o', 'link', 'show'], capture_output=True, text=True).stdout
-    return (re.findall(rf'\bjg{run_id}h\d+\b', names)
-            + re.findall(rf'\bjg[bv]{run_id}(?:h\d+)?\b', links))
+    # unique names: a veth's line also names its bridge ('master jgb...')
+    return sorted(set(re.findall(rf'\bjg{run_id}h\d+\b', names))
+                  | set(re.findall(rf'\bjg[bv]{run_id}(?:h\d+)?\b', links)))
 
 
 def real_time_factor(out: str) -> float:
@@ -108,13 +109,17 @@ def test_a_killed_launcher_leaves_no_hosts_behind(tmp_path: Path):
         [sys.executable, '-m', 'juggler_bringup.cli', 'run', 'one_ball', '--duration', '60',
          '--hosts', THREE_HOSTS, '--log-dir', str(tmp_path / 'logs')],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 120
-    # all three namespaces, their veths and the bridge: the run is past creating them
-    while time.monotonic() < deadline and len(leftovers(run.pid)) < 7:
-        time.sleep(0.2)
-    assert len(leftovers(run.pid)) == 7, leftovers(run.pid)
-    os.kill(run.pid, signal.SIGKILL)
-    run.wait()
+    try:
+        deadline = time.monotonic() + 120
+        # all three namespaces, their veths and the bridge: the run is past creating them
+        while time.monotonic() < deadline and len(leftovers(run.pid)) < 7:
+            time.sleep(0.2)
+        assert len(leftovers(run.pid)) == 7, leftovers(run.pid)
+    finally:
+        # killed whatever the assertion said: a run left going would share its domain with the
+        # next tests over shared memory, unseen by free_domain_id (its ports are in the namespaces)
+        os.kill(run.pid, signal.SIGKILL)
+        run.wait()
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline and leftovers(run.pid):
         time.sleep(0.2)
