@@ -18,8 +18,11 @@ import subprocess
 import sys
 
 PACKAGES = ['juggler_sim', 'juggler_vision', 'juggler_control', 'juggler_bringup', 'juggler_msgs']
-CODE = ("import json; from juggler_bringup.graph_bench import graph_rtf; r = graph_rtf('one_ball', {s});"
-        "print('RESULT', json.dumps([r.rtf, r.rss_mb, r.cpu_per_sim_s]))")
+CODE = (
+    "import json; from juggler_bringup.graph_bench import graph_rtf; r = graph_rtf('one_ball', "
+    "{s});"
+    "print('RESULT', json.dumps([r.rtf, r.rss_mb, r.cpu_per_sim_s]))"
+)
 
 
 def run(tree: str, seconds: float) -> tuple[float, float, dict[str, float]]:

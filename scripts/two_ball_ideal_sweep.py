@@ -1,4 +1,5 @@
-"""The two-juggle with an ideal paddle (no ROS): 20 release phases, with and without phase regulation.
+"""The two-juggle with an ideal paddle (no ROS): 20 release phases, with and without phase
+regulation.
 
     .venv/bin/python scripts/two_ball_ideal_sweep.py [SECONDS]
 
@@ -28,11 +29,19 @@ def main() -> int:
             err = np.abs(run.anti_phase_errors())
             finals.append(err[-1])
             lost += bool(run.lost)
-            print(f'phase gain {gain:g}, release {k / 20:.2f}: {len(run.impacts)} impacts, lost {run.lost or "none"}, '
-                  f'last |error| {err[-1]:.3f} period', flush=True)
+            print(
+                f"phase gain {gain:g}, release {k / 20:.2f}: {len(run.impacts)} impacts, lost "
+                f"{run.lost or 'none'}, "
+                f"last |error| {err[-1]:.3f} period",
+                flush=True,
+            )
         f = np.array(finals)
-        print(f'phase gain {gain:g}: {int((f <= 0.1).sum())} of 20 within 0.1 period of anti-phase after {seconds:g} s '
-              f'(median last |error| {np.median(f):.3f}), {lost} runs lost a ball', flush=True)
+        print(
+            f"phase gain {gain:g}: {int((f <= 0.1).sum())} of 20 within 0.1 period of anti-phase "
+            f"after {seconds:g} s "
+            f"(median last |error| {np.median(f):.3f}), {lost} runs lost a ball",
+            flush=True,
+        )
     return 0
 
 

@@ -26,10 +26,18 @@ def main() -> int:
         for name in runs:
             r = graph_rtf(name, seconds, TWO_BALL if name == 'two_ball' else None)
             runs[name].append(r)
-            print(f'{name}: real-time factor {r.rtf:.3f}, CPU {sum(r.cpu_per_sim_s.values()):.2f} s per sim s',
-                  flush=True)
-    med = {n: (statistics.median(r.rtf for r in rs), statistics.median(sum(r.cpu_per_sim_s.values()) for r in rs))
-           for n, rs in runs.items()}
+            print(
+                f"{name}: real-time factor {r.rtf:.3f}, CPU {sum(r.cpu_per_sim_s.values()):.2f} s "
+                f"per sim s",
+                flush=True,
+            )
+    med = {
+        n: (
+            statistics.median(r.rtf for r in rs),
+            statistics.median(sum(r.cpu_per_sim_s.values()) for r in rs),
+        )
+        for n, rs in runs.items()
+    }
     for n, (rtf, cpu) in med.items():
         print(f'{n}: median real-time factor {rtf:.3f}, CPU {cpu:.2f} s per sim s ({repeats} runs)')
     print(f'two_ball / one_ball: real-time factor x{med["two_ball"][0] / med["one_ball"][0]:.2f}, '

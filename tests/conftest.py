@@ -4,16 +4,14 @@ from __future__ import annotations
 
 import os
 import subprocess
-import time
 from pathlib import Path
 from typing import Callable, Iterator
 
 import pytest
 import rclpy
+
 from juggler_bringup.launcher import die_with_parent, free_domain_id, isolated_ros_env, node_command
 from juggler_bringup.scenario import NodeSpec
-
-
 
 
 @pytest.fixture

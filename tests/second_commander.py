@@ -16,12 +16,13 @@ import sys
 import time
 
 import rclpy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.stamps import to_ns
 from juggler_msgs.msg import JointTorqueCommand
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
 
 
 def main() -> int:

@@ -20,8 +20,12 @@ def test_calibrate_the_perturbed_simulator_through_the_graph(tmp_path):
                                     log_dir=tmp_path / 'logs')
     assert len(t) > 0.9 * 8.0 * 500.0
     split = int(0.75 * len(t))
-    base, _, phys = identify(nominal, MotionData.from_states(t[:split], q[:split], qd[:split], tau[:split]))
+    base, _, phys = identify(
+        nominal, MotionData.from_states(t[:split], q[:split], qd[:split], tau[:split])
+    )
     held = MotionData.from_states(t[split:], q[split:], qd[split:], tau[split:])
     assert np.all(torque_rms(base, phys.model, held) < 0.05 * torque_rms(base, nominal, held))
     true_beta = base.of(truth.theta())
-    assert np.linalg.norm(phys.beta - true_beta) < 0.02 * np.linalg.norm(base.of(nominal.theta()) - true_beta)
+    assert np.linalg.norm(phys.beta - true_beta) < 0.02 * np.linalg.norm(
+        base.of(nominal.theta()) - true_beta
+    )

@@ -1,6 +1,7 @@
 """The vision node's default extrinsic calibration is the simulator's default camera pose."""
 
 import numpy as np
+
 from juggler_interfaces.conversions import pose_matrix
 from juggler_sim.scene import BUEHGLER
 from juggler_sim.stereo_geometry import StereoGeometry

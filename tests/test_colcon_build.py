@@ -17,7 +17,14 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ['juggler_msgs', 'juggler_description', 'juggler_sim', 'juggler_vision', 'juggler_control', 'juggler_bringup']
+PACKAGES = [
+    "juggler_msgs",
+    "juggler_description",
+    "juggler_sim",
+    "juggler_vision",
+    "juggler_control",
+    "juggler_bringup",
+]
 
 pytestmark = pytest.mark.integration
 

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from juggler_bringup.bag_analysis import analyze_bag
 from rosbags.highlevel import AnyReader
-
 from test_one_ball_graph import run_graph
+
+from juggler_bringup.bag_analysis import analyze_bag
 
 pytestmark = pytest.mark.integration
 

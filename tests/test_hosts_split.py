@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from juggler_bringup.bag_analysis.reading import read_bag
 
 pytestmark = [
@@ -25,7 +26,9 @@ pytestmark = [
 ]
 
 SIM_SECONDS = 2.0
-THREE_HOSTS = 'juggler_sim,stereo_camera;stereo_processor,ball_observer;mirror_law,torque_controller'
+THREE_HOSTS = (
+    "juggler_sim,stereo_camera;stereo_processor,ball_observer;mirror_law,torque_controller"
+)
 
 
 def juggler_run(tmp: Path, name: str, *extra: str) -> subprocess.Popen:

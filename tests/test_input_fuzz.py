@@ -17,10 +17,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from juggler_bringup.bag_analysis.reading import read_bag as read_run
-from juggler_bringup import launcher
-from juggler_description.buehgler_kinematics import load_arm_datasheet
 from rosbags.highlevel import AnyReader
+
+from juggler_bringup import launcher
+from juggler_bringup.bag_analysis.reading import read_bag as read_run
+from juggler_description.buehgler_kinematics import load_arm_datasheet
 
 pytestmark = pytest.mark.integration
 
@@ -52,10 +53,12 @@ def fuzz_report(sent: dict[str, dict[str, int]], rejected: dict[str, dict[str, i
     lines = []
     for node in NODES:
         kinds = sent.get(node, {})
-        lines.append(f'{node}: sent {sum(kinds.values())} '
-                     f'({", ".join(f"{k} {n}" for k, n in sorted(kinds.items()))}); '
-                     f'refused {sum(rejected.get(node, {}).values())} '
-                     f'({", ".join(f"{k} {n}" for k, n in sorted(rejected.get(node, {}).items()))})')
+        lines.append(
+            f"{node}: sent {sum(kinds.values())} "
+            f"({', '.join(f'{k} {n}' for k, n in sorted(kinds.items()))}); "
+            f"refused {sum(rejected.get(node, {}).values())} "
+            f"({', '.join(f'{k} {n}' for k, n in sorted(rejected.get(node, {}).items()))})"
+        )
     return '\n'.join(lines)
 
 

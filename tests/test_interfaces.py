@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from juggler_interfaces import conversions as conv
 from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from juggler_bringup.bag_analysis.reading import read_bag
 
 pytestmark = pytest.mark.integration

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from juggler_bringup.bag_analysis import analyze_bag
 
 pytestmark = pytest.mark.integration

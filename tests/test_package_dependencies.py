@@ -65,7 +65,8 @@ def provider(module: str) -> str:
 
 
 def imported_modules(path: Path) -> set[str]:
-    """Top-level names of the absolute imports in ``path`` (anywhere in the file), stdlib left out."""
+    """Top-level names of the absolute imports in ``path`` (anywhere in the file), stdlib left
+    out."""
     names: set[str] = set()
     for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'), str(path))):
         if isinstance(node, ast.Import):

@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from graph_helpers import spin_until
+from sensor_msgs.msg import CameraInfo, Image
+
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos
 from juggler_interfaces.stamps import from_ns, to_ns
@@ -20,9 +23,6 @@ from juggler_vision.lens_distortion import LensModel
 from juggler_vision.stereo_processor_node import DEFAULT_CAMERA_POSE
 from juggler_vision.synthetic import render_discs
 from juggler_vision.triangulation import StereoRig
-from sensor_msgs.msg import CameraInfo, Image
-
-from graph_helpers import spin_until
 
 pytestmark = pytest.mark.integration
 

@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from graph_helpers import spin_until
+from sensor_msgs.msg import JointState
+
 from juggler_interfaces import qos
 from juggler_interfaces.stamps import from_ns
 from juggler_msgs.msg import JointTorqueCommand
-from sensor_msgs.msg import JointState
-
-from graph_helpers import spin_until
 
 pytestmark = pytest.mark.integration
 
@@ -28,9 +28,17 @@ TIMEOUT = 0.05
 @pytest.fixture
 def standin(ros_domain, tmp_path):
     log = open(tmp_path / 'standin.log', 'wb')
-    proc = subprocess.Popen([sys.executable, str(Path(__file__).with_name('ros2_control_standin.py')),
-                             'effort_controller', *JOINTS], env=ros_domain, stdout=log,
-                            stderr=subprocess.STDOUT)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            str(Path(__file__).with_name("ros2_control_standin.py")),
+            "effort_controller",
+            *JOINTS,
+        ],
+        env=ros_domain,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+    )
     yield proc
     proc.terminate()
     proc.wait(timeout=10)

@@ -10,9 +10,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rosbags.highlevel import AnyReader
+
 from juggler_bringup import launcher
 from juggler_bringup.bag_analysis.reading import read_bag
-from rosbags.highlevel import AnyReader
 
 pytestmark = pytest.mark.integration
 

@@ -1,7 +1,9 @@
-"""The simulator's arm can differ from the nominal files: a perturbed datasheet applied to the MuJoCo
-model gives MuJoCo the perturbed mass matrix, bias forces and friction (identification against it:
+"""The simulator's arm can differ from the nominal files: a perturbed datasheet applied to the
+MuJoCo model gives MuJoCo the perturbed mass matrix, bias forces and friction (identification
+against it:
 juggler_bringup/test/test_calibrate.py)."""
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -11,15 +13,16 @@ from juggler_control.serial_chain_dynamics import SerialChainDynamics
 from juggler_sim.scene import SceneOptions
 from juggler_sim.world import SimWorld
 
-import mujoco
-
 
 @pytest.fixture(scope='module')
 def perturbed_file(tmp_path_factory):
     files = {}
     for robot in ('buehgler', 'wall_arm'):
         truth = perturbed_arm(load_arm_model(robot))
-        files[robot] = (truth, write_parameter_file(truth, tmp_path_factory.mktemp(robot) / 'rig.yaml'))
+        files[robot] = (
+            truth,
+            write_parameter_file(truth, tmp_path_factory.mktemp(robot) / "rig.yaml"),
+        )
     return files
 
 

@@ -10,14 +10,14 @@ import time
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from graph_helpers import spin_until
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState
+
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos
 from juggler_interfaces.stamps import to_ns
 from juggler_msgs.msg import BallStateArray, JointTorqueCommand
-from sensor_msgs.msg import CameraInfo, Image, JointState
-
-from graph_helpers import spin_until
 
 pytestmark = pytest.mark.integration
 

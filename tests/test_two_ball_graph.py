@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+
 from juggler_bringup.two_ball_analysis import analyze_two_ball
 
 pytestmark = pytest.mark.integration
@@ -23,8 +23,21 @@ SIM_SECONDS = 14.0   # ball 1 is released at ~3 s; ~16 impacts of it follow
 def two_juggle(tmp_path_factory: pytest.TempPathFactory):
     tmp = tmp_path_factory.mktemp('two_ball')
     bag = tmp / 'bag'
-    cmd = [sys.executable, '-m', 'juggler_bringup.cli', 'run', 'two_ball', '--duration', str(SIM_SECONDS),
-           '--record', str(bag), '--log-dir', str(tmp / 'logs'), '--param', 'juggler_sim.release_phase=0.2']
+    cmd = [
+        sys.executable,
+        "-m",
+        "juggler_bringup.cli",
+        "run",
+        "two_ball",
+        "--duration",
+        str(SIM_SECONDS),
+        "--record",
+        str(bag),
+        "--log-dir",
+        str(tmp / "logs"),
+        "--param",
+        "juggler_sim.release_phase=0.2",
+    ]
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=1500)
     assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-3000:]
     return analyze_two_ball(bag, skip=10), tmp / "logs"

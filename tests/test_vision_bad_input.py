@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from graph_helpers import spin_until
+from sensor_msgs.msg import CameraInfo, Image
+
 from juggler_interfaces import qos
 from juggler_interfaces.stamps import from_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray
-from sensor_msgs.msg import CameraInfo, Image
-
-from graph_helpers import spin_until
 
 pytestmark = pytest.mark.integration
 

@@ -23,14 +23,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-
 from typing import Mapping, Sequence  # noqa: E402
 
+import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .bag_analysis import (  # noqa: E402
-    Apex, RunAnalysis, WallAnalysis, apex_errors, read_joint_states)
+from .bag_analysis import Apex, RunAnalysis, WallAnalysis, apex_errors, read_joint_states  # noqa: E402
 from .scoring import FLOOR, PADDLE, RACKET, STRIKERS, WALL  # noqa: E402
 
 __all__ = ['apex_trace_plot', 'bifurcation_plot', 'return_maps_plot', 'setpoint_change_plot',
@@ -165,6 +163,7 @@ def wall_hits_plot(wall: WallAnalysis, path: Path, title: str | None = None) -> 
 def _racket_points(q: np.ndarray, names: Sequence[str]) -> np.ndarray:
     """Where a ball centre meets the racket face (p_R + (r + t/2) n) for each joint row."""
     from juggler_description.wall_arm_kinematics import default_wall_arm, racket_frame
+
     from .scoring import BALL_RADIUS
     arm = default_wall_arm()
     order = [list(names).index(n) for n in arm.names]

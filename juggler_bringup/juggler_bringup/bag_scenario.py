@@ -13,7 +13,8 @@ import json
 from pathlib import Path
 
 from .bag_metadata import load_metadata
-from .scenario import NodeSpec, Scenario, ScenarioError, load as load_scenario
+from .scenario import NodeSpec, Scenario, ScenarioError
+from .scenario import load as load_scenario
 
 __all__ = ['NODES_KEY', 'PARAMETERS_KEY', 'scenario_custom_data', 'scenario_from_bag']
 

@@ -42,12 +42,13 @@ from juggler_sim.gl_backend import select_gl_backend  # isort: skip
 import cv2  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
-from juggler_sim.scene import ROBOTS, RobotDescription, SceneOptions, build_spec  # noqa: E402
 from rosbags.highlevel import AnyReader, AnyReaderError  # noqa: E402
 
+from juggler_sim.scene import ROBOTS, RobotDescription, SceneOptions, build_spec  # noqa: E402
+
 from .bag_analysis import IMPACTS_TOPIC, TRUTH_TOPIC, stamp_seconds  # noqa: E402
-from .scoring import tally  # noqa: E402
 from .bag_metadata import METADATA_FILE, load_metadata  # noqa: E402
+from .scoring import tally  # noqa: E402
 
 __all__ = [
     'JOINT_STATES_TOPIC', 'RecordedRun', 'VideoCamera', 'VideoError', 'VideoResult', 'VIEWS',

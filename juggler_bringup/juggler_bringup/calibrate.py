@@ -2,20 +2,22 @@
 
     juggler calibrate perturb --robot R --output-dir DIR [--seed N] [--spread 0.25]
                               [--camera-shift 0.05] [--camera-turn 2] [--restitution 0.75]
-    juggler calibrate arm --robot R --output FILE.yaml (--bag BAG | --live | --simulate) [--sim-arm FILE]
+    juggler calibrate arm --robot R --output FILE.yaml (--bag BAG | --live | --simulate) [--sim-arm
+    FILE]
                           [--duration S] [--max-condition C] [--held-out F] [--write-excitation F]
     juggler calibrate cameras --points FILE.yaml --output FILE.yaml
     juggler calibrate restitution BAG --robot R [--output FILE.yaml]
 
 ``perturb`` writes a deliberately wrong rig for the simulator (the arm file for ``juggler_sim``'s
 ``arm_parameters``, camera ``position``/``target`` and ``restitution`` overrides), never for the
-controller, processor or observer. ``arm`` fits the dynamics (``juggler_control.arm_identification``)
-from a bag of ``/joint_states`` and ``/joint_torque_cmd`` recorded while the arm followed an
-excitation (``--write-excitation`` writes one within the limits), or runs it through the real
-simulator and torque-controller processes (``--live``: this process publishes the reference and
-records), or on the MuJoCo arm in-process (``--simulate``); it writes the controller's datasheet. ``cameras``
-registers the stereo pair from marker correspondences; ``restitution`` estimates each striker's
-coefficient from the observer's ``/ball/states`` and ``/joint_states`` (no ground truth).
+controller, processor or observer. ``arm`` fits the dynamics
+(``juggler_control.arm_identification``) from a bag of ``/joint_states`` and ``/joint_torque_cmd``
+recorded while the arm followed an excitation (``--write-excitation`` writes one within the limits),
+or runs it through the real simulator and torque-controller processes (``--live``: this process
+publishes the reference and records), or on the MuJoCo arm in-process (``--simulate``); it writes
+the controller's datasheet. ``cameras`` registers the stereo pair from marker correspondences;
+``restitution`` estimates each striker's coefficient from the observer's ``/ball/states`` and
+``/joint_states`` (no ground truth).
 """
 
 from __future__ import annotations
@@ -38,26 +40,35 @@ def _stamp(header) -> float:
     return header.stamp.sec + 1e-9 * header.stamp.nanosec
 
 
-def read_arm_bag(bag: str | Path, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def read_arm_bag(
+    bag: str | Path, names: tuple[str, ...]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(t, q, qd, tau) of the joint states that have a torque command stamped for them."""
     from rosbags.highlevel import AnyReader
 
     states: dict[int, tuple[list[float], list[float]]] = {}
     torques: dict[int, list[float]] = {}
     with AnyReader([Path(bag)]) as reader:
-        wanted = [c for c in reader.connections if c.topic in ('/joint_states', '/joint_torque_cmd')]
+        wanted = [
+            c for c in reader.connections if c.topic in ("/joint_states", "/joint_torque_cmd")
+        ]
         for conn, _, raw in reader.messages(connections=wanted):
             msg = reader.deserialize(raw, conn.msgtype)
             key = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
             order = [list(msg.name).index(n) for n in names]
             if conn.topic == '/joint_states':
-                states[key] = ([float(msg.position[i]) for i in order], [float(msg.velocity[i]) for i in order])
+                states[key] = (
+                    [float(msg.position[i]) for i in order],
+                    [float(msg.velocity[i]) for i in order],
+                )
             else:
                 torques[key] = [float(msg.effort[i]) for i in order]
     stamps = sorted(set(states) & set(torques))
     if len(stamps) < 3:
-        raise ValueError(f'{bag}: {len(stamps)} joint states with a matching torque command; record '
-                         f'/joint_states and /joint_torque_cmd while the arm moves')
+        raise ValueError(
+            f"{bag}: {len(stamps)} joint states with a matching torque command; record "
+            f"/joint_states and /joint_torque_cmd while the arm moves"
+        )
     t = np.array(stamps, dtype=float) * 1e-9
     return (t, np.array([states[s][0] for s in stamps]), np.array([states[s][1] for s in stamps]),
             np.array([torques[s] for s in stamps]))
@@ -94,12 +105,18 @@ def read_joint_track(bag: str | Path, names: tuple[str, ...]):
         for conn, _, raw in reader.messages(connections=wanted):
             msg = reader.deserialize(raw, conn.msgtype)
             order = [list(msg.name).index(n) for n in names]
-            rows[_stamp(msg.header)] = ([msg.position[i] for i in order], [msg.velocity[i] for i in order])
+            rows[_stamp(msg.header)] = (
+                [msg.position[i] for i in order],
+                [msg.velocity[i] for i in order],
+            )
     t = sorted(rows)
-    return JointTrack(np.array(t), np.array([rows[s][0] for s in t]), np.array([rows[s][1] for s in t]))
+    return JointTrack(
+        np.array(t), np.array([rows[s][0] for s in t]), np.array([rows[s][1] for s in t])
+    )
 
 
-# --- the in-process MuJoCo driver ------------------------------------------------------------------
+# --- the in-process MuJoCo driver
+# ------------------------------------------------------------------
 
 def simulate_excitation(world, nominal, excitation, rate: float = 500.0):
     """Track ``excitation`` on a :class:`juggler_sim.world.SimWorld` with computed torque on the
@@ -126,7 +143,10 @@ def simulate_excitation(world, nominal, excitation, rate: float = 500.0):
 
 
 #: Ball parked on the floor far from the arm during arm calibration (x y z vx vy vz, m, m/s).
-_FAR_BALL = {'buehgler': [3.0, 3.0, -0.58, 0.0, 0.0, 0.0], 'wall_arm': [3.0, 3.0, 0.02, 0.0, 0.0, 0.0]}
+_FAR_BALL = {
+    "buehgler": [3.0, 3.0, -0.58, 0.0, 0.0, 0.0],
+    "wall_arm": [3.0, 3.0, 0.02, 0.0, 0.0, 0.0],
+}
 
 
 def live_excitation(robot: str, nominal, excitation, sim_params: dict | None = None,
@@ -150,7 +170,12 @@ def live_excitation(robot: str, nominal, excitation, sim_params: dict | None = N
            'initial_joint_positions': [float(v) for v in excitation.centre],
            'wait_for_subscribers': ['joint_states:2', 'joint_reference:1', 'joint_torque_cmd:2'],
            'startup_delay': 0.5, 'end_time': float(excitation.duration + 0.1)} | (sim_params or {})
-    controller = {'robot': robot, 'reference_source': 'topic', 'reference_delay': delay, 'datasheet': datasheet}
+    controller = {
+        "robot": robot,
+        "reference_source": "topic",
+        "reference_delay": delay,
+        "datasheet": datasheet,
+    }
     scenario = Scenario('calibrate_arm', 'excitation for arm identification',
                         [NodeSpec('juggler_sim', 'sim', 'juggler_sim'),
                          NodeSpec('juggler_control', 'torque_controller', 'torque_controller')],
@@ -158,11 +183,12 @@ def live_excitation(robot: str, nominal, excitation, sim_params: dict | None = N
                          'juggler_sim': {'ros__parameters': sim},
                          'torque_controller': {'ros__parameters': controller}})
     import rclpy
+    from sensor_msgs.msg import JointState
+
     from juggler_interfaces import conversions as conv
     from juggler_interfaces import qos, topics
     from juggler_interfaces.stamps import to_ns
     from juggler_msgs.msg import JointReference, JointTorqueCommand
-    from sensor_msgs.msg import JointState
 
     states: dict[int, tuple] = {}
     torques: dict[int, list[float]] = {}
@@ -180,7 +206,9 @@ def live_excitation(robot: str, nominal, excitation, sim_params: dict | None = N
         pub.publish(conv.joint_reference(ahead, names, *ref))
 
     def on_torque(msg: JointTorqueCommand) -> None:
-        torques[to_ns(msg.header.stamp)] = [float(msg.effort[list(msg.name).index(n)]) for n in names]
+        torques[to_ns(msg.header.stamp)] = [
+            float(msg.effort[list(msg.name).index(n)]) for n in names
+        ]
 
     node.create_subscription(JointState, topics.JOINT_STATES, on_state, qos.SENSOR)
     node.create_subscription(JointTorqueCommand, topics.JOINT_TORQUE_CMD, on_torque, qos.COMMAND)
@@ -204,7 +232,8 @@ def live_excitation(robot: str, nominal, excitation, sim_params: dict | None = N
             np.array([torques[s] for s in stamps]))
 
 
-# --- subcommands -------------------------------------------------------------------------------------
+# --- subcommands
+# -------------------------------------------------------------------------------------
 
 def _perturb(args: argparse.Namespace) -> int:
     from juggler_control.arm_parameter_file import load_arm_model, write_parameter_file
@@ -214,9 +243,12 @@ def _perturb(args: argparse.Namespace) -> int:
     out = Path(args.output_dir)
     out.mkdir(parents=True, exist_ok=True)
     truth = perturbed_arm(load_arm_model(args.robot), seed=args.seed, spread=args.spread)
-    arm = write_parameter_file(truth, out / 'arm_truth.yaml',
-                               f'# perturbed {args.robot} (seed {args.seed}, spread {args.spread}): the '
-                               f'simulator\'s truth, never the controller\'s file')
+    arm = write_parameter_file(
+        truth,
+        out / "arm_truth.yaml",
+        f"# perturbed {args.robot} (seed {args.seed}, spread {args.spread}): the "
+        f"simulator's truth, never the controller's file",
+    )
     stereo = get_robot(args.robot).stereo
     rng = np.random.default_rng(args.seed)
     direction = rng.normal(size=3)
@@ -227,7 +259,9 @@ def _perturb(args: argparse.Namespace) -> int:
     view = target - position
     side = np.cross(view, rng.normal(size=3))
     side /= np.linalg.norm(side)
-    target = position + view + math.tan(math.radians(args.camera_turn)) * np.linalg.norm(view) * side
+    target = (
+        position + view + math.tan(math.radians(args.camera_turn)) * np.linalg.norm(view) * side
+    )
     overrides = [f'juggler_sim.arm_parameters={arm.resolve()}',
                  f'juggler_sim.restitution={args.restitution}',
                  f'stereo_camera.position=[{",".join(f"{v:.6f}" for v in position)}]',
@@ -239,7 +273,12 @@ def _perturb(args: argparse.Namespace) -> int:
 
 
 def _arm(args: argparse.Namespace) -> int:
-    from juggler_control.arm_identification import MotionData, PoorExcitationError, identify, torque_rms
+    from juggler_control.arm_identification import (
+        MotionData,
+        PoorExcitationError,
+        identify,
+        torque_rms,
+    )
     from juggler_control.arm_parameter_file import load_arm_model, write_parameter_file
     from juggler_control.excitation_trajectory import design_excitation
 
@@ -250,22 +289,35 @@ def _arm(args: argparse.Namespace) -> int:
         t = np.arange(0.0, exc.duration, 0.002)
         q, qd, qdd = exc.sample(t)
         np.savez(args.write_excitation, t=t, q=q, qd=qd, qdd=qdd, names=np.array(nominal.names))
-        print(f'excitation ({exc.duration:.1f} s, condition {cond:.1f}) written to {args.write_excitation}')
+        print(
+            f"excitation ({exc.duration:.1f} s, condition {cond:.1f}) written to "
+            f"{args.write_excitation}"
+        )
         if not (args.bag or args.simulate):
             return 0
     if args.bag:
         t, q, qd, tau = read_arm_bag(args.bag, nominal.names)
         split = int(len(t) * (1.0 - args.held_out))
         fit_data = MotionData.from_states(t[:split], q[:split], qd[:split], tau[:split])
-        held = MotionData.from_states(t[split:], q[split:], qd[split:], tau[split:]) if args.held_out > 0 else None
+        held = (
+            MotionData.from_states(t[split:], q[split:], qd[split:], tau[split:])
+            if args.held_out > 0
+            else None
+        )
         source = f'bag {args.bag}'
     elif args.live:
         exc, _ = design_excitation(nominal, duration=args.duration, seed=args.seed)
         sim_params = {'arm_parameters': str(Path(args.sim_arm).resolve())} if args.sim_arm else {}
-        t, q, qd, tau = live_excitation(args.robot, nominal, exc, sim_params, datasheet=args.datasheet or '')
+        t, q, qd, tau = live_excitation(
+            args.robot, nominal, exc, sim_params, datasheet=args.datasheet or ""
+        )
         split = int(len(t) * (1.0 - args.held_out))
         fit_data = MotionData.from_states(t[:split], q[:split], qd[:split], tau[:split])
-        held = MotionData.from_states(t[split:], q[split:], qd[split:], tau[split:]) if args.held_out > 0 else None
+        held = (
+            MotionData.from_states(t[split:], q[split:], qd[split:], tau[split:])
+            if args.held_out > 0
+            else None
+        )
         source = f'the simulator and torque controller processes (arm {args.sim_arm or "nominal"})'
     elif args.simulate:
         from juggler_sim.scene import SceneOptions
@@ -275,8 +327,9 @@ def _arm(args: argparse.Namespace) -> int:
                          arm_parameters=args.sim_arm or '')
         exc, _ = design_excitation(nominal, duration=args.duration, seed=args.seed)
         fit_data = MotionData.from_states(*simulate_excitation(world, nominal, exc))
-        held_exc, _ = design_excitation(nominal, duration=max(8.0, 0.5 * args.duration), seed=args.seed + 100,
-                                        candidates=1)
+        held_exc, _ = design_excitation(
+            nominal, duration=max(8.0, 0.5 * args.duration), seed=args.seed + 100, candidates=1
+        )
         held = MotionData.from_states(*simulate_excitation(world, nominal, held_exc))
         source = f'simulated MuJoCo arm {args.sim_arm or "(nominal MJCF)"}'
     else:
@@ -287,13 +340,19 @@ def _arm(args: argparse.Namespace) -> int:
     except PoorExcitationError as exc_error:
         print(f'juggler calibrate arm: {exc_error}', file=sys.stderr)
         return 3
-    lines = [f'# identified by juggler calibrate arm from {source}',
-             f'# {len(fit_data.q)} samples, {base.count} base parameters, condition number {fit.condition:.1f}',
-             f'# least-squares torque residual RMS per joint (N m): {np.round(fit.rms, 4).tolist()}',
-             f'# physically consistent fit adds {100 * phys.gap:.3f} % to it']
+    lines = [
+        f"# identified by juggler calibrate arm from {source}",
+        f"# {len(fit_data.q)} samples, {base.count} base parameters, condition number "
+        f"{fit.condition:.1f}",
+        f"# least-squares torque residual RMS per joint (N m): {np.round(fit.rms, 4).tolist()}",
+        f"# physically consistent fit adds {100 * phys.gap:.3f} % to it",
+    ]
     if held is not None and len(held.q) > 10:
-        lines.append(f'# held-out torque RMS (N m): nominal {np.round(torque_rms(base, nominal, held), 4).tolist()}'
-                     f' -> calibrated {np.round(torque_rms(base, phys.model, held), 4).tolist()}')
+        lines.append(
+            "# held-out torque RMS (N m): nominal "
+            f"{np.round(torque_rms(base, nominal, held), 4).tolist()}"
+            f" -> calibrated {np.round(torque_rms(base, phys.model, held), 4).tolist()}"
+        )
     if args.sim_arm:
         from juggler_control.arm_parameter_file import load_arm_model as load
 
@@ -309,7 +368,7 @@ def _arm(args: argparse.Namespace) -> int:
 
 
 def _cameras(args: argparse.Namespace) -> int:
-    from juggler_vision.camera_registration import register_stereo, pose_vector
+    from juggler_vision.camera_registration import pose_vector, register_stereo
 
     raw = yaml.safe_load(Path(args.points).read_text(encoding='utf-8'))
     try:
@@ -323,7 +382,10 @@ def _cameras(args: argparse.Namespace) -> int:
         f'# juggler calibrate cameras: {reg.points} markers, reprojection RMS {reg.rms_px:.3f} px\n'
         + yaml.safe_dump({'stereo_processor': {'ros__parameters': {'camera_pose': pose}}},
                          default_flow_style=None), encoding='utf-8')
-    print(f'camera_pose {np.round(pose, 6).tolist()} (reprojection RMS {reg.rms_px:.3f} px), wrote {args.output}')
+    print(
+        f"camera_pose {np.round(pose, 6).tolist()} (reprojection RMS {reg.rms_px:.3f} px), wrote "
+        f"{args.output}"
+    )
     return 0
 
 
@@ -336,20 +398,31 @@ def _restitution(args: argparse.Namespace) -> int:
     name = 'paddle' if args.robot == 'buehgler' else 'racket'
     impacts = []
     for t, p in read_ball_states(args.bag).values():
-        impacts += estimate_impacts(t, p, track, moving=[(name, model.surface)], static=model.static)
+        impacts += estimate_impacts(
+            t, p, track, moving=[(name, model.surface)], static=model.static
+        )
     if not impacts:
         print(f'juggler calibrate restitution: no impacts found in {args.bag}', file=sys.stderr)
         return 3
     summary = summarize(impacts)
     params = {}
     for s in summary:
-        print(f'{s.surface}: restitution {s.restitution:.4f} (spread {s.spread:.4f}, {s.impacts} impacts)')
-        params['wall_restitution' if s.surface == 'wall' else 'restitution'] = round(s.restitution, 4)
+        print(
+            f"{s.surface}: restitution {s.restitution:.4f} (spread {s.spread:.4f}, {s.impacts} "
+            f"impacts)"
+        )
+        params["wall_restitution" if s.surface == "wall" else "restitution"] = round(
+            s.restitution, 4
+        )
     if args.output:
         Path(args.output).write_text(
-            '# juggler calibrate restitution: the observer\'s eq. (3) priors (ball_observer) and the laws\'\n'
-            + yaml.safe_dump({'ball_observer': {'ros__parameters': params}}, default_flow_style=None),
-            encoding='utf-8')
+            "# juggler calibrate restitution: the observer's eq. (3) priors (ball_observer) and "
+            "the laws'\n"
+            + yaml.safe_dump(
+                {"ball_observer": {"ros__parameters": params}}, default_flow_style=None
+            ),
+            encoding="utf-8",
+        )
         print(f'wrote {args.output}')
     return 0
 
@@ -362,7 +435,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--robot', choices=ROBOTS, default='buehgler')
     p.add_argument('--output-dir', required=True)
     p.add_argument('--seed', type=int, default=13)
-    p.add_argument('--spread', type=float, default=0.25, help='mass / inertia factors in 1 +- spread')
+    p.add_argument(
+        "--spread", type=float, default=0.25, help="mass / inertia factors in 1 +- spread"
+    )
     p.add_argument('--camera-shift', type=float, default=0.05, help='m')
     p.add_argument('--camera-turn', type=float, default=2.0, help='deg')
     p.add_argument('--restitution', type=float, default=0.75)
@@ -371,17 +446,30 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument('--output', required=True)
     a.add_argument('--datasheet', help='nominal datasheet (default: the packaged one)')
     a.add_argument('--bag', help='recorded /joint_states and /joint_torque_cmd')
-    a.add_argument('--simulate', action='store_true', help='run the excitation on the MuJoCo arm here')
-    a.add_argument('--live', action='store_true',
-                   help='start the simulator and torque controller processes and run the excitation')
-    a.add_argument('--sim-arm', help='with --simulate / --live: the simulated arm\'s true parameters')
+    a.add_argument(
+        "--simulate", action="store_true", help="run the excitation on the MuJoCo arm here"
+    )
+    a.add_argument(
+        "--live",
+        action="store_true",
+        help="start the simulator and torque controller processes and run the excitation",
+    )
+    a.add_argument(
+        "--sim-arm", help="with --simulate / --live: the simulated arm's true parameters"
+    )
     a.add_argument('--duration', type=float, default=20.0, help='excitation seconds')
     a.add_argument('--seed', type=int, default=1)
     a.add_argument('--max-condition', type=float, default=1000.0)
-    a.add_argument('--held-out', type=float, default=0.25, help='with --bag: fraction kept for validation')
-    a.add_argument('--write-excitation', metavar='FILE.npz', help='write the excitation (t, q, qd, qdd)')
+    a.add_argument(
+        "--held-out", type=float, default=0.25, help="with --bag: fraction kept for validation"
+    )
+    a.add_argument(
+        "--write-excitation", metavar="FILE.npz", help="write the excitation (t, q, qd, qdd)"
+    )
     c = sub.add_parser('cameras', help='register the stereo pair from marker correspondences')
-    c.add_argument('--points', required=True, help='YAML: world (N,3), left, right (N,2), p_left, p_right')
+    c.add_argument(
+        "--points", required=True, help="YAML: world (N,3), left, right (N,2), p_left, p_right"
+    )
     c.add_argument('--output', required=True)
     r = sub.add_parser('restitution', help='each striker\'s restitution from a juggle bag')
     r.add_argument('bag')

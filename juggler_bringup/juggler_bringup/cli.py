@@ -14,8 +14,8 @@
     juggler repair BAG_DIR
     juggler check-driver [--robot buehgler|wall_arm] [--listen S] [--pair-tolerance S] ...
     juggler bench
-    juggler experiment {juggle,setpoints,kicks,bifurcation,observer,wall,realtime,two_ball} [options]
-    juggler calibrate {perturb,arm,cameras,restitution} [options]
+    juggler experiment {juggle,setpoints,kicks,bifurcation,observer,wall,realtime,two_ball}
+    [options] juggler calibrate {perturb,arm,cameras,restitution} [options]
 """
 
 from __future__ import annotations
@@ -27,9 +27,9 @@ import sys
 import time
 from pathlib import Path
 
-from juggler_bringup import launcher, run_hosts, scenario as scenarios
+from juggler_bringup import launcher, run_hosts
+from juggler_bringup import scenario as scenarios
 from juggler_bringup.executables import ExecutableNotFound, executable_path
-
 
 #: stereo_processor pair_tolerance for the drawn cameras (right exposure 3 ms after the left)
 DRAWN_PAIR_TOLERANCE = 0.005
@@ -138,7 +138,9 @@ def run_custom_data(sc: scenarios.Scenario) -> dict[str, str]:
     if wall is not None:
         # the height loop's set point (a lone height) and the hit-point target (x_bd, y_bd)
         data['apex_set_point'] = str(sc.parameter(wall, 'apex_height', 0.8))
-        data['wall_target'] = f'{sc.parameter(wall, "x_bd", 0.65)},{sc.parameter(wall, "y_bd", -0.25)}'
+        data["wall_target"] = (
+            f"{sc.parameter(wall, 'x_bd', 0.65)},{sc.parameter(wall, 'y_bd', -0.25)}"
+        )
     return data
 
 
@@ -301,7 +303,9 @@ def _bench(args: argparse.Namespace) -> int:
     bench.main(['--repeats', str(args.repeats)])
     print('camera processing and observer (medians, microseconds per call):')
     vision_bench.main([])
-    extra = ['--graph', args.graph, '--graph-seconds', str(args.graph_seconds)] if args.graph else []
+    extra = (
+        ["--graph", args.graph, "--graph-seconds", str(args.graph_seconds)] if args.graph else []
+    )
     return graph_bench.main(['--repeats', str(args.repeats), *extra])
 
 
@@ -393,8 +397,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help='only these topics (default: all), e.g. /joint_states /ball/states')
     replay.add_argument('--list', action='store_true', help='print the bag\'s topics and exit')
 
-    rerun = sub.add_parser('rerun', help='rerun nodes on a bag\'s inputs and compare their '
-                                         'outputs with the bag (a test bench; what-if with --param)')
+    rerun = sub.add_parser(
+        "rerun",
+        help="rerun nodes on a bag's inputs and compare their "
+        "outputs with the bag (a test bench; what-if with --param)",
+    )
     from juggler_bringup.rerun import build_parser as rerun_parser
     rerun_parser(rerun)
 

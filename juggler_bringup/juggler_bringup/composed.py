@@ -14,8 +14,9 @@ import sys
 from importlib.metadata import distribution
 
 import rclpy
-from juggler_interfaces.node_main import init, make_executor, spin
 from rclpy.executors import ExternalShutdownException
+
+from juggler_interfaces.node_main import init, make_executor, spin
 
 
 def node_class(package: str, executable: str) -> type:

@@ -87,8 +87,14 @@ def check_joint_stream(js: JointStream, joints: Sequence[str], limits: Limits) -
     out = []
     name_sets = {tuple(n) for n in js.names}
     ok = all(sorted(n) == sorted(joints) for n in name_sets)
-    out.append(Check('joint names', ok, f'got {sorted(map(list, name_sets))}, expected {list(joints)}'
-                     + ('' if ok else ' (extra joints: run the ros2_control_bridge or filter)')))
+    out.append(
+        Check(
+            "joint names",
+            ok,
+            f"got {sorted(map(list, name_sets))}, expected {list(joints)}"
+            + ("" if ok else " (extra joints: run the ros2_control_bridge or filter)"),
+        )
+    )
     stamps = np.array(js.stamps_ns)
     out.append(_monotonic(stamps, 'joint_states'))
     rate, jitter = _rate(stamps)

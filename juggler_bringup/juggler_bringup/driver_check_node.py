@@ -28,10 +28,6 @@ from typing import Callable
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from juggler_interfaces import conversions as conv
-from juggler_interfaces import qos, topics
-from juggler_interfaces.stamps import to_ns
-from juggler_msgs.msg import JointTorqueCommand
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -50,6 +46,10 @@ from juggler_bringup.driver_check import (
     check_stereo_pair,
     sustained_zero,
 )
+from juggler_interfaces import conversions as conv
+from juggler_interfaces import qos, topics
+from juggler_interfaces.stamps import to_ns
+from juggler_msgs.msg import JointTorqueCommand
 
 COMMANDER_ID = '/juggler_check_driver'
 

@@ -20,15 +20,16 @@ from pathlib import Path
 
 import rclpy
 import yaml
+from rclpy.executors import SingleThreadedExecutor
+from sensor_msgs.msg import JointState
+
+from juggler_bringup import launcher
+from juggler_bringup import scenario as scenarios
+from juggler_bringup.scenario import NodeSpec
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos
 from juggler_interfaces.stamps import to_ns
 from juggler_msgs.msg import JointTorqueCommand
-from rclpy.executors import SingleThreadedExecutor
-from sensor_msgs.msg import JointState
-
-from juggler_bringup import launcher, scenario as scenarios
-from juggler_bringup.scenario import NodeSpec
 
 
 def _rss_mb(pids: list[int]) -> float:

@@ -39,13 +39,20 @@ from collections import defaultdict
 from typing import Any, Callable
 
 import rclpy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState
+
 from juggler_interfaces import qos, topics
 from juggler_interfaces.conversions import set_stamp
 from juggler_interfaces.stamps import to_ns
-from juggler_msgs.msg import (BallMeasurement, BallMeasurementArray, BallState, BallStateArray,
-                              JointReference, JointTorqueCommand)
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import CameraInfo, Image, JointState
+from juggler_msgs.msg import (
+    BallMeasurement,
+    BallMeasurementArray,
+    BallState,
+    BallStateArray,
+    JointReference,
+    JointTorqueCommand,
+)
 
 HUGE = 100_000
 FAR_FUTURE_NS = 10**6 * 10**9
@@ -196,8 +203,12 @@ class Fuzzer:
         for t, (cls, _) in TARGETS.items():
             self.node.create_subscription(cls, t, keep(t), qos.SENSOR)
         for side in ('left', 'right'):
-            self.node.create_subscription(CameraInfo, getattr(topics, f'{side.upper()}_CAMERA_INFO'),
-                                          keep(f'{side}_info'), qos.SENSOR)
+            self.node.create_subscription(
+                CameraInfo,
+                getattr(topics, f"{side.upper()}_CAMERA_INFO"),
+                keep(f"{side}_info"),
+                qos.SENSOR,
+            )
 
     def _count(self, topic: str, kind: str) -> None:
         for node in TARGETS[topic][1]:

@@ -21,10 +21,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from juggler_interfaces.dds_profile import ensure_fastdds_profile
 from juggler_bringup.executables import executable_path
 from juggler_bringup.scenario import NodeSpec, Scenario
-
+from juggler_interfaces.dds_profile import ensure_fastdds_profile
 
 #: Fast DDS's port mapping: a participant of domain d binds UDP ports 7400 + 250 d + offset.
 DDS_PORT_BASE, DDS_PORTS_PER_DOMAIN = 7400, 250

@@ -1,13 +1,14 @@
 """Hosts for a run: node groups in network namespaces of their own, on a bridge of the run's own.
 
-``juggler run one_ball --hosts "juggler_sim,stereo_camera;stereo_processor,ball_observer;mirror_law,torque_controller"``
-puts each ``;``-separated group of nodes in its own network namespace ``jg<pid>h<i>``: one veth
-pair to the run's bridge ``jgb<pid>``, one address per host (``10.213.<k>.<i+2>/24``; the bridge,
-where the launcher's monitor and the recorder talk from, is ``.1``), loopback up, a multicast
-route on the veth and no other route: nothing leaves this machine. DDS then discovers across
-real network interfaces: discovery range SUBNET, every host's address a static peer (works
-without multicast too), and UDP only (Fast DDS's shared-memory transport would otherwise
-connect the namespaces through /dev/shm, which they share).
+``juggler run one_ball --hosts
+"juggler_sim,stereo_camera;stereo_processor,ball_observer;mirror_law,torque_controller"`` puts each
+``;``-separated group of nodes in its own network namespace ``jg<pid>h<i>``: one veth pair to the
+run's bridge ``jgb<pid>``, one address per host (``10.213.<k>.<i+2>/24``; the bridge, where the
+launcher's monitor and the recorder talk from, is ``.1``), loopback up, a multicast route on the
+veth and no other route: nothing leaves this machine. DDS then discovers across real network
+interfaces: discovery range SUBNET, every host's address a static peer (works without multicast
+too), and UDP only (Fast DDS's shared-memory transport would otherwise connect the namespaces
+through /dev/shm, which they share).
 
 Removal: the launcher removes everything on exit; a watcher process of its own session removes
 it when the launcher dies without a word (SIGKILL: its pipe closes); and every start removes

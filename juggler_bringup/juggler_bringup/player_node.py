@@ -29,8 +29,9 @@ from rclpy.qos import QoSProfile
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
-from .bag_reader import BagReader
 from juggler_interfaces.dds_profile import ensure_fastdds_profile
+
+from .bag_reader import BagReader
 from .ros_bag_support import message_class, publisher_qos, wait_until
 
 __all__ = ['PlayStats', 'Player', 'main', 'replay']

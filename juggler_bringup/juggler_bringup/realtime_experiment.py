@@ -40,8 +40,8 @@ def run_realtime(scenario: str, duration: float, bag: Path, seed: int,
 
 def report(bag: Path) -> list[str]:
     from juggler_bringup.bag_analysis import analyze_bag
-    from juggler_bringup.cli import format_summary
     from juggler_bringup.bag_analysis.realtime import analyze_realtime, format_realtime
+    from juggler_bringup.cli import format_summary
     return [format_summary(analyze_bag(bag)), *format_realtime(analyze_realtime(bag))]
 
 

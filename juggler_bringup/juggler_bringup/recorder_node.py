@@ -40,11 +40,12 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from juggler_interfaces.dds_profile import ensure_fastdds_profile
+from juggler_interfaces.node_main import init
+
 from .bag_metadata import QosProfile
 from .bag_writer import BagWriter
 from .recorded_stream import StreamFilter, is_stamped
-from juggler_interfaces.dds_profile import ensure_fastdds_profile
-from juggler_interfaces.node_main import init
 from .ros_bag_support import bag_qos_from_rclpy, message_class, subscription_qos
 
 __all__ = ['Recorder', 'RecorderStats', 'main', 'record']

@@ -38,8 +38,13 @@ from . import launcher
 from .bag_metadata import TopicInfo
 from .bag_reader import BagReader, BagReaderError
 from .bag_scenario import scenario_custom_data, scenario_from_bag
-from .rerun_compare import (StampedMessages, TopicComparison, compare_topic, first_per_stamp,
-                            format_comparisons)
+from .rerun_compare import (
+    StampedMessages,
+    TopicComparison,
+    compare_topic,
+    first_per_stamp,
+    format_comparisons,
+)
 from .scenario import Scenario, ScenarioError
 
 __all__ = ['RerunResult', 'main', 'rerun']

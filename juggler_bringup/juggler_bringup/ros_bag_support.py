@@ -20,7 +20,8 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
-from .bag_metadata import INFINITE_DURATION, QosProfile as BagQos
+from .bag_metadata import INFINITE_DURATION
+from .bag_metadata import QosProfile as BagQos
 from .msg_definitions import split_type_name
 
 __all__ = [

@@ -7,13 +7,14 @@ import time
 from collections import Counter
 
 import rclpy
-from juggler_interfaces import qos, topics
-from juggler_interfaces.stamps import to_ns
 from diagnostic_msgs.msg import DiagnosticArray
-from juggler_msgs.msg import ImpactEvent
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+
+from juggler_interfaces import qos, topics
+from juggler_interfaces.stamps import to_ns
+from juggler_msgs.msg import ImpactEvent
 
 
 class RunMonitor(Node):

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 import numpy as np
+
 from juggler_interfaces.ballistics import GRAVITY
 
 __all__ = [

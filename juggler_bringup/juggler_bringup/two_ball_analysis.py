@@ -105,12 +105,19 @@ def _swaps(bag: Path, swap_margin: float) -> tuple[int, dict[str, str]]:
     return swaps, contents.custom
 
 
-def analyze_two_ball(bag: str | Path, set_points: Sequence[Sequence[float]] | None = None, skip: int = 10,
-                     settle_tolerance: float = 0.1, swap_margin: float = 0.05) -> TwoBallAnalysis:
+def analyze_two_ball(
+    bag: str | Path,
+    set_points: Sequence[Sequence[float]] | None = None,
+    skip: int = 10,
+    settle_tolerance: float = 0.1,
+    swap_margin: float = 0.05,
+) -> TwoBallAnalysis:
     bag = Path(bag)
     run = analyze_bag(bag)
     swaps, custom = _swaps(bag, swap_margin)
-    custom_points = parse_set_points(custom.get(SET_POINTS_KEY)) if set_points is None else set_points
+    custom_points = (
+        parse_set_points(custom.get(SET_POINTS_KEY)) if set_points is None else set_points
+    )
     balls = {}
     for ball_id, b in run.balls.items():
         sp = tuple(custom_points[ball_id]) if ball_id < len(custom_points) else run.apex_set_point
@@ -119,13 +126,23 @@ def analyze_two_ball(bag: str | Path, set_points: Sequence[Sequence[float]] | No
             st = apex_stats(b.apexes, sp, skip=skip)
             score.apex_height_rms_error = st.height_rms_error
             score.apex_horizontal_rms_error = st.horizontal_rms_error
-            score.apex_height_mean_error = None if st.height_mean is None else st.height_mean - sp[2]
+            score.apex_height_mean_error = (
+                None if st.height_mean is None else st.height_mean - sp[2]
+            )
         balls[ball_id] = score
     pair = PairScore()
-    paddle = sorted((i.t, i.ball_id) for b in run.balls.values() for i in b.impacts if i.body == 'paddle')
-    first_both = max((min((t for t, k in paddle if k == ball), default=np.inf) for ball in (0, 1)), default=np.inf)
-    pair.phase_times, pair.phase_errors = anti_phase_errors([x for x in paddle if x[0] >= first_both - 1.0]) \
-        if np.isfinite(first_both) else ([], [])
+    paddle = sorted(
+        (i.t, i.ball_id) for b in run.balls.values() for i in b.impacts if i.body == "paddle"
+    )
+    first_both = max(
+        (min((t for t, k in paddle if k == ball), default=np.inf) for ball in (0, 1)),
+        default=np.inf,
+    )
+    pair.phase_times, pair.phase_errors = (
+        anti_phase_errors([x for x in paddle if x[0] >= first_both - 1.0])
+        if np.isfinite(first_both)
+        else ([], [])
+    )
     err = np.abs(np.asarray(pair.phase_errors))
     if err.size:
         outside = np.flatnonzero(err > settle_tolerance)
@@ -151,13 +168,21 @@ def _cm(x: float | None) -> str:
 def format_two_ball(a: TwoBallAnalysis) -> str:
     lines = ['two-juggle:']
     for b in a.balls.values():
-        lines.append(f'  ball {b.ball_id}: {b.strikes} strikes, {b.drops} drops, longest run {b.longest_run}, '
-                     f'apex RMS height {_cm(b.apex_height_rms_error)} (mean {_cm(b.apex_height_mean_error)}), '
-                     f'horizontal {_cm(b.apex_horizontal_rms_error)} after the first strikes')
+        lines.append(
+            f"  ball {b.ball_id}: {b.strikes} strikes, {b.drops} drops, longest run "
+            f"{b.longest_run}, "
+            f"apex RMS height {_cm(b.apex_height_rms_error)} (mean "
+            f"{_cm(b.apex_height_mean_error)}), "
+            f"horizontal {_cm(b.apex_horizontal_rms_error)} after the first strikes"
+        )
     p = a.pair
-    settled = ('never within 0.1 period' if p.settled_after is None else
-               f'within 0.1 period of anti-phase from t = {p.settled_after:.2f} s: max {p.settled_max_error:.3f}, '
-               f'RMS {p.settled_rms_error:.3f} period')
+    settled = (
+        "never within 0.1 period"
+        if p.settled_after is None
+        else f"within 0.1 period of anti-phase from t = {p.settled_after:.2f} s: max "
+            f"{p.settled_max_error:.3f}, "
+        f"RMS {p.settled_rms_error:.3f} period"
+    )
     lines.append(f'  pair: {len(p.phase_errors)} impacts with a phase; {settled}; '
                  f'{p.swaps} identity swaps; {p.ball_contacts} ball-ball contacts')
     return '\n'.join(lines)
@@ -196,5 +221,14 @@ def write_two_ball_plots(a: TwoBallAnalysis, out_dir: str | Path) -> list[Path]:
     return [heights, phase]
 
 
-__all__ = ['BallScore', 'PairScore', 'SET_POINTS_KEY', 'TwoBallAnalysis', 'analyze_two_ball', 'anti_phase_errors',
-           'format_two_ball', 'parse_set_points', 'write_two_ball_plots']
+__all__ = [
+    "BallScore",
+    "PairScore",
+    "SET_POINTS_KEY",
+    "TwoBallAnalysis",
+    "analyze_two_ball",
+    "anti_phase_errors",
+    "format_two_ball",
+    "parse_set_points",
+    "write_two_ball_plots",
+]

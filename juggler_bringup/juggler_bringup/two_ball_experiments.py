@@ -46,20 +46,34 @@ class Trial:
 
     def _strikes_after_release(self, ball: int) -> int:
         t1 = min((i.t for i in self.analysis.run.balls[1].impacts), default=float('inf'))
-        return sum(1 for i in self.analysis.run.balls[ball].impacts if i.body == 'paddle' and i.t >= t1)
+        return sum(
+            1 for i in self.analysis.run.balls[ball].impacts if i.body == "paddle" and i.t >= t1
+        )
 
     def line(self) -> str:
         b = self.analysis.balls
         p = self.analysis.pair
         final = abs(p.phase_errors[-1]) if p.phase_errors else float('nan')
-        return (f'[{self.name}] release phase {self.release_phase:.3f}, phase gain {self.phase_gain:g}: '
-                f'{"CAUGHT" if self.caught else "missed"}; strikes {b[0].strikes if 0 in b else 0}/'
-                f'{b[1].strikes if 1 in b else 0}, drops {b[0].drops if 0 in b else 0}/{b[1].drops if 1 in b else 0}, '
-                f'last |phase error| {final:.3f} period, ball-ball contacts {p.ball_contacts}')
+        return (
+            f"[{self.name}] release phase {self.release_phase:.3f}, phase gain "
+            f"{self.phase_gain:g}: "
+            f"{'CAUGHT' if self.caught else 'missed'}; strikes {b[0].strikes if 0 in b else 0}/"
+            f"{b[1].strikes if 1 in b else 0}, drops "
+            f"{b[0].drops if 0 in b else 0}/{b[1].drops if 1 in b else 0}, "
+            f"last |phase error| {final:.3f} period, ball-ball contacts {p.ball_contacts}"
+        )
 
 
-def trial(name: str, out_dir: Path, seed: int, release_phase: float, phase_gain: float, strikes: int,
-          extra: list[str] | None = None, skip: int = 10) -> Trial:
+def trial(
+    name: str,
+    out_dir: Path,
+    seed: int,
+    release_phase: float,
+    phase_gain: float,
+    strikes: int,
+    extra: list[str] | None = None,
+    skip: int = 10,
+) -> Trial:
     overrides = [*seed_overrides(seed), f'juggler_sim.release_phase={release_phase}',
                  f'mirror_law.phase_gain={phase_gain}', *(extra or [])]
     max_sim = RELEASE_BY + (strikes + 1) * PERIOD
@@ -117,9 +131,18 @@ def add_parser(add) -> None:
     """Register the experiment with experiments.build_parser's ``add``."""
     p = add('two_ball', 'the two-juggle: release phases, ablation, a long run', exp_two_ball)
     p.add_argument('--releases', type=int, default=20, help='release phases k / N (20)')
-    p.add_argument('--strikes', type=int, default=10, help='strikes of each ball after the release (10)')
-    p.add_argument('--phase-gain', type=float, default=1.0, help='phase regulation gain (1; 0 = eqs. 15-16 alone)')
-    p.add_argument('--ablation', action='store_true', help='the releases again with the regulation off')
+    p.add_argument(
+        "--strikes", type=int, default=10, help="strikes of each ball after the release (10)"
+    )
+    p.add_argument(
+        "--phase-gain",
+        type=float,
+        default=1.0,
+        help="phase regulation gain (1; 0 = eqs. 15-16 alone)",
+    )
+    p.add_argument(
+        "--ablation", action="store_true", help="the releases again with the regulation off"
+    )
     p.add_argument('--long', type=int, default=0, metavar='STRIKES',
                    help='one long run to STRIKES strikes of each ball instead of the releases')
     p.add_argument('--release-phase', type=float, default=0.5, help='--long: release phase (0.5)')

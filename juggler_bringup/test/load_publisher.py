@@ -20,11 +20,12 @@ import time
 
 import rclpy
 from builtin_interfaces.msg import Time
-from juggler_msgs.msg import BallState, BallStateArray, JointTorqueCommand
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
+
+from juggler_msgs.msg import BallState, BallStateArray, JointTorqueCommand
 
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)

@@ -7,11 +7,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from builtin_interfaces.msg import Time
-from juggler_msgs.msg import BallState, BallStateArray, ImpactEvent
 from rclpy.serialization import serialize_message
 
 from juggler_bringup.bag_metadata import QosProfile
 from juggler_bringup.bag_writer import BagWriter
+from juggler_msgs.msg import BallState, BallStateArray, ImpactEvent
 
 G = 9.81
 RATE = 500

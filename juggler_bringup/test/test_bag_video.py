@@ -9,8 +9,6 @@ import cv2
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
-from juggler_description.robot_models import home_pose
-from juggler_msgs.msg import BallState, BallStateArray, ImpactEvent
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
@@ -18,6 +16,8 @@ from juggler_bringup import cli
 from juggler_bringup.bag_metadata import QosProfile
 from juggler_bringup.bag_video import VideoError, read_run, render_bag_video
 from juggler_bringup.bag_writer import BagWriter
+from juggler_description.robot_models import home_pose
+from juggler_msgs.msg import BallState, BallStateArray, ImpactEvent
 
 G = 9.81
 RATE = 500

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-from juggler_msgs.msg import BallState, BallStateArray, ImpactEvent
 from mcap.reader import make_reader
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
@@ -20,6 +19,7 @@ from juggler_bringup.bag_reader import BagReader, BagReaderError
 from juggler_bringup.bag_repair import repair_bag
 from juggler_bringup.bag_writer import BagWriter, BagWriterError
 from juggler_bringup.msg_definitions import full_message_definition, type_description_hash
+from juggler_msgs.msg import BallState, BallStateArray, ImpactEvent
 
 QOS = [QosProfile(depth=50)]
 

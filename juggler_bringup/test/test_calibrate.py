@@ -3,11 +3,11 @@ in-process MuJoCo arm, camera registration from a marker file, and the refusals.
 
 import numpy as np
 import yaml
-from juggler_interfaces.conversions import pose_matrix
 
 from juggler_bringup import calibrate
 from juggler_control.arm_parameter_file import load_arm_model
 from juggler_control.base_parameters import base_parameters
+from juggler_interfaces.conversions import pose_matrix
 from juggler_vision.camera_registration import pose_difference
 from juggler_vision.synthetic import make_rig
 from juggler_vision.triangulation import project
@@ -35,7 +35,12 @@ def test_perturbed_rig_and_arm_calibration(tmp_path):
 def test_arm_needs_data_and_writes_an_excitation(tmp_path):
     assert calibrate.main(['arm', '--output', str(tmp_path / 'x.yaml')]) == 2
     exc = tmp_path / 'exc.npz'
-    assert calibrate.main(['arm', '--write-excitation', str(exc), '--output', str(tmp_path / 'x.yaml')]) == 0
+    assert (
+        calibrate.main(
+            ["arm", "--write-excitation", str(exc), "--output", str(tmp_path / "x.yaml")]
+        )
+        == 0
+    )
     data = np.load(exc)
     model = load_arm_model('buehgler')
     assert np.all(data['q'] >= model.position_min) and np.all(data['q'] <= model.position_max)
@@ -54,10 +59,16 @@ def test_cameras_from_a_marker_file(tmp_path):
               'right': [project(p_right @ inv, x).tolist() for x in world]}
     (tmp_path / 'points.yaml').write_text(yaml.safe_dump(points))
     out = tmp_path / 'cameras.yaml'
-    assert calibrate.main(['cameras', '--points', str(tmp_path / 'points.yaml'), '--output', str(out)]) == 0
+    assert (
+        calibrate.main(["cameras", "--points", str(tmp_path / "points.yaml"), "--output", str(out)])
+        == 0
+    )
     pose = yaml.safe_load(out.read_text())['stereo_processor']['ros__parameters']['camera_pose']
     dist, angle = pose_difference(pose_matrix(pose), truth)
     assert dist < 1e-6 and angle < 1e-5
     points['world'] = points['world'][:3]
     (tmp_path / 'points.yaml').write_text(yaml.safe_dump(points))
-    assert calibrate.main(['cameras', '--points', str(tmp_path / 'points.yaml'), '--output', str(out)]) == 3
+    assert (
+        calibrate.main(["cameras", "--points", str(tmp_path / "points.yaml"), "--output", str(out)])
+        == 3
+    )

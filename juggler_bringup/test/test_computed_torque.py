@@ -1,4 +1,5 @@
-"""Computed-torque controller: exact feed-forward, error dynamics, limits, and tracking the mirror law."""
+"""Computed-torque controller: exact feed-forward, error dynamics, limits, and tracking the mirror
+law."""
 
 from __future__ import annotations
 
@@ -6,12 +7,12 @@ import math
 
 import numpy as np
 import pytest
+
+from juggler_bringup.harness import ideal_paddle_sim as sim
 from juggler_control.arm_dynamics import ArmDynamics
 from juggler_control.computed_torque import ComputedTorqueController, TrackingGains
 from juggler_control.impact_model import predict_ball
 from juggler_control.mirror_law import MirrorLaw
-
-from juggler_bringup.harness import ideal_paddle_sim as sim
 
 ARM = ArmDynamics()
 CTRL = ComputedTorqueController()
@@ -32,12 +33,20 @@ def test_zero_error_gives_inverse_dynamics() -> None:
     np.testing.assert_allclose(cmd.tau, ARM.inverse_dynamics(q, qd, qdd), atol=1e-12)
     np.testing.assert_allclose(CTRL.torque(q, qd, q, qd, qdd), cmd.tau)
     # pd_only with zero error is gravity compensation alone.
-    np.testing.assert_allclose(CTRL.torque(q, qd, q, qd, qdd, pd_only=True), ARM.gravity_torque(q), atol=1e-12)
+    np.testing.assert_allclose(
+        CTRL.torque(q, qd, q, qd, qdd, pd_only=True), ARM.gravity_torque(q), atol=1e-12
+    )
     assert not cmd.saturated.any() and not cmd.reference_clamped.any()
 
 
-def run(ctrl: ComputedTorqueController, q0: np.ndarray, reference, duration: float,
-        dt: float = 1e-3, control_period: float = 2e-3) -> list[tuple[float, np.ndarray, np.ndarray]]:
+def run(
+    ctrl: ComputedTorqueController,
+    q0: np.ndarray,
+    reference,
+    duration: float,
+    dt: float = 1e-3,
+    control_period: float = 2e-3,
+) -> list[tuple[float, np.ndarray, np.ndarray]]:
     """Arm (RK4 at dt) under torques computed every control_period and held (as in lockstep)."""
     q, qd = q0.copy(), np.zeros(3)
     log = []
@@ -74,14 +83,19 @@ def test_torque_clipping_and_reference_clamping() -> None:
     cmd = CTRL.command(q, np.zeros(3), q + np.array([0.0, 0.5, 0.0]), np.zeros(3), np.zeros(3))
     assert cmd.saturated.tolist() == [False, True, False] and abs(cmd.tau[1]) == pytest.approx(60.0)
     assert abs(cmd.tau_unclipped[1]) > 60.0
-    cmd = CTRL.command(q, np.zeros(3), np.array([-1.3, -0.1, 0.0]), np.array([0.0, 3.0, 0.0]), np.ones(3))
+    cmd = CTRL.command(
+        q, np.zeros(3), np.array([-1.3, -0.1, 0.0]), np.array([0.0, 3.0, 0.0]), np.ones(3)
+    )
     assert cmd.reference_clamped.tolist() == [False, True, False]
-    q_c, qd_c, qdd_c, _ = CTRL.clamp_reference(np.array([-1.3, -0.1, 0.0]), np.array([0.0, 3.0, 0.0]), np.ones(3))
+    q_c, qd_c, qdd_c, _ = CTRL.clamp_reference(
+        np.array([-1.3, -0.1, 0.0]), np.array([0.0, 3.0, 0.0]), np.ones(3)
+    )
     assert q_c[1] == pytest.approx(-0.35) and qd_c[1] == 0.0 and qdd_c[1] == 0.0 and qdd_c[0] == 1.0
 
 
 def test_tracks_the_mirror_law_reference_through_an_impact() -> None:
-    """Arm + computed torque following m(w(t)) over one bounce: small error at impact, torques in range."""
+    """Arm + computed torque following m(w(t)) over one bounce: small error at impact, torques in
+    range."""
     law = MirrorLaw()
     w0 = sim.apex_to_state(sim.fixed_point(law) + np.array([0.03, -0.02, 0.05, 0.05, 0.0]))
     imp = sim.next_impact(law, w0)
@@ -99,5 +113,5 @@ def test_tracks_the_mirror_law_reference_through_an_impact() -> None:
     before = [row for row in log if row[0] < imp.t][-1]
     assert np.max(np.abs(before[1])) < 1e-4        # rad
     after = [row for row in log if row[0] > imp.t + 0.09][0]
-    assert np.max(np.abs(after[1])) < 5e-3           # the ~0.015 rad post-impact step is tracked out
+    assert np.max(np.abs(after[1])) < 5e-3  # the ~0.015 rad post-impact step is tracked out
     assert np.max([np.max(np.abs(tau) / CTRL.tau_max) for _, _, tau in log]) < 1.0

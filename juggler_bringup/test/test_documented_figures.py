@@ -5,8 +5,11 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from juggler_bringup.experiments.documented import (DOCS_RESULTS, comparison_lines,
-                                                     documented_figures)
+from juggler_bringup.experiments.documented import (
+    DOCS_RESULTS,
+    comparison_lines,
+    documented_figures,
+)
 
 COMMIT = re.compile(r'\bat [0-9a-f]{7,40}\b')
 

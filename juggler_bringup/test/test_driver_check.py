@@ -6,9 +6,19 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from juggler_bringup.driver_check import (CameraStream, JointStream, Limits, check_camera,
-                                          check_hold, check_joint_stream, check_refusals,
-                                          check_stale, check_stereo_pair, sustained_zero, table)
+from juggler_bringup.driver_check import (
+    CameraStream,
+    JointStream,
+    Limits,
+    check_camera,
+    check_hold,
+    check_joint_stream,
+    check_refusals,
+    check_stale,
+    check_stereo_pair,
+    sustained_zero,
+    table,
+)
 
 J = ['joint1', 'joint2', 'joint3']
 MS = 1_000_000

@@ -6,9 +6,16 @@ import math
 
 import pytest
 
-from juggler_bringup.bag_analysis import (Apex, Impact, apex_errors, apex_stats,
-                                          distinct_levels, flights_after, kick_outcome,
-                                          settling_index)
+from juggler_bringup.bag_analysis import (
+    Apex,
+    Impact,
+    apex_errors,
+    apex_stats,
+    distinct_levels,
+    flights_after,
+    kick_outcome,
+    settling_index,
+)
 
 SET_POINT = (0.0, 0.45, 0.62)
 ZERO = (0.0, 0.0, 0.0)

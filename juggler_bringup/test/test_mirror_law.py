@@ -1,4 +1,5 @@
-"""Eqs. (10)-(14): the spatial mirror law in closed loop with an ideal paddle and eq. (3) impacts."""
+"""Eqs. (10)-(14): the spatial mirror law in closed loop with an ideal paddle and eq. (3)
+impacts."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+
+from juggler_bringup.harness import ideal_paddle_sim as sim
 from juggler_control.impact_model import GRAVITY, predict_ball
 from juggler_control.mirror_law import (
     BALL_RADIUS,
@@ -17,8 +20,6 @@ from juggler_control.mirror_law import (
     kappa0_for_restitution,
 )
 from juggler_description.buehgler_kinematics import paddle_normal
-
-from juggler_bringup.harness import ideal_paddle_sim as sim
 
 ALPHA = 0.8
 LAW = MirrorLaw()  # apex 0.6 m above (0, 0.45)
@@ -69,29 +70,37 @@ def test_vertical_one_juggle_is_fixed_point() -> None:
 @pytest.mark.parametrize('apex_height, apex_position', [
     (0.6, (0.0, 0.45)), (0.6, (0.30, -0.05)), (0.5, (-0.35, -0.35)), (0.8, (0.2, 0.55)),
 ])
-def test_converges_from_perturbed_states(apex_height: float, apex_position: tuple[float, float]) -> None:
-    """(b) From perturbed apexes across the annulus: apex height within 1 cm, position within 2 cm."""
+def test_converges_from_perturbed_states(
+    apex_height: float, apex_position: tuple[float, float]
+) -> None:
+    """(b) From perturbed apexes across the annulus: apex height within 1 cm, position within 2
+    cm."""
     law = MirrorLaw(apex_height=apex_height, apex_position=apex_position)
     rng = np.random.default_rng(int(100 * apex_height))
     for _ in range(3):
-        a0 = sim.fixed_point(law) + rng.uniform([-0.05, -0.05, -0.15, -0.15, -0.15], [0.05, 0.05, 0.15, 0.15, 0.15])
+        a0 = sim.fixed_point(law) + rng.uniform(
+            [-0.05, -0.05, -0.15, -0.15, -0.15], [0.05, 0.05, 0.15, 0.15, 0.15]
+        )
         last = sim.simulate_apexes(law, a0, 20, ALPHA)[-1]
         assert abs(last[2] - apex_height) < 0.01
         assert np.hypot(*(last[:2] - np.asarray(apex_position))) < 0.02
 
 
 def test_linearised_return_map_is_stable() -> None:
-    """(c) Spectral radius of the apex return map's Jacobian at the fixed point < 1 (it is ~0.62)."""
+    """(c) Spectral radius of the apex return map's Jacobian at the fixed point < 1 (it is
+    ~0.62)."""
     jac = sim.return_map_jacobian(LAW, alpha=ALPHA)
     rho = sim.spectral_radius(jac)
     assert rho < 0.7
-    # Vertical energy decouples: d(z')/d(z) = 1 - (1 + alpha) kappa1 V*^2 with V*^2 = 2 g (h - z_impact).
+    # Vertical energy decouples: d(z')/d(z) = 1 - (1 + alpha) kappa1 V*^2 with V*^2 = 2 g (h -
+    # z_impact).
     v2 = 2 * GRAVITY * (LAW.apex_height - LAW.geom.dg - BALL_RADIUS)
     assert jac[2, 2] == pytest.approx(1 - (1 + ALPHA) * LAW.gains.kappa1 * v2, abs=1e-4)
 
 
 def test_period_doubling_in_kappa1() -> None:
-    """(d) Fig. 4: past kappa1* = 2 / ((1 + alpha) V*^2) ~ 0.107 the one-juggle becomes period two."""
+    """(d) Fig. 4: past kappa1* = 2 / ((1 + alpha) V*^2) ~ 0.107 the one-juggle becomes period
+    two."""
     v2 = 2 * GRAVITY * (LAW.apex_height - LAW.geom.dg - BALL_RADIUS)
     kappa1_star = 2 / ((1 + ALPHA) * v2)
     at_threshold = MirrorLaw(gains=replace(LAW.gains, kappa1=kappa1_star))
@@ -104,6 +113,9 @@ def test_period_doubling_in_kappa1() -> None:
 
 def test_law_stays_finite_for_unreachable_balls() -> None:
     """A ball over joint 1 (inside the r < d2 cylinder) still gives a finite reference."""
-    for w in (np.array([0.0, 0.0, 0.4, 0.0, 0.0, -1.0]), np.array([0.05, -0.03, 0.3, 0.2, 0.1, 1.0])):
+    for w in (
+        np.array([0.0, 0.0, 0.4, 0.0, 0.0, -1.0]),
+        np.array([0.05, -0.03, 0.3, 0.2, 0.1, 1.0]),
+    ):
         q, qd, qdd = LAW.reference(w)
         assert np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(qdd))

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import pytest
 from builtin_interfaces.msg import Time
-from juggler_bringup.recorded_stream import StreamFilter, is_stamped, raw_stamp_ns
-from juggler_msgs.msg import BallStateArray
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool
+
+from juggler_bringup.recorded_stream import StreamFilter, is_stamped, raw_stamp_ns
+from juggler_msgs.msg import BallStateArray
 
 
 def truth(ns: int, x: float = 0.0) -> bytes:

@@ -7,15 +7,20 @@ from pathlib import Path
 
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
-from juggler_msgs.msg import BallState, BallStateArray
 from sensor_msgs.msg import JointState
 
 from juggler_bringup import scenario as scenarios
 from juggler_bringup.bag_metadata import BagInfo, write_metadata
 from juggler_bringup.bag_scenario import scenario_custom_data, scenario_from_bag
 from juggler_bringup.cli import recorder_command, run_custom_data
-from juggler_bringup.rerun_compare import (compare_topic, field_differences, first_per_stamp,
-                                           format_comparisons, header_stamp_ns)
+from juggler_bringup.rerun_compare import (
+    compare_topic,
+    field_differences,
+    first_per_stamp,
+    format_comparisons,
+    header_stamp_ns,
+)
+from juggler_msgs.msg import BallState, BallStateArray
 
 
 def joint_state(stamp_ns: int, q: list[float]) -> bytes:

@@ -19,7 +19,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from juggler_bringup import launcher, scenario as scenarios
+from juggler_bringup import launcher
+from juggler_bringup import scenario as scenarios
 
 pytestmark = pytest.mark.integration
 

@@ -2,6 +2,7 @@
 
 import pytest
 import yaml
+
 from juggler_bringup import scenario
 
 

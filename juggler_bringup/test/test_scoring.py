@@ -4,11 +4,25 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from juggler_interfaces.ballistics import GRAVITY
 
 from juggler_bringup.scoring import (
-    ARM, FLOOR, PADDLE, RACKET, WALL, Impact, apex_between, count_drops, flight_apexes,
-    hit_point, longest_run, longest_wall_run, struck_apexes, tally, wall_hit_flags)
+    ARM,
+    FLOOR,
+    PADDLE,
+    RACKET,
+    WALL,
+    Impact,
+    apex_between,
+    count_drops,
+    flight_apexes,
+    hit_point,
+    longest_run,
+    longest_wall_run,
+    struck_apexes,
+    tally,
+    wall_hit_flags,
+)
+from juggler_interfaces.ballistics import GRAVITY
 
 
 def test_the_body_names_are_the_simulators() -> None:

@@ -7,11 +7,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 from bringup_helpers import colour_pixels
-from juggler_interfaces.ballistics import GRAVITY
 
 from juggler_bringup.bag_analysis import (
-    BallAnalysis, Impact, RunAnalysis, format_wall, parse_wall_target, wall_analysis)
+    BallAnalysis,
+    Impact,
+    RunAnalysis,
+    format_wall,
+    parse_wall_target,
+    wall_analysis,
+)
 from juggler_bringup.bag_plots import wall_hits_plot, wall_planes_plot
+from juggler_interfaces.ballistics import GRAVITY
 
 TAB_BLUE, TAB_RED = '#1f77b4', '#d62728'
 

@@ -1,9 +1,12 @@
-"""Wall juggling closed in MuJoCo without ROS (wall_mujoco_loop): the wall arm, the wall law with its
-reference shaping, the task-space controller, stereo pixel noise into the observer core. A short run:
-paddle phase, then wall hits near (x_bd, y_bd) with the apex held; and the scores of wall_metrics."""
+"""Wall juggling closed in MuJoCo without ROS (wall_mujoco_loop): the wall arm, the wall law with
+its reference shaping, the task-space controller, stereo pixel noise into the observer core. A short
+run:
+paddle phase, then wall hits near (x_bd, y_bd) with the apex held; and the scores of
+wall_metrics."""
 
 import numpy as np
 import pytest
+
 from juggler_control.wall_metrics import consecutive_wall_hits, hit_point_errors, wall_hit_flags
 
 pytest.importorskip('juggler_sim')
@@ -26,7 +29,9 @@ def test_short_run_juggles_against_the_wall():
     assert not result.dropped() and result.ik_failures == 0
     assert result.consecutive_wall_hits() >= 6
     first = result.racket_hits()[0][0]
-    assert first.time == pytest.approx(np.sqrt(2 * 0.35 / 9.81), abs=0.01)     # released 0.35 m above p_h
+    assert first.time == pytest.approx(
+        np.sqrt(2 * 0.35 / 9.81), abs=0.01
+    )  # released 0.35 m above p_h
     mean, rms = result.hit_point_errors(skip=2)
     assert np.all(np.abs(mean) < 0.02) and np.all(rms < 0.02)
     assert np.all(np.abs(result.apexes(skip=2) - 0.80) < 0.02)                 # the height loop

@@ -1,12 +1,12 @@
 """Adaptive inverse dynamics (Slotine & Li 1987; Whitcomb, Rizzi & Koditschek 1993). No ROS imports.
 
-Rizzi & Koditschek 1992 (sec. 2.4) identified the Buehgler arm's dynamics with "an adaptive version of
-the inverse dynamics algorithm ... as a part of the calibration procedure for the machine". The
+Rizzi & Koditschek 1992 (sec. 2.4) identified the Buehgler arm's dynamics with "an adaptive version
+of the inverse dynamics algorithm ... as a part of the calibration procedure for the machine". The
 controller tracks a reference q_d(t) with the model's own estimate beta_hat of the base parameters:
 
     e = q - q_d,  s = e_dot + Lambda e,  v = qd_d - Lambda e (the reference velocity), a = v_dot
-    tau = Y(q, qd, v, a) beta_hat - K_D s                                   (Y: Slotine-Li regressor)
-    beta_hat_dot = -Gamma Y(q, qd, v, a)^T s
+    tau = Y(q, qd, v, a) beta_hat - K_D s                                   (Y: Slotine-Li
+    regressor) beta_hat_dot = -Gamma Y(q, qd, v, a)^T s
 
 With M_dot - 2C skew (``dynamic_regressor.slotine_li_regressor`` uses the Christoffel C), the
 Lyapunov function 1/2 s^T M s + 1/2 beta_tilde^T Gamma^-1 beta_tilde does not increase, s -> 0, and
@@ -46,12 +46,17 @@ class AdaptiveInverseDynamics:
     lam: Array               # Lambda (1/s), per joint
     torque_max: Array
 
-    def torque(self, q: Array, qd: Array, q_d: Array, qd_d: Array, qdd_d: Array, dt: float) -> Array:
-        """The clipped torque for this control period; integrates beta_hat over dt (explicit Euler)."""
+    def torque(
+        self, q: Array, qd: Array, q_d: Array, qd_d: Array, qdd_d: Array, dt: float
+    ) -> Array:
+        """The clipped torque for this control period; integrates beta_hat over dt (explicit
+        Euler)."""
         e, ed = q - q_d, qd - qd_d
         s = ed + self.lam * e
         v, a = qd_d - self.lam * e, qdd_d - self.lam * ed
-        y = self.base.reduce(slotine_li_regressor(self.chain, q[None], qd[None], v[None], a[None]))[0]
+        y = self.base.reduce(slotine_li_regressor(self.chain, q[None], qd[None], v[None], a[None]))[
+            0
+        ]
         tau = y @ self.beta - self.kd * s
         self.beta = self.beta - dt * self.gamma * (y.T @ s)
         return np.clip(tau, -self.torque_max, self.torque_max)
@@ -72,10 +77,17 @@ class AdaptiveRun:
         return np.array(self.t), np.array(self.q), np.array(self.qd), np.array(self.tau)
 
 
-def run_adaptive(controller: AdaptiveInverseDynamics, plant: Callable[[Array, float], tuple[Array, Array]],
-                 q0: Array, qd0: Array, reference: FourierExcitation, rate: float = 500.0,
-                 record_every: int = 50) -> AdaptiveRun:
-    """Track ``reference`` for its duration on ``plant(tau, dt) -> (q, qd)`` (it holds tau for dt)."""
+def run_adaptive(
+    controller: AdaptiveInverseDynamics,
+    plant: Callable[[Array, float], tuple[Array, Array]],
+    q0: Array,
+    qd0: Array,
+    reference: FourierExcitation,
+    rate: float = 500.0,
+    record_every: int = 50,
+) -> AdaptiveRun:
+    """Track ``reference`` for its duration on ``plant(tau, dt) -> (q, qd)`` (it holds tau for
+    dt)."""
     dt = 1.0 / rate
     q, qd = np.asarray(q0, dtype=float), np.asarray(qd0, dtype=float)
     run = AdaptiveRun()

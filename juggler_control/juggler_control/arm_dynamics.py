@@ -16,10 +16,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from juggler_description.buehgler_kinematics import ArmDatasheet, buehgler_chain, default_datasheet
 
 from juggler_control.impact_model import GRAVITY
 from juggler_control.serial_chain_dynamics import SerialChainDynamics
+from juggler_description.buehgler_kinematics import ArmDatasheet, buehgler_chain, default_datasheet
 
 Array = np.ndarray
 _Vec = tuple[float, float, float]

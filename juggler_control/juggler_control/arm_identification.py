@@ -24,11 +24,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from juggler_description.serial_chain import RigidBody
 
 from juggler_control.arm_parameter_file import ArmModel, check_physical
 from juggler_control.base_parameters import BaseParameters, base_parameters
-from juggler_control.dynamic_regressor import PARAMETERS_PER_LINK, link_parameters, regressor
+from juggler_control.dynamic_regressor import link_parameters, regressor
+from juggler_description.serial_chain import RigidBody
 
 Array = np.ndarray
 
@@ -38,8 +38,9 @@ DEFAULT_MAX_CONDITION = 1000.0
 MIN_JOINT_RANGE = 0.2
 MIN_JOINT_SPEED = 0.3
 #: Rows whose joint speed is below this (rad/s) are left out: Coulomb friction is undefined at rest,
-#: and real (and MuJoCo's regularised) dry friction is not Fc sign(qd) near zero speed: with the true
-#: parameters of a perturbed MuJoCo arm the torque residual was 0.68 N m RMS below 0.2 rad/s, 0.01 above.
+#: and real (and MuJoCo's regularised) dry friction is not Fc sign(qd) near zero speed: with the
+#: true parameters of a perturbed MuJoCo arm the torque residual was 0.68 N m RMS below 0.2 rad/s,
+#: 0.01 above.
 MIN_ROW_SPEED = 0.2
 
 
@@ -72,7 +73,12 @@ class MotionData:
         dt = np.diff(t)
         if len(t) < 3 or np.any(dt <= 0.0):
             raise ValueError('need at least 3 samples with increasing time stamps')
-        return cls(0.5 * (q[1:] + q[:-1]), 0.5 * (qd[1:] + qd[:-1]), np.diff(qd, axis=0) / dt[:, None], tau[:-1])
+        return cls(
+            0.5 * (q[1:] + q[:-1]),
+            0.5 * (qd[1:] + qd[:-1]),
+            np.diff(qd, axis=0) / dt[:, None],
+            tau[:-1],
+        )
 
     def select(self, mask: Array) -> MotionData:
         return MotionData(self.q[mask], self.qd[mask], self.qdd[mask], self.tau[mask])
@@ -80,7 +86,8 @@ class MotionData:
 
 @dataclass(frozen=True)
 class BaseFit:
-    """Least-squares base parameters, their standard errors, and how well the data determined them."""
+    """Least-squares base parameters, their standard errors, and how well the data determined
+    them."""
 
     beta: Array
     std: Array
@@ -97,13 +104,19 @@ def check_excitation(data: MotionData, names: tuple[str, ...]) -> None:
     """Every joint moved: a range of MIN_JOINT_RANGE and a speed of MIN_JOINT_SPEED."""
     spans = data.q.max(axis=0) - data.q.min(axis=0)
     speeds = np.max(np.abs(data.qd), axis=0)
-    still = [f'{n} (range {s:.3f} rad, peak speed {v:.3f} rad/s)' for n, s, v in zip(names, spans, speeds)
-             if s < MIN_JOINT_RANGE or v < MIN_JOINT_SPEED]
+    still = [
+        f"{n} (range {s:.3f} rad, peak speed {v:.3f} rad/s)"
+        for n, s, v in zip(names, spans, speeds)
+        if s < MIN_JOINT_RANGE or v < MIN_JOINT_SPEED
+    ]
     if still:
         raise PoorExcitationError(
-            f'joint(s) that never moved enough: {", ".join(still)}; each joint needs a range of at least '
-            f'{MIN_JOINT_RANGE} rad and a speed of {MIN_JOINT_SPEED} rad/s: move them (a larger excitation '
-            f'amplitude, or check the joint is not braked or at its limit)')
+            f"joint(s) that never moved enough: {', '.join(still)}; each joint needs a range of at "
+            f"least "
+            f"{MIN_JOINT_RANGE} rad and a speed of {MIN_JOINT_SPEED} rad/s: move them (a larger "
+            f"excitation "
+            f"amplitude, or check the joint is not braked or at its limit)"
+        )
 
 
 def _rows(base: BaseParameters, model: ArmModel, data: MotionData) -> tuple[Array, Array, Array]:
@@ -143,10 +156,13 @@ def fit_base(base: BaseParameters, model: ArmModel, data: MotionData,
     cond = condition_number(y)
     if not cond < max_condition:
         raise PoorExcitationError(
-            f'the excitation does not determine the parameters: condition number {cond:.3g} of the '
-            f'normalised base regressor exceeds {max_condition:g}; least determined: '
-            f'{_undetermined(y, base)}. Use a richer excitation (more harmonics, larger amplitudes and '
-            f'accelerations on every joint, a longer run) or a higher --max-condition if you accept it')
+            f"the excitation does not determine the parameters: condition number {cond:.3g} of the "
+            f"normalised base regressor exceeds {max_condition:g}; least determined: "
+            f"{_undetermined(y, base)}. Use a richer excitation (more harmonics, larger amplitudes "
+            f"and "
+            "accelerations on every joint, a longer run) or a higher --max-condition if you "
+            f"accept it"
+        )
     beta, *_ = np.linalg.lstsq(y, tau, rcond=None)
     resid = tau - y @ beta
     sigma = np.array([np.sqrt(np.mean(resid[joint == j] ** 2)) for j in range(model.dof)])
@@ -173,7 +189,8 @@ _PRIOR_SCALE = np.array([1.0, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0])
 
 
 def _second_moments(inertia_diag: Array) -> Array:
-    """Diagonal second moments S of the mass about the com from the principal inertia: I = tr(S) 1 - S."""
+    """Diagonal second moments S of the mass about the com from the principal inertia: I = tr(S) 1 -
+    S."""
     half_trace = 0.5 * float(np.sum(inertia_diag))
     return np.maximum(half_trace - np.asarray(inertia_diag, dtype=float), 1e-12)
 
@@ -187,7 +204,9 @@ def _encode(model: ArmModel) -> Array:
     parts = []
     for j in model.chain.joints:
         inertia = np.diag(np.asarray(j.link.inertia, dtype=float))
-        parts.append(np.concatenate([[np.log(j.link.mass)], j.link.com, np.log(_second_moments(inertia))]))
+        parts.append(
+            np.concatenate([[np.log(j.link.mass)], j.link.com, np.log(_second_moments(inertia))])
+        )
     return np.concatenate(parts + [np.maximum(np.concatenate([model.damping, model.coulomb]), 0.0)])
 
 
@@ -218,10 +237,10 @@ def physically_consistent(base: BaseParameters, nominal: ArmModel, data: MotionD
                           prior_weight: float = 1e-4, iterations: int = 100) -> PhysicalFit:
     """Physical link parameters and friction whose torques match the data as the LS fit does.
 
-    Minimises |L (B theta(x) - beta_LS)|^2 + prior_weight^2 |L|_F^2/p |(x - x_nominal) / scale|^2 over
-    the physical coordinates x (Levenberg-Marquardt, numerical Jacobian), L the Cholesky factor of
-    the weighted information matrix Y_b^T W^2 Y_b: the first term is the weighted torque residual in
-    excess of the LS one, the second decides only the directions the data leave free.
+    Minimises |L (B theta(x) - beta_LS)|^2 + prior_weight^2 |L|_F^2/p |(x - x_nominal) / scale|^2
+    over the physical coordinates x (Levenberg-Marquardt, numerical Jacobian), L the Cholesky factor
+    of the weighted information matrix Y_b^T W^2 Y_b: the first term is the weighted torque residual
+    in excess of the LS one, the second decides only the directions the data leave free.
     """
     y, tau, joint = _rows(base, nominal, data)
     w = fit.weights[joint]
@@ -233,22 +252,33 @@ def physically_consistent(base: BaseParameters, nominal: ArmModel, data: MotionD
         x = x.copy()
         x[friction] = np.maximum(x[friction], 0.0)
         return x
-    scale = np.concatenate([np.tile(_PRIOR_SCALE, len(nominal.chain.joints)), np.full(2 * nominal.dof, 0.3)])
+
+    scale = np.concatenate(
+        [np.tile(_PRIOR_SCALE, len(nominal.chain.joints)), np.full(2 * nominal.dof, 0.3)]
+    )
     prior = prior_weight * np.linalg.norm(r) / np.sqrt(base.count)
 
     def residual(x: Array) -> Array:
-        return np.concatenate([r @ (base.of(_theta(nominal, x)) - fit.beta), prior * (x - x0) / scale])
+        return np.concatenate(
+            [r @ (base.of(_theta(nominal, x)) - fit.beta), prior * (x - x0) / scale]
+        )
 
     x, lam = x0.copy(), 1e-3
-    ls_friction = [i for i, name in enumerate(base.names) if name.endswith(('.viscous', '.coulomb'))]
+    ls_friction = [
+        i for i, name in enumerate(base.names) if name.endswith((".viscous", ".coulomb"))
+    ]
     x[friction] = np.maximum(fit.beta[ls_friction], 0.0)   # friction columns are base parameters
     f = residual(x)
     cost = float(f @ f)
     it = 0
     for it in range(1, iterations + 1):
         h = 1e-7 * np.maximum(1.0, np.abs(x))
-        jac = np.column_stack([(residual(x + hi * e) - residual(x - hi * e)) / (2.0 * hi)  # exact: f is smooth
-                               for hi, e in zip(h, np.eye(len(x)))])
+        jac = np.column_stack(
+            [
+                (residual(x + hi * e) - residual(x - hi * e)) / (2.0 * hi)  # exact: f is smooth
+                for hi, e in zip(h, np.eye(len(x)))
+            ]
+        )
         g, a = jac.T @ f, jac.T @ jac
         improved = False
         while lam < 1e12:
@@ -269,11 +299,15 @@ def physically_consistent(base: BaseParameters, nominal: ArmModel, data: MotionD
     beta = base.of(_theta(nominal, x))
     ls = tau - y @ fit.beta
     phys = tau - y @ beta
-    gap = float(np.sqrt(np.mean((phys * w) ** 2)) / max(1e-15, np.sqrt(np.mean((ls * w) ** 2)))) - 1.0
+    gap = (
+        float(np.sqrt(np.mean((phys * w) ** 2)) / max(1e-15, np.sqrt(np.mean((ls * w) ** 2)))) - 1.0
+    )
     return PhysicalFit(model, beta, gap, it)
 
 
-def torque_rms(base: BaseParameters, model: ArmModel, data: MotionData, beta: Array | None = None) -> Array:
+def torque_rms(
+    base: BaseParameters, model: ArmModel, data: MotionData, beta: Array | None = None
+) -> Array:
     """Per-joint RMS of tau - predicted over moving rows (beta default: the model's own)."""
     beta = base.of(model.theta()) if beta is None else beta
     y = base.reduce(regressor(model.chain, data.q, data.qd, data.qdd))

@@ -10,9 +10,9 @@ joint. Reproducible from ``seed``. No ROS imports.
 from __future__ import annotations
 
 import numpy as np
-from juggler_description.serial_chain import RigidBody
 
 from juggler_control.arm_parameter_file import ArmModel
+from juggler_description.serial_chain import RigidBody
 
 Array = np.ndarray
 

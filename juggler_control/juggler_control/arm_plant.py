@@ -25,7 +25,9 @@ COULOMB_SMOOTHING = 0.05
 class ArmPlant:
     """State (q, qd) of ``model``'s arm; :meth:`step` applies a torque for dt."""
 
-    def __init__(self, model: ArmModel, q0: Array, qd0: Array | None = None, max_step: float = 2.5e-4) -> None:
+    def __init__(
+        self, model: ArmModel, q0: Array, qd0: Array | None = None, max_step: float = 2.5e-4
+    ) -> None:
         self.dynamics = SerialChainDynamics(model.dynamics_chain(), model.damping)
         self.coulomb = np.asarray(model.coulomb, dtype=float)
         self.torque_max = np.asarray(model.torque_max, dtype=float)

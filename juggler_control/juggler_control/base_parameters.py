@@ -17,9 +17,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from juggler_description.serial_chain import SerialChain
 
 from juggler_control.dynamic_regressor import parameter_names, regressor
+from juggler_description.serial_chain import SerialChain
 
 Array = np.ndarray
 
@@ -29,7 +29,8 @@ DEPENDENCE_TOLERANCE = 1e-8
 
 @dataclass(frozen=True)
 class BaseParameters:
-    """beta = matrix @ theta; the regressor of beta is the full regressor's ``independent`` columns."""
+    """beta = matrix @ theta; the regressor of beta is the full regressor's ``independent``
+    columns."""
 
     independent: tuple[int, ...]
     matrix: Array
@@ -51,8 +52,11 @@ class BaseParameters:
     def describe(self, index: int) -> str:
         """'joint2.mcx + 0.12 joint3.m ...': which combination base parameter ``index`` is."""
         row = self.matrix[index]
-        terms = [f'{"+" if v > 0 else "-"} {abs(v):.4g} {name}' if abs(v - 1.0) > 1e-12 else f'+ {name}'
-                 for v, name in zip(row, self.full_names) if abs(v) > 1e-12]
+        terms = [
+            f"{'+' if v > 0 else '-'} {abs(v):.4g} {name}" if abs(v - 1.0) > 1e-12 else f"+ {name}"
+            for v, name in zip(row, self.full_names)
+            if abs(v) > 1e-12
+        ]
         text = ' '.join(terms)
         return text[2:] if text.startswith('+ ') else text
 
@@ -60,7 +64,9 @@ class BaseParameters:
 def full_parameter_names(chain: SerialChain) -> tuple[str, ...]:
     """Names of the full parameter vector: the links' standard parameters, then D_i and Fc_i."""
     active = [chain.joints[i].name for i in chain.active]
-    return tuple(parameter_names(chain) + [f'{n}.viscous' for n in active] + [f'{n}.coulomb' for n in active])
+    return tuple(
+        parameter_names(chain) + [f"{n}.viscous" for n in active] + [f"{n}.coulomb" for n in active]
+    )
 
 
 def base_parameters(chain: SerialChain, samples: int = 200, seed: int = 0,
@@ -87,7 +93,7 @@ def base_parameters(chain: SerialChain, samples: int = 200, seed: int = 0,
             kept.append(j)
             basis.append(v / np.linalg.norm(v))
     w_b = w[:, kept]
-    k, *_ = np.linalg.lstsq(w_b, w, rcond=None)   # W = W_b K exactly: K's kept rows are the identity
+    k, *_ = np.linalg.lstsq(w_b, w, rcond=None)  # W = W_b K exactly: K's kept rows are the identity
     k[np.abs(k) < 1e-10] = 0.0
     names = full_parameter_names(chain)
     return BaseParameters(tuple(kept), k, tuple(names[j] for j in kept), names)

@@ -3,23 +3,24 @@
 One controller for every arm: the Buehgler (ArmDynamics, the default) and any serial chain such
 as the wall arm in joint space (SerialChainDynamics, eq. 1 of Nakashima et al. inverted).
 
-Section 2.4 of Rizzi & Koditschek 1992: the one-juggle worked with decoupled PD around the mirror-law
-trajectory; the two-juggle needed "an inverse dynamics scheme that matches exactly our model of the
-robot's Lagrangian dynamics". Both are here:
+Section 2.4 of Rizzi & Koditschek 1992: the one-juggle worked with decoupled PD around the
+mirror-law trajectory; the two-juggle needed "an inverse dynamics scheme that matches exactly our
+model of the robot's Lagrangian dynamics". Both are here:
 
-    computed torque:  tau = M(q) (qdd_ref + Kp (q_ref - q) + Kd (qd_ref - qd)) + C(q, qd) qd + g(q) + D qd
+    computed torque:  tau = M(q) (qdd_ref + Kp (q_ref - q) + Kd (qd_ref - qd)) + C(q, qd) qd + g(q)
+    + D qd
     pd_only:          tau = Kp_t (q_ref - q) + Kd_t (qd_ref - qd) + g(q)
 
-With an exact model, computed torque makes every joint's error obey e'' + Kd e' + Kp e = 0 (decoupled,
-independent of the configuration). pd_only keeps gravity compensation (only g(q), the best-known part
-of the model: without it the paddle rod sags by g/Kp) and uses fixed torque gains Kp_t = m_jj Kp,
-Kd_t = m_jj Kd with m_jj the diagonal of M at the nominal pose (default the Buehgler's paddle level,
-q = (0, -pi/2, 0)), so both modes have the same bandwidth there.
+With an exact model, computed torque makes every joint's error obey e'' + Kd e' + Kp e = 0
+(decoupled, independent of the configuration). pd_only keeps gravity compensation (only g(q), the
+best-known part of the model: without it the paddle rod sags by g/Kp) and uses fixed torque gains
+Kp_t = m_jj Kp, Kd_t = m_jj Kd with m_jj the diagonal of M at the nominal pose (default the
+Buehgler's paddle level, q = (0, -pi/2, 0)), so both modes have the same bandwidth there.
 
-Reference safety: q_ref is clamped into [min + margin, max - margin] of the datasheet's joint range; on
-a clamped joint qd_ref and qdd_ref are zeroed, so the reference is a consistent "stop at the margin"
-rather than a position that is held while its velocity still points into the limit. The final torque is
-clipped to the datasheet's motor limits (flags tell the caller what happened).
+Reference safety: q_ref is clamped into [min + margin, max - margin] of the datasheet's joint range;
+on a clamped joint qd_ref and qdd_ref are zeroed, so the reference is a consistent "stop at the
+margin" rather than a position that is held while its velocity still points into the limit. The
+final torque is clipped to the datasheet's motor limits (flags tell the caller what happened).
 """
 
 from __future__ import annotations
@@ -29,9 +30,9 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-from juggler_description.buehgler_kinematics import default_datasheet
 
 from juggler_control.arm_dynamics import ArmDynamics
+from juggler_description.buehgler_kinematics import default_datasheet
 
 Array = np.ndarray
 
@@ -39,8 +40,9 @@ Array = np.ndarray
 NOMINAL_POSE = np.array([0.0, -0.5 * math.pi, 0.0])
 
 
-#: Default error dynamics: natural frequency (rad/s) and damping ratio of every joint. 40 rad/s settles
-#: in ~0.1 s, well inside the ~0.3 s a ball falls from its apex, yet far below the 500 Hz control rate.
+#: Default error dynamics: natural frequency (rad/s) and damping ratio of every joint. 40 rad/s
+#: settles in ~0.1 s, well inside the ~0.3 s a ball falls from its apex, yet far below the 500 Hz
+#: control rate.
 DEFAULT_NATURAL_FREQUENCY = 40.0
 DEFAULT_DAMPING_RATIO = 1.0
 #: The reference is kept this far (rad) inside the datasheet's joint range.
@@ -137,8 +139,11 @@ class ComputedTorqueController:
         self.pd_kp = m_nominal * self.kp
         self.pd_kd = m_nominal * self.kd
 
-    def clamp_reference(self, q_ref: Array, qd_ref: Array, qdd_ref: Array) -> tuple[Array, Array, Array, Array]:
-        """Reference kept inside the joint range less the margin; clamped joints get zero qd, qdd."""
+    def clamp_reference(
+        self, q_ref: Array, qd_ref: Array, qdd_ref: Array
+    ) -> tuple[Array, Array, Array, Array]:
+        """Reference kept inside the joint range less the margin; clamped joints get zero qd,
+        qdd."""
         q_ref = np.asarray(q_ref, dtype=float)
         clamped = (q_ref < self.q_min) | (q_ref > self.q_max)
         q_c = np.clip(q_ref, self.q_min, self.q_max)
@@ -162,7 +167,9 @@ class ComputedTorqueController:
             # building M and the bias separately).
             tau = self.model.inverse_dynamics(q, qd, qdd_ref + self.kp * e + self.kd * ed)
         clipped = np.clip(tau, -self.tau_max, self.tau_max)
-        return TorqueCommand(tau=clipped, tau_unclipped=tau, saturated=clipped != tau, reference_clamped=clamped)
+        return TorqueCommand(
+            tau=clipped, tau_unclipped=tau, saturated=clipped != tau, reference_clamped=clamped
+        )
 
     def torque(self, q: Array, qd: Array, q_ref: Array, qd_ref: Array, qdd_ref: Array,
                pd_only: bool | None = None) -> Array:

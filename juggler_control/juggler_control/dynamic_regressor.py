@@ -5,8 +5,8 @@ Rigid-body dynamics are linear in each link's ten *standard parameters* (Atkeson
 
     phi_i = [m, m cx, m cy, m cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]
 
-with the inertia taken about the *joint frame's origin* (not the com): I_o = I_c + m (|c|^2 1 - c c^T).
-Newton-Euler about the joint origin is then linear in phi_i:
+with the inertia taken about the *joint frame's origin* (not the com): I_o = I_c + m (|c|^2 1 - c
+c^T). Newton-Euler about the joint origin is then linear in phi_i:
 
     f_i = m a_o + omega_dot x h + omega x (omega x h)                     (h = R m c, world)
     n_i = I_o omega_dot + omega x (I_o omega) + h x a_o                   (about o_i, world)
@@ -23,9 +23,9 @@ C(q, x) y = C(q, y) x, so C(q, qd) v = (c(qd + v) - c(qd) - c(v)) / 2 with c(x) 
 from __future__ import annotations
 
 import numpy as np
-from juggler_description.serial_chain import RigidBody, SerialChain
 
 from juggler_control.impact_model import GRAVITY
+from juggler_description.serial_chain import RigidBody, SerialChain
 
 Array = np.ndarray
 
@@ -35,7 +35,8 @@ PARAMETERS_PER_LINK = len(LINK_PARAMETER_NAMES)
 
 
 def link_parameters(body: RigidBody) -> Array:
-    """phi = [m, m c, I_o (xx yy zz xy xz yz)] of a body given by mass, com and inertia about the com."""
+    """phi = [m, m c, I_o (xx yy zz xy xz yz)] of a body given by mass, com and inertia about the
+    com."""
     m, c = float(body.mass), np.asarray(body.com, dtype=float)
     i_o = np.asarray(body.inertia, dtype=float) + m * (float(c @ c) * np.eye(3) - np.outer(c, c))
     return np.array([m, *(m * c), i_o[0, 0], i_o[1, 1], i_o[2, 2], i_o[0, 1], i_o[0, 2], i_o[1, 2]])
@@ -48,7 +49,8 @@ def inertia_matrix(phi: Array) -> Array:
 
 
 def body_from_parameters(phi: Array) -> RigidBody:
-    """The RigidBody (mass, com, inertia about the com) with standard parameters phi (needs m > 0)."""
+    """The RigidBody (mass, com, inertia about the com) with standard parameters phi (needs m >
+    0)."""
     m = float(phi[0])
     if not m > 0.0:
         raise ValueError(f'a body needs a positive mass, got m = {m}')
@@ -113,7 +115,9 @@ class ChainKinematics:
         self.samples = n
 
 
-def rnea(kin: ChainKinematics, theta: Array, qd: Array, qdd: Array, gravity: float = GRAVITY) -> Array:
+def rnea(
+    kin: ChainKinematics, theta: Array, qd: Array, qdd: Array, gravity: float = GRAVITY
+) -> Array:
     """tau (N, dof) = M qdd + C qd + g for standard parameters theta (10 n_links,), batched.
 
     Linear in theta (any real vector, not only physical ones), which is what :func:`regressor` uses.
@@ -163,7 +167,12 @@ def _link_motion(kin: ChainKinematics, qd: Array, qdd: Array, gravity: float | A
     rates, accs = np.zeros((n, len(chain.joints))), np.zeros((n, len(chain.joints)))
     rates[:, list(chain.active)] = _rows(qd, chain.dof, 'qd')
     accs[:, list(chain.active)] = _rows(qdd, chain.dof, 'qdd')
-    omega, omega_dot, acc, prev = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    omega, omega_dot, acc, prev = (
+        np.zeros((n, 3)),
+        np.zeros((n, 3)),
+        np.zeros((n, 3)),
+        np.zeros((n, 3)),
+    )
     acc[:, 2] = gravity
     omegas, omega_dots, accels = [], [], []
     for i in range(len(chain.joints)):
@@ -183,8 +192,14 @@ def _link_motion(kin: ChainKinematics, qd: Array, qdd: Array, gravity: float | A
 _INERTIA_INDEX = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
 
 
-def rigid_body_regressor(chain: SerialChain, q: Array, qd: Array, qdd: Array,
-                         gravity: float | Array = GRAVITY, kin: ChainKinematics | None = None) -> Array:
+def rigid_body_regressor(
+    chain: SerialChain,
+    q: Array,
+    qd: Array,
+    qdd: Array,
+    gravity: float | Array = GRAVITY,
+    kin: ChainKinematics | None = None,
+) -> Array:
     """Y (N, dof, 10 n_links) with tau[k] = Y[k] theta (no friction).
 
     Column by column this is :func:`rnea` with a unit parameter vector (a test checks it); written
@@ -223,12 +238,15 @@ def rigid_body_regressor(chain: SerialChain, q: Array, qd: Array, qdd: Array,
                 break
             z = kin.axes[j]
             lever = _cross(z, kin.origins[i] - kin.origins[j])
-            y[:, col, cols] = np.einsum('ni,nik->nk', z, moment) + np.einsum('ni,nik->nk', lever, force)
+            y[:, col, cols] = np.einsum("ni,nik->nk", z, moment) + np.einsum(
+                "ni,nik->nk", lever, force
+            )
     return y
 
 
 def friction_regressor(qd: Array) -> Array:
-    """(N, dof, 2 dof): viscous columns qd_i, then Coulomb columns sign(qd_i), each on its own joint."""
+    """(N, dof, 2 dof): viscous columns qd_i, then Coulomb columns sign(qd_i), each on its own
+    joint."""
     qd = np.atleast_2d(np.asarray(qd, dtype=float))
     n, dof = qd.shape
     y = np.zeros((n, dof, 2 * dof))
@@ -238,9 +256,13 @@ def friction_regressor(qd: Array) -> Array:
     return y
 
 
-def regressor(chain: SerialChain, q: Array, qd: Array, qdd: Array, gravity: float = GRAVITY) -> Array:
+def regressor(
+    chain: SerialChain, q: Array, qd: Array, qdd: Array, gravity: float = GRAVITY
+) -> Array:
     """[rigid body | friction]: (N, dof, 10 n_links + 2 dof), parameters theta then [D; Fc]."""
-    return np.concatenate([rigid_body_regressor(chain, q, qd, qdd, gravity), friction_regressor(qd)], axis=-1)
+    return np.concatenate(
+        [rigid_body_regressor(chain, q, qd, qdd, gravity), friction_regressor(qd)], axis=-1
+    )
 
 
 def slotine_li_regressor(chain: SerialChain, q: Array, qd: Array, v: Array, a: Array,

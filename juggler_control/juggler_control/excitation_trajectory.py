@@ -4,11 +4,12 @@ Each joint follows
 
     q_i(t) = c_i + w(t) sum_l [ a_il sin(l wf t) + b_il cos(l wf t) ]
 
-with fundamental wf = 2 pi / period and a smooth window w (0 -> 1 over ``ramp`` seconds at the start,
-1 -> 0 at the end, quintic smoothstep) so the arm starts and ends at rest at c. Candidates with random
-coefficients are scaled into the joint range (less a margin), the speed limit and the acceleration
-limit; among them the one whose base regressor (nominal model) has the smallest condition number is
-kept, and its nominal torques are checked against the torque limits (scaled down if needed).
+with fundamental wf = 2 pi / period and a smooth window w (0 -> 1 over ``ramp`` seconds at the
+start, 1 -> 0 at the end, quintic smoothstep) so the arm starts and ends at rest at c. Candidates
+with random coefficients are scaled into the joint range (less a margin), the speed limit and the
+acceleration limit; among them the one whose base regressor (nominal model) has the smallest
+condition number is kept, and its nominal torques are checked against the torque limits (scaled down
+if needed).
 """
 
 from __future__ import annotations
@@ -54,7 +55,11 @@ class FourierExcitation:
 
 def _smoothstep(u: Array) -> tuple[Array, Array, Array]:
     u = np.clip(u, 0.0, 1.0)
-    return (10 * u**3 - 15 * u**4 + 6 * u**5, 30 * u**2 - 60 * u**3 + 30 * u**4, 60 * u - 180 * u**2 + 120 * u**3)
+    return (
+        10 * u**3 - 15 * u**4 + 6 * u**5,
+        30 * u**2 - 60 * u**3 + 30 * u**4,
+        60 * u - 180 * u**2 + 120 * u**3,
+    )
 
 
 def _window(t: Array, ramp: float, duration: float) -> tuple[Array, Array, Array]:
@@ -65,15 +70,26 @@ def _window(t: Array, ramp: float, duration: float) -> tuple[Array, Array, Array
             updd / ramp**2 * down - 2.0 * upd * downd / ramp**2 + up * downdd / ramp**2)
 
 
-def design_excitation(model: ArmModel, duration: float = 20.0, period: float = 10.0, harmonics: int = 5,
-                      centre: Array | None = None, max_speed: float = 2.5, max_acceleration: float = 15.0,
-                      margin: float = 0.15, torque_fraction: float = 0.7, candidates: int = 12,
-                      seed: int = 0, rate: float = 50.0) -> tuple[FourierExcitation, float]:
-    """The best of ``candidates`` random Fourier excitations within the limits, and its condition number.
+def design_excitation(
+    model: ArmModel,
+    duration: float = 20.0,
+    period: float = 10.0,
+    harmonics: int = 5,
+    centre: Array | None = None,
+    max_speed: float = 2.5,
+    max_acceleration: float = 15.0,
+    margin: float = 0.15,
+    torque_fraction: float = 0.7,
+    candidates: int = 12,
+    seed: int = 0,
+    rate: float = 50.0,
+) -> tuple[FourierExcitation, float]:
+    """The best of ``candidates`` random Fourier excitations within the limits, and its condition
+    number.
 
-    Limits: positions within [min + margin, max - margin] (rad; a joint with a range wider than 2 pi is
-    kept within +-pi of ``centre``), |qd| <= max_speed (rad/s), |qdd| <= max_acceleration (rad/s^2),
-    nominal torques within torque_fraction of the motor limits.
+    Limits: positions within [min + margin, max - margin] (rad; a joint with a range wider than 2 pi
+    is kept within +-pi of ``centre``), |qd| <= max_speed (rad/s), |qdd| <= max_acceleration
+    (rad/s^2), nominal torques within torque_fraction of the motor limits.
     """
     from juggler_control.arm_identification import condition_number  # circular at import time
 
@@ -102,7 +118,9 @@ def design_excitation(model: ArmModel, duration: float = 20.0, period: float = 1
     q, qd, qdd = exc.sample(t)
     tau = (regressor(model.chain, q, qd, qdd) @ model.theta())
     ratio = float(np.max(np.abs(tau) / (torque_fraction * model.torque_max)))
-    if ratio > 1.0:  # slow down: torques are mostly inertial and friction; time scaling by 1/sqrt(ratio)
+    if (
+        ratio > 1.0
+    ):  # slow down: torques are mostly inertial and friction; time scaling by 1/sqrt(ratio)
         factor = 1.0 / np.sqrt(ratio)
         exc = FourierExcitation(exc.centre, exc.a, exc.b, exc.period / factor, exc.ramp / factor,
                                 exc.duration / factor)
@@ -112,13 +130,15 @@ def design_excitation(model: ArmModel, duration: float = 20.0, period: float = 1
 def _scaled(exc: FourierExcitation, t: Array, amplitude: Array, max_speed: float,
             max_acceleration: float) -> FourierExcitation:
     """Per joint the largest scale of the series that keeps position, speed and acceleration limits
-    (less 3 %: the limits are checked on the design grid, and a peak may fall between its points)."""
+    (less 3 %: the limits are checked on the design grid, and a peak may fall between its
+    points)."""
     q, qd, qdd = exc.sample(t)
     dev = np.max(np.abs(q - exc.centre), axis=0)
     k = np.min(np.stack([amplitude / dev, max_speed / np.max(np.abs(qd), axis=0),
                          max_acceleration / np.max(np.abs(qdd), axis=0)]), axis=0) * 0.97
-    return FourierExcitation(exc.centre, exc.a * k[:, None], exc.b * k[:, None], exc.period, exc.ramp,
-                             exc.duration)
+    return FourierExcitation(
+        exc.centre, exc.a * k[:, None], exc.b * k[:, None], exc.period, exc.ramp, exc.duration
+    )
 
 
 __all__ = ['FourierExcitation', 'design_excitation']

@@ -6,6 +6,7 @@ A ball state is w = (b, bdot) in R^6 (position of the ball centre, velocity), wo
 from __future__ import annotations
 
 import numpy as np
+
 from juggler_description.buehgler_kinematics import (
     BuehglerGeometry,
     hit_point_jacobian,
@@ -55,7 +56,8 @@ def vertical_energy(w: Array, gravity: float = GRAVITY) -> float:
 
 
 def time_to_apex(w: Array, gravity: float = GRAVITY) -> float:
-    """Flight time until the vertical velocity vanishes (negative if the ball is already falling)."""
+    """Flight time until the vertical velocity vanishes (negative if the ball is already
+    falling)."""
     return float(w[5]) / gravity
 
 

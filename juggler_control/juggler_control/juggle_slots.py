@@ -1,4 +1,5 @@
-"""Which tracked ball the law juggles at which set point, and which balls it lets go. No ROS imports.
+"""Which tracked ball the law juggles at which set point, and which balls it lets go. No ROS
+imports.
 
 The two-juggle has two set points (slots 0 and 1, each an apex point). A track id keeps the slot it
 was given for as long as it is in play, so the observer's ids decide identity (they never swap),
@@ -30,19 +31,27 @@ class JuggleSlots:
     max_radius: float = 0.35
     let_go_after: float = 0.1
     slot_of: dict[int, int] = field(default_factory=dict)   # track id -> slot
-    let_go: dict[int, str] = field(default_factory=dict)    # track id -> why it is out of play
-    out_since: dict[int, float] = field(default_factory=dict)  # track id -> first time seen out of play
+    let_go: dict[int, str] = field(default_factory=dict)  # track id -> why it is out of play
+    out_since: dict[int, float] = field(
+        default_factory=dict
+    )  # track id -> first time seen out of play
 
     def _out_of_play(self, w: Array, slot: int) -> str | None:
         if w[2] < self.impact_height - self.drop_margin:
-            return f'{self.impact_height - w[2]:.3f} m below the impact height (fell past the paddle)'
+            return (
+                f"{self.impact_height - w[2]:.3f} m below the impact height (fell past the paddle)"
+            )
         ax, ay = self.apex_positions[slot]
         r = math.hypot(w[0] - ax, w[1] - ay)
         if r > self.max_radius:
-            return f'{r:.3f} m from its apex point > max_radius {self.max_radius:.3f} m (out of reach)'
+            return (
+                f"{r:.3f} m from its apex point > max_radius {self.max_radius:.3f} m (out of reach)"
+            )
         return None
 
-    def assign(self, balls: dict[int, Array], t: float) -> tuple[dict[int, int], list[tuple[int, str]]]:
+    def assign(
+        self, balls: dict[int, Array], t: float
+    ) -> tuple[dict[int, int], list[tuple[int, str]]]:
         """balls: track id -> state at time t (s; tracked, not lost). Returns (slot -> id in play,
         newly let go).
 
@@ -55,12 +64,18 @@ class JuggleSlots:
             if tid in self.let_go:
                 continue
             if tid not in self.slot_of:
-                free = [s for s in range(len(self.apex_positions)) if s not in self.slot_of.values()]
+                free = [
+                    s for s in range(len(self.apex_positions)) if s not in self.slot_of.values()
+                ]
                 if not free:
                     continue
                 w = balls[tid]
-                self.slot_of[tid] = min(free, key=lambda s: math.hypot(w[0] - self.apex_positions[s][0],
-                                                                       w[1] - self.apex_positions[s][1]))
+                self.slot_of[tid] = min(
+                    free,
+                    key=lambda s: math.hypot(
+                        w[0] - self.apex_positions[s][0], w[1] - self.apex_positions[s][1]
+                    ),
+                )
             if len(self.apex_positions) < 2:
                 continue
             why = self._out_of_play(balls[tid], self.slot_of[tid])

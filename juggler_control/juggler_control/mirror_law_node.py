@@ -11,23 +11,15 @@ tracked the paddle waits level under the apex position.
 
 Two balls (sec. 3.3): with ``second_apex_position`` set, a second tracked ball gets that set point
 (same apex height: equal flight times) and the reference is the two-juggle law m_II of eq. (15)
-with phase regulation (``phase_gain``, 0 = the pure eqs. 15-16 law; :mod:`juggler_control.two_juggle`).
-Each track id keeps its set point (:mod:`juggler_control.juggle_slots`); a ball that falls past
-the paddle or leaves reach is let go and the other juggled as a one-juggle, which /diagnostics
-says (``mode``, ``let_go/<id>``).
+with phase regulation (``phase_gain``, 0 = the pure eqs. 15-16 law;
+:mod:`juggler_control.two_juggle`). Each track id keeps its set point
+(:mod:`juggler_control.juggle_slots`); a ball that falls past the paddle or leaves reach is let go
+and the other juggled as a one-juggle, which /diagnostics says (``mode``, ``let_go/<id>``).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from juggler_description.buehgler_kinematics import inverse_kinematics, load_arm_datasheet
-from juggler_interfaces import conversions as conv
-from juggler_interfaces import qos, topics
-from juggler_interfaces.diagnostics import NodeDiagnostics
-from juggler_interfaces.node_main import run_node
-from juggler_interfaces.parameters import describe as _d
-from juggler_interfaces.stamps import sec_to_ns, to_ns
-from juggler_msgs.msg import BallState, BallStateArray, JointReference
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -36,6 +28,14 @@ from juggler_control.impact_model import predict_ball
 from juggler_control.juggle_slots import JuggleSlots
 from juggler_control.mirror_law import MirrorLaw, MirrorLawGains
 from juggler_control.two_juggle import PhaseRegulation, SwitchGains, TwoJuggleLaw, impact_height
+from juggler_description.buehgler_kinematics import inverse_kinematics, load_arm_datasheet
+from juggler_interfaces import conversions as conv
+from juggler_interfaces import qos, topics
+from juggler_interfaces.diagnostics import NodeDiagnostics
+from juggler_interfaces.node_main import run_node
+from juggler_interfaces.parameters import describe as _d
+from juggler_interfaces.stamps import sec_to_ns, to_ns
+from juggler_msgs.msg import BallState, BallStateArray, JointReference
 
 _GAIN_NAMES = ('kappa0', 'kappa1', 'kappa00', 'kappa01', 'kappa10', 'kappa11')
 _TWO_BALL_NAMES = ('second_apex_position', 'phase_gain', 'phase_max_trim', 'switch_ka', 'switch_kb',
@@ -55,11 +55,23 @@ class MirrorLawNode(Node):
         defaults = MirrorLawGains()
         for name in _GAIN_NAMES:
             p(name, float(getattr(defaults, name)), _d(f'eq. (14) gain {name}'))
-        p('second_apex_position', [0.0], _d('[x, y] of the second ball\'s apex, m ([0.0] = one ball)'))
+        p(
+            "second_apex_position",
+            [0.0],
+            _d("[x, y] of the second ball's apex, m ([0.0] = one ball)"),
+        )
         p('phase_gain', PhaseRegulation().gain, _d('phase regulation gain c (0 = pure eqs. 15-16)'))
-        p('phase_max_trim', PhaseRegulation().max_trim, _d('largest relative energy trim of a ball'))
+        p(
+            "phase_max_trim",
+            PhaseRegulation().max_trim,
+            _d("largest relative energy trim of a ball"),
+        )
         for name in ('ka', 'kb', 'kc'):
-            p(f'switch_{name}', float(getattr(SwitchGains(), name)), _d(f'urgency sigma shape {name}'))
+            p(
+                f"switch_{name}",
+                float(getattr(SwitchGains(), name)),
+                _d(f"urgency sigma shape {name}"),
+            )
         sheet = load_arm_datasheet(datasheet or None)
         self.geometry = sheet.geometry
         self.joint_names = list(sheet.joints.names)
@@ -95,20 +107,28 @@ class MirrorLawNode(Node):
         if len(second) == 1:
             return None
         if len(second) != 2:
-            raise ValueError(f'second_apex_position needs [x, y] (or [0.0] for one ball), got {list(second)}')
+            raise ValueError(
+                f"second_apex_position needs [x, y] (or [0.0] for one ball), got {list(second)}"
+            )
         one = self._make_law(changed)
         laws = (one, MirrorLaw(apex_height=one.apex_height, apex_position=second, gains=one.gains,
                                geom=self.geometry))
-        return TwoJuggleLaw(laws=laws,
-                            switch_gains=SwitchGains(ka=float(get('switch_ka')), kb=float(get('switch_kb')),
-                                                     kc=float(get('switch_kc'))),
-                            regulation=PhaseRegulation(gain=float(get('phase_gain')),
-                                                       max_trim=float(get('phase_max_trim'))))
+        return TwoJuggleLaw(
+            laws=laws,
+            switch_gains=SwitchGains(
+                ka=float(get("switch_ka")), kb=float(get("switch_kb")), kc=float(get("switch_kc"))
+            ),
+            regulation=PhaseRegulation(
+                gain=float(get("phase_gain")), max_trim=float(get("phase_max_trim"))
+            ),
+        )
 
     def _make_slots(self) -> JuggleSlots:
         laws = (self.law,) if self.two_law is None else self.two_law.laws
         old = getattr(self, 'slots', None)
-        slots = JuggleSlots([tuple(law.apex_position) for law in laws], impact_height(self.geometry))
+        slots = JuggleSlots(
+            [tuple(law.apex_position) for law in laws], impact_height(self.geometry)
+        )
         if old is not None and len(old.apex_positions) == len(slots.apex_positions):
             slots.slot_of, slots.let_go = old.slot_of, old.let_go
         return slots
@@ -162,7 +182,9 @@ class MirrorLawNode(Node):
             self.get_logger().warning(f'ball {tid} let go: {why}')
         self._set_mode(in_play)
         # the frame behind the reference (latency is measured from it): the newest of the balls used
-        exposure = max((b.last_measurement_ns for b in balls if b.id in in_play.values()), default=0)
+        exposure = max(
+            (b.last_measurement_ns for b in balls if b.id in in_play.values()), default=0
+        )
         if in_play:
             try:
                 q, qd, qdd = self._reference(in_play, states)
@@ -185,7 +207,8 @@ class MirrorLawNode(Node):
 
 
     def _reference(self, in_play: dict[int, int], states: dict[int, np.ndarray]):
-        """m_II of eq. (15) for two balls in play, else the one-juggle of the ball's own set point."""
+        """m_II of eq. (15) for two balls in play, else the one-juggle of the ball's own set
+        point."""
         if len(in_play) == 2:
             return self.two_law.reference(states[in_play[0]], states[in_play[1]])
         (slot, tid), = in_play.items()

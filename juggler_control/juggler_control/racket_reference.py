@@ -1,12 +1,14 @@
 """Racket-pose references <-> joint references of the wall arm (Nakashima et al., eqs. 2-3). No ROS.
 
 The topic contract carries joint references (q, qd, qdd). The wall law thinks in racket poses
-x_R = [p_R; theta_Rx; theta_Ry] (eq. 2) and the task-space controller (eq. 8) tracks racket poses, so
-the two conversions live here, once:
+x_R = [p_R; theta_Rx; theta_Ry] (eq. 2) and the task-space controller (eq. 8) tracks racket poses,
+so the two conversions live here, once:
 
     pose -> joint (the law):       q = h^-1(x_d) (IK, warm-started),  qd = J_R^-1 xd_d,
-                                   qdd = J_R^-1 (xdd_d - Jdot_R qd)                       (eq. 3 and its
-    joint -> pose (the controller): x_d = h(q),  xd_d = J_R qd,  xdd_d = J_R qdd + Jdot_R qd   derivative)
+                                   qdd = J_R^-1 (xdd_d - Jdot_R qd)                       (eq. 3 and
+                                   its
+    joint -> pose (the controller): x_d = h(q),  xd_d = J_R qd,  xdd_d = J_R qdd + Jdot_R qd
+    derivative)
 
 The round trip is the identity (a test checks it to 1e-9).
 """
@@ -16,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from juggler_description.wall_arm_kinematics import (
     WallArm,
     default_wall_arm,
@@ -30,7 +33,8 @@ Array = np.ndarray
 
 @dataclass(frozen=True)
 class PoseReference:
-    """Racket pose x_R (eq. 3: [p_R (m); theta_Rx, theta_Ry (rad)]) with its first two derivatives."""
+    """Racket pose x_R (eq. 3: [p_R (m); theta_Rx, theta_Ry (rad)]) with its first two
+    derivatives."""
 
     x: Array
     xd: Array

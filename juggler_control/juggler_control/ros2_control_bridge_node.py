@@ -26,6 +26,13 @@ Every refusal is counted on /diagnostics (``rejected/<reason>``), as are ``comma
 
 from __future__ import annotations
 
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from juggler_control.effort_bridge import EffortBridge
 from juggler_description.buehgler_kinematics import load_arm_datasheet
 from juggler_description.wall_arm_kinematics import load_wall_arm
 from juggler_interfaces import conversions as conv
@@ -35,13 +42,6 @@ from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import to_ns
 from juggler_msgs.msg import JointTorqueCommand
-from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
-
-from juggler_control.effort_bridge import EffortBridge
 
 #: what the broadcaster publishes on with ``use_local_topics: true``
 DEFAULT_HARDWARE_JOINT_STATES = '/joint_state_broadcaster/joint_states'
@@ -64,7 +64,9 @@ class Ros2ControlBridgeNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('ros2_control_bridge', **kwargs)
         p = self.declare_parameter
-        robot = p('robot', 'buehgler', _d('"buehgler" or "wall_arm" (default joints, limits)')).value
+        robot = p(
+            "robot", "buehgler", _d('"buehgler" or "wall_arm" (default joints, limits)')
+        ).value
         names, limits = robot_joints(robot)
         joints = list(p('joints', names, _d('forward_command_controller joints, its order')).value)
         limits = list(p('effort_limits', limits if joints == names else [0.0],

@@ -2,19 +2,20 @@
 
     tau = M(q) qdd + C(q, qd) qd + N(q) (+ D qd)
 
-by recursive Newton-Euler in world coordinates, for a :class:`~juggler_description.serial_chain.SerialChain`
-(locked joints are rigid: zero rate, and their torque is the brake's, not returned). The Buehgler arm
-is the chain Rz(q1) . Trans(0, d2, 0) Ry(q2) . Rz(q3): ``arm_dynamics.ArmDynamics`` is this model
-with its RNEA pass written out in floats (a test checks the two agree on the Buehgler datasheet).
+by recursive Newton-Euler in world coordinates, for a
+:class:`~juggler_description.serial_chain.SerialChain` (locked joints are rigid: zero rate, and
+their torque is the brake's, not returned). The Buehgler arm is the chain Rz(q1) . Trans(0, d2, 0)
+Ry(q2) . Rz(q3): ``arm_dynamics.ArmDynamics`` is this model with its RNEA pass written out in floats
+(a test checks the two agree on the Buehgler datasheet).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from juggler_description.buehgler_kinematics import cross3
-from juggler_description.serial_chain import SerialChain, joint_frames
 
 from juggler_control.impact_model import GRAVITY
+from juggler_description.buehgler_kinematics import cross3
+from juggler_description.serial_chain import SerialChain, joint_frames
 
 Array = np.ndarray
 
@@ -22,14 +23,19 @@ Array = np.ndarray
 class SerialChainDynamics:
     """Inverse dynamics by RNEA, M(q) from the com Jacobians, bias terms and energies of a chain."""
 
-    def __init__(self, chain: SerialChain, damping: Array | None = None, gravity: float = GRAVITY) -> None:
+    def __init__(
+        self, chain: SerialChain, damping: Array | None = None, gravity: float = GRAVITY
+    ) -> None:
         self.chain = chain
         self.gravity = gravity
         self.damping = np.zeros(chain.dof) if damping is None else np.asarray(damping, dtype=float)
         self._active = list(chain.active)
 
-    def _world(self, q: Array) -> tuple[list[Array], list[Array], list[Array], list[Array], list[Array]]:
-        """Per joint (all, locked included): rotation, origin, world axis, com, inertia about the com."""
+    def _world(
+        self, q: Array
+    ) -> tuple[list[Array], list[Array], list[Array], list[Array], list[Array]]:
+        """Per joint (all, locked included): rotation, origin, world axis, com, inertia about the
+        com."""
         rot, org, axes, coms, inertias = [], [], [], [], []
         for joint, (r, o) in zip(self.chain.joints, joint_frames(self.chain, q)):
             rot.append(r)
@@ -42,10 +48,10 @@ class SerialChainDynamics:
     def rnea(self, q: Array, qd: Array, qdd: Array, gravity: bool = True) -> Array:
         """tau (active joints) = M qdd + C qd (+ N if ``gravity``), no friction, by Newton-Euler.
 
-        Gravity is an upward acceleration of the base. Forward pass: each joint origin is fixed in the
-        previous link, so it is carried by that link's motion; then the joint adds z qd to omega and
-        z qdd + omega x z qd to its derivative. Backward pass: the force and moment (about the joint
-        origin) the joint transmits to everything outboard; tau_i = z_i . moment_i.
+        Gravity is an upward acceleration of the base. Forward pass: each joint origin is fixed in
+        the previous link, so it is carried by that link's motion; then the joint adds z qd to omega
+        and z qdd + omega x z qd to its derivative. Backward pass: the force and moment (about the
+        joint origin) the joint transmits to everything outboard; tau_i = z_i . moment_i.
         """
         _, org, axes, coms, inertias = self._world(q)
         rates, accs = self.chain.full_rates(qd), self.chain.full_rates(qdd)
@@ -63,7 +69,9 @@ class SerialChainDynamics:
             acc_com = acc + cross3(omega_dot, c) + cross3(omega, cross3(omega, c))
             f = joint.link.mass * acc_com
             forces.append(f)
-            moments.append(inertias[i] @ omega_dot + cross3(omega, inertias[i] @ omega) + cross3(c, f))
+            moments.append(
+                inertias[i] @ omega_dot + cross3(omega, inertias[i] @ omega) + cross3(c, f)
+            )
             prev = org[i]
         tau = np.zeros(len(self.chain.joints))
         f_out, n_out, o_out = np.zeros(3), np.zeros(3), org[-1]
@@ -79,7 +87,8 @@ class SerialChainDynamics:
         return self.rnea(q, qd, qdd) + self.damping * np.asarray(qd, dtype=float)
 
     def com_jacobians(self, q: Array) -> tuple[Array, Array]:
-        """Per joint (all), com velocity and angular velocity Jacobians (n, 3, dof) in the active qd."""
+        """Per joint (all), com velocity and angular velocity Jacobians (n, 3, dof) in the active
+        qd."""
         _, org, axes, coms, _ = self._world(q)
         n = len(self.chain.joints)
         jv, jw = np.zeros((n, 3, self.chain.dof)), np.zeros((n, 3, self.chain.dof))
@@ -110,7 +119,9 @@ class SerialChainDynamics:
 
     def bias(self, q: Array, qd: Array) -> Array:
         """C qd + N + D qd: everything in tau that does not multiply qdd."""
-        return self.rnea(q, qd, np.zeros(self.chain.dof)) + self.damping * np.asarray(qd, dtype=float)
+        return self.rnea(q, qd, np.zeros(self.chain.dof)) + self.damping * np.asarray(
+            qd, dtype=float
+        )
 
     def forward_dynamics(self, q: Array, qd: Array, tau: Array) -> Array:
         """qdd = M^-1 (tau - C qd - N - D qd)."""
@@ -144,7 +155,9 @@ class SerialChainDynamics:
     def potential_energy(self, q: Array) -> float:
         """Sum of m g z_com."""
         _, _, _, coms, _ = self._world(q)
-        return sum(j.link.mass * self.gravity * float(c[2]) for j, c in zip(self.chain.joints, coms))
+        return sum(
+            j.link.mass * self.gravity * float(c[2]) for j, c in zip(self.chain.joints, coms)
+        )
 
 
 __all__ = ['SerialChainDynamics']

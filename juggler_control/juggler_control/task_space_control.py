@@ -19,6 +19,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from juggler_control.serial_chain_dynamics import SerialChainDynamics
 from juggler_description.wall_arm_kinematics import (
     WallArm,
     default_wall_arm,
@@ -27,8 +29,6 @@ from juggler_description.wall_arm_kinematics import (
     racket_jacobian_dot_qd,
     racket_pose,
 )
-
-from juggler_control.serial_chain_dynamics import SerialChainDynamics
 
 Array = np.ndarray
 
@@ -53,7 +53,8 @@ def wall_arm_dynamics(arm: WallArm | None = None) -> SerialChainDynamics:
 
 
 class TaskSpaceController:
-    """Eqs. (8)-(10): racket-pose reference (x_d, xd_d, xdd_d) and joint state in, joint torques out."""
+    """Eqs. (8)-(10): racket-pose reference (x_d, xd_d, xdd_d) and joint state in, joint torques
+    out."""
 
     def __init__(self, arm: WallArm | None = None, gains: TaskSpaceGains | None = None) -> None:
         self.arm = default_wall_arm() if arm is None else arm

@@ -29,16 +29,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from juggler_description.buehgler_kinematics import load_arm_datasheet
-from juggler_description.robot_models import home_pose
-from juggler_description.wall_arm_kinematics import load_wall_arm
-from juggler_interfaces import conversions as conv
-from juggler_interfaces import qos, topics
-from juggler_interfaces.diagnostics import NodeDiagnostics
-from juggler_interfaces.node_main import run_node
-from juggler_interfaces.parameters import describe as _d
-from juggler_interfaces.stamps import sec_to_ns, to_ns
-from juggler_msgs.msg import JointReference, JointTorqueCommand
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -57,6 +47,16 @@ from juggler_control.task_space_control import (
     TaskSpaceGains,
     wall_arm_dynamics,
 )
+from juggler_description.buehgler_kinematics import load_arm_datasheet
+from juggler_description.robot_models import home_pose
+from juggler_description.wall_arm_kinematics import load_wall_arm
+from juggler_interfaces import conversions as conv
+from juggler_interfaces import qos, topics
+from juggler_interfaces.diagnostics import NodeDiagnostics
+from juggler_interfaces.node_main import run_node
+from juggler_interfaces.parameters import describe as _d
+from juggler_interfaces.stamps import sec_to_ns, to_ns
+from juggler_msgs.msg import JointReference, JointTorqueCommand
 
 
 class TorqueControllerNode(Node):
@@ -184,8 +184,10 @@ class TorqueControllerNode(Node):
         """Refuse (count) an input stamped at or before ``after`` (a repeat, out of order, far
         past: the tick it was for is decided) or far ahead of the clock."""
         if stamp <= after:
-            self.diag.reject(f'old_{what.replace(" ", "_")}', f'{what} stamped {stamp * 1e-9:.4f} s; '
-                             f'expected one after {after * 1e-9:.4f} s')
+            self.diag.reject(
+                f"old_{what.replace(' ', '_')}",
+                f"{what} stamped {stamp * 1e-9:.4f} s; expected one after {after * 1e-9:.4f} s",
+            )
             return True
         lead = stamp - self.get_clock().now().nanoseconds
         if lead > self.max_lead_ns:

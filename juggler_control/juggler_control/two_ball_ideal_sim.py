@@ -1,4 +1,5 @@
-"""Two balls and one ideal paddle under the two-juggle law, eq. (15): pure numpy, for tests and studies.
+"""Two balls and one ideal paddle under the two-juggle law, eq. (15): pure numpy, for tests and
+studies.
 
 The paddle follows q(t) = m_II(w0(t), w1(t)) exactly (perfect tracking; the one-ball mirror law of
 the ball left when the other is lost). Each ball flies by eq. (2) and bounces by eq. (3) when its
@@ -12,16 +13,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from juggler_control.impact_model import impact_velocity, predict_ball
+from juggler_control.mirror_law import DEFAULT_ALPHA
+from juggler_control.two_juggle import TwoJuggleLaw
 from juggler_description.buehgler_kinematics import (
     paddle_normal,
     point_jacobian,
     rotation,
     shoulder_origin,
 )
-
-from juggler_control.impact_model import impact_velocity, predict_ball
-from juggler_control.mirror_law import DEFAULT_ALPHA
-from juggler_control.two_juggle import TwoJuggleLaw
 
 Array = np.ndarray
 
@@ -71,7 +72,9 @@ class TwoBallRun:
 class TwoBallIdealSim:
     """Event loop of the two-juggle with an ideal paddle."""
 
-    def __init__(self, law: TwoJuggleLaw, alpha: float = DEFAULT_ALPHA, floor_z: float = 0.0) -> None:
+    def __init__(
+        self, law: TwoJuggleLaw, alpha: float = DEFAULT_ALPHA, floor_z: float = 0.0
+    ) -> None:
         self.law, self.alpha, self.floor_z = law, alpha, floor_z
         self.g = law.gravity
         self.geom = law.geom
@@ -95,7 +98,9 @@ class TwoBallIdealSim:
 
     def _distance(self, q: Array, w: Array) -> float:
         n = paddle_normal(q)
-        return float(n @ (w[:3] - shoulder_origin(q, self.geom))) - self.geom.dg - self.law.ball_radius
+        return (
+            float(n @ (w[:3] - shoulder_origin(q, self.geom))) - self.geom.dg - self.law.ball_radius
+        )
 
     def _distances(self, balls, t: float) -> dict[int, float]:
         ws = self._states(balls, t)
@@ -108,7 +113,9 @@ class TwoBallIdealSim:
 
         releases: (time, id, w) -- a ball put into flight at that time (the second ball's release).
         """
-        live: dict[int, tuple[float, Array]] = {i: (t0, np.asarray(w, float)) for i, w in balls.items()}
+        live: dict[int, tuple[float, Array]] = {
+            i: (t0, np.asarray(w, float)) for i, w in balls.items()
+        }
         pending = sorted(releases, key=lambda r: r[0])
         out = TwoBallRun()
         t = t0
@@ -162,8 +169,14 @@ class TwoBallIdealSim:
         s1, s2 = float(rel[1]), float(rel[2])
         for k, w_k in ws.items():
             live[k] = (t_imp, w_k)
-        if not (self.geom.paddle_s2_min <= s2 <= self.geom.paddle_s2_max and abs(s1) <= 0.5 * self.geom.paddle_width):
-            out.lost[i] = (t_imp, f'crossed the paddle plane off the paddle (s1={s1:.3f}, s2={s2:.3f} m)')
+        if not (
+            self.geom.paddle_s2_min <= s2 <= self.geom.paddle_s2_max
+            and abs(s1) <= 0.5 * self.geom.paddle_width
+        ):
+            out.lost[i] = (
+                t_imp,
+                f"crossed the paddle plane off the paddle (s1={s1:.3f}, s2={s2:.3f} m)",
+            )
             del live[i]
             return
         v = point_jacobian(q, contact, self.geom) @ qd
@@ -187,7 +200,9 @@ def released_pair_run(law: TwoJuggleLaw, release_phase_difference: float, durati
     w0 = release_state(law, 0)  # ball 0 at its apex at t = 0, struck at T/2
     T = 2.0 * np.sqrt(2.0 * (law.apex_heights[0] - law.z_c) / law.gravity)
     t_rel = (release_phase_difference % 1.0) * T  # ball 1 at its apex this long after ball 0's apex
-    return TwoBallIdealSim(law, alpha).run({0: w0}, duration, releases=[(t_rel, 1, release_state(law, 1))])
+    return TwoBallIdealSim(law, alpha).run(
+        {0: w0}, duration, releases=[(t_rel, 1, release_state(law, 1))]
+    )
 
 
 __all__ = ['BallImpact', 'TwoBallIdealSim', 'TwoBallRun', 'release_state', 'released_pair_run']

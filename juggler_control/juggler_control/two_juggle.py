@@ -1,4 +1,5 @@
-"""The spatial two-juggle of Rizzi & Koditschek 1992, sec. 3.3, eqs. (15)-(16), with phase regulation.
+"""The spatial two-juggle of Rizzi & Koditschek 1992, sec. 3.3, eqs. (15)-(16), with phase
+regulation.
 
 No ROS imports. Two mirror laws (eq. 14, :mod:`juggler_control.mirror_law`), one per ball, each with
 its own set point, are blended by an analytic switch s in [0, 1]:
@@ -21,20 +22,21 @@ Recovered from the OCR'd text (the prose beside it fixes every symbol):
 * switch  s = (1 - sigma_1) / (2 - sigma_0 - sigma_1)                                          (16)
   maps the unit box onto [0, 1] with s = 1 when sigma_0 = 1 and s = 0 when sigma_1 = 1. At the
   corner sigma_0 = sigma_1 = 1 it is 0/0; we add `switch_floor` to both the numerator's terms,
-  s = (1 - sigma_1 + d) / (2 - sigma_0 - sigma_1 + 2 d), which leaves s in [0, 1] and gives 1/2 there.
-  Near an impact of ball i, 1 - sigma_i ~ 1 / z^2 -> 0 faster than any power of the time to impact
-  of eps, so s -> (i == 0) with zero slope: at the impact the paddle moves exactly as m_i says.
+  s = (1 - sigma_1 + d) / (2 - sigma_0 - sigma_1 + 2 d), which leaves s in [0, 1] and gives 1/2
+  there. Near an impact of ball i, 1 - sigma_i ~ 1 / z^2 -> 0 faster than any power of the time to
+  impact of eps, so s -> (i == 0) with zero slope: at the impact the paddle moves exactly as m_i
+  says.
 
-**Phase regulation (what sec. 4 says is missing).** With each mirror law driving its ball's energy to
-its set point, the two flight times are equal, T, and nothing acts on the *timing* of the two balls.
-Let x = g / T - 1/2 be the error of the gap g from an impact of ball i to the next impact of ball
-j (anti-phase: g = T / 2, x = 0). If ball i's flight after its impact lasts T (1 + delta_i), the
-next gap, from j's impact to i's next impact, is T_i - g, so
+**Phase regulation (what sec. 4 says is missing).** With each mirror law driving its ball's energy
+to its set point, the two flight times are equal, T, and nothing acts on the *timing* of the two
+balls. Let x = g / T - 1/2 be the error of the gap g from an impact of ball i to the next impact of
+ball j (anti-phase: g = T / 2, x = 0). If ball i's flight after its impact lasts T (1 + delta_i),
+the next gap, from j's impact to i's next impact, is T_i - g, so
 
     x' = delta_i - x.                                                                        (PR1)
 
-With delta = 0 (pure eqs. 15-16) x' = -x: the phase error is *neutral* -- it flips sign and keeps its
-size for ever, so a release near in-phase stays near in-phase and the balls fall together. With
+With delta = 0 (pure eqs. 15-16) x' = -x: the phase error is *neutral* -- it flips sign and keeps
+its size for ever, so a release near in-phase stays near in-phase and the balls fall together. With
 delta_i = c x, x' = (c - 1) x: anti-phase is a stable fixed point for 0 < c < 2, deadbeat at c = 1.
 The flight time is set by the energy: T proportional to sqrt(eta), so delta_i = c x needs
 eta_bar_i = eta_nom (1 + 2 c x) (first order). The law measures x continuously from the two phases:
@@ -60,7 +62,6 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from juggler_description.buehgler_kinematics import BuehglerGeometry, default_datasheet
 
 from juggler_control.impact_model import GRAVITY, predict_ball
 from juggler_control.mirror_law import (
@@ -71,6 +72,7 @@ from juggler_control.mirror_law import (
     flow_derivatives,
     mirror_law_position,
 )
+from juggler_description.buehgler_kinematics import BuehglerGeometry, default_datasheet
 
 Array = np.ndarray
 
@@ -86,7 +88,8 @@ def relative_energy(w: Array, z_c: float, gravity: float = GRAVITY) -> float:
 
 
 def phase(w: Array, z_c: float, gravity: float = GRAVITY, clip: bool = True) -> float:
-    """epsilon(w) = -bdot_z / sqrt(2 eta) of sec. 3.3: -1 after impact, 0 at the apex, 1 before impact.
+    """epsilon(w) = -bdot_z / sqrt(2 eta) of sec. 3.3: -1 after impact, 0 at the apex, 1 before
+    impact.
 
     Clipped to [-1, 1] (a ball below z_c is past its impact: 1 falling, -1 rising). Unclipped it
     goes on linearly past z_c, which keeps (PR2) smooth across the derivative stencil of an impact.
@@ -133,7 +136,9 @@ def wrap_phase(e: float) -> float:
     return (e + 1.0) % 2.0 - 1.0
 
 
-def predicted_phase_at_impact(w_i: Array, w_j: Array, z_c: float, gravity: float = GRAVITY) -> float:
+def predicted_phase_at_impact(
+    w_i: Array, w_j: Array, z_c: float, gravity: float = GRAVITY
+) -> float:
     """e_ij of (PR2): ball j's phase when ball i next reaches the paddle (0 in anti-phase)."""
     eps_i, eps_j = phase(w_i, z_c, gravity, clip=False), phase(w_j, z_c, gravity, clip=False)
     t_i, t_j = flight_time(w_i, z_c, gravity), flight_time(w_j, z_c, gravity)
@@ -175,7 +180,8 @@ class TwoJuggleLaw:
     @classmethod
     def at(cls, apex_positions, apex_height: float = 0.62, gains: MirrorLawGains | None = None,
            geom: BuehglerGeometry | None = None, **kwargs) -> 'TwoJuggleLaw':
-        """Both balls peaking at ``apex_height`` (equal flight times), at the two ``apex_positions``."""
+        """Both balls peaking at ``apex_height`` (equal flight times), at the two
+        ``apex_positions``."""
         g = MirrorLawGains() if gains is None else gains
         laws = tuple(MirrorLaw(apex_height=apex_height, apex_position=tuple(p), gains=g, geom=geom)
                      for p in apex_positions)
@@ -183,7 +189,12 @@ class TwoJuggleLaw:
 
     def __post_init__(self) -> None:
         law = self.laws[0]
-        self.geom, self.gravity, self.ball_radius, self.gains = law.geom, law.gravity, law.ball_radius, law.gains
+        self.geom, self.gravity, self.ball_radius, self.gains = (
+            law.geom,
+            law.gravity,
+            law.ball_radius,
+            law.gains,
+        )
         self.z_c = impact_height(self.geom, self.ball_radius)
 
     @property
@@ -198,10 +209,14 @@ class TwoJuggleLaw:
         """m_i(w_i, w_j): ball i's mirror law with its energy set point trimmed by (PR3)."""
         law = self.laws[i]
         sp = law.set_point
-        factor = self.regulation.energy_factor(predicted_phase_at_impact(w_i, w_j, self.z_c, self.gravity))
+        factor = self.regulation.energy_factor(
+            predicted_phase_at_impact(w_i, w_j, self.z_c, self.gravity)
+        )
         g_zc = self.gravity * self.z_c
         trimmed = replace(sp, eta_bar=g_zc + (sp.eta_bar - g_zc) * factor)
-        return mirror_law_position(w_i, trimmed, self.gains, self.geom, self.ball_radius, self.gravity)
+        return mirror_law_position(
+            w_i, trimmed, self.gains, self.geom, self.ball_radius, self.gravity
+        )
 
     def switch_value(self, w0: Array, w1: Array) -> float:
         g = self.switch_gains
@@ -216,18 +231,23 @@ class TwoJuggleLaw:
         # Blend angles through their difference, so a +-pi wrap of q1 does not blend to nonsense.
         return q1 + s * (np.remainder(q0 - q1 + math.pi, 2 * math.pi) - math.pi)
 
-    def reference(self, w0: Array, w1: Array, h: float = DERIVATIVE_STEP) -> tuple[Array, Array, Array]:
+    def reference(
+        self, w0: Array, w1: Array, h: float = DERIVATIVE_STEP
+    ) -> tuple[Array, Array, Array]:
         """(q, qd, qdd) of q(t) = m_II(w0(t), w1(t)) along both ballistic flights."""
         w = np.concatenate([np.asarray(w0, float), np.asarray(w1, float)])
-        return flow_derivatives(lambda x: self.position(x[:6], x[6:]), w, h, self.gravity, flow=_pair_flow)
+        return flow_derivatives(
+            lambda x: self.position(x[:6], x[6:]), w, h, self.gravity, flow=_pair_flow
+        )
 
 
 def _pair_flow(w: Array, t: float, gravity: float) -> Array:
     return np.concatenate([predict_ball(w[:6], t, gravity), predict_ball(w[6:], t, gravity)])
 
 
-def blade_apex_positions(center: tuple[float, float], separation: float,
-                         geom: BuehglerGeometry | None = None) -> tuple[tuple[float, float], tuple[float, float]]:
+def blade_apex_positions(
+    center: tuple[float, float], separation: float, geom: BuehglerGeometry | None = None
+) -> tuple[tuple[float, float], tuple[float, float]]:
     """Two apex points on the level paddle's blade line through ``center``, ``separation`` apart.
 
     The blade of a level paddle at q1 is the line Rz(q1) (-s2, d2): two balls on it are both over

@@ -1,8 +1,8 @@
 """Wall-juggling law of Nakashima, Kobayashi & Hayakawa (eqs. 7, 11-29), plus a height loop. No ROS.
 
-World = Sigma_B (z up), wall parallel to (y, z) at x = l, racket-normal angles (theta_Rx, theta_Ry) as
-defined in ``wall_arm_kinematics`` (n = (-tan theta_Ry, tan theta_Rx, 1) / norm). A hit is the ball
-centre crossing the hitting plane z = p_h (eq. 11 makes the racket meet it there).
+World = Sigma_B (z up), wall parallel to (y, z) at x = l, racket-normal angles (theta_Rx, theta_Ry)
+as defined in ``wall_arm_kinematics`` (n = (-tan theta_Ry, tan theta_Rx, 1) / norm). A hit is the
+ball centre crossing the hitting plane z = p_h (eq. 11 makes the racket meet it there).
 
 What was fixed against the OCR (each re-derived in the docstrings and checked in the tests):
 
@@ -10,22 +10,24 @@ What was fixed against the OCR (each re-derived in the docstrings and checked in
 - eq. (16) drops the constant term: v'_bx v'_bz ~ P_bar + B [dtheta; dk]. With it, (22) is no
   fixed-point condition: the fixed point is x_bd exactly when the linearisation point is the
   *equilibrium orientation* theta_eq solving P(theta_eq) = P_eq := g (1 + e_w)(l - x_bd) / (2 e_w)
-  for the incoming velocity (eq. 15 with x[i+1] = x[i] = x_bd). The paper's theta_Ry_bar = -15 deg is
-  the Newton start for theta_eq. Then (23) is a gain choice: it puts the closed-loop multiplier of
-  (20) at a = -e_w + 2 e_w b1 k_x / g = (1 + e_w)(l / x_bd - 1), and |a| < 1 is exactly eq. (24).
+  for the incoming velocity (eq. 15 with x[i+1] = x[i] = x_bd). The paper's theta_Ry_bar = -15 deg
+  is the Newton start for theta_eq. Then (23) is a gain choice: it puts the closed-loop multiplier
+  of (20) at a = -e_w + 2 e_w b1 k_x / g = (1 + e_w)(l / x_bd - 1), and |a| < 1 is exactly eq. (24).
 - eq. (25)/(26): as printed, (26) with k_yp, k_ytheta > 0 destabilises (25) (trace > 2). With
-  theta_Rx > 0 tilting the face toward +y (our definition), (25)'s input column is +[4 v0^2/g; 2] and
-  the printed law (26) stabilises; re-derived from specular reflection in the (y, z) plane.
+  theta_Rx > 0 tilting the face toward +y (our definition), (25)'s input column is +[4 v0^2/g; 2]
+  and the printed law (26) stabilises; re-derived from specular reflection in the (y, z) plane.
 - eq. (27): v_bz[i]^2 = v_bz^2 + 2 g (z - p_h) (energy; the print lost the 2). It is a speed: the
   velocity at the hit is -v_hat_bz.
-- eq. (28): v_bx[i] at the hit is -e_w v_bx(t) while the wall is still ahead (the text says v_bx(t));
+- eq. (28): v_bx[i] at the hit is -e_w v_bx(t) while the wall is still ahead (the text says
+v_bx(t));
   the wall branch applies only if the ball reaches the wall before it falls to p_h (T_w < T).
 - the wall is met by the ball centre at x = l - ball_radius (the paper's point ball: radius 0).
 
-Height loop (the paper's future work): k_h is the second input of (16)-(17). Per hit, (theta_Ry, k_h)
-solve [v'x v'z, v'z] = [P_eq - b1 k_x (x - x_bd), sqrt(2 g (h_apex - p_h))] by 2-D Newton on eq. (14)
-with the Jacobian [B; dv'z/d(theta, k)]: the x loop keeps the paper's multiplier a while the next
-apex is set to h_apex (deadbeat). With ``apex_height=None`` k_h stays k_h_bar (the paper's law).
+Height loop (the paper's future work): k_h is the second input of (16)-(17). Per hit, (theta_Ry,
+k_h) solve [v'x v'z, v'z] = [P_eq - b1 k_x (x - x_bd), sqrt(2 g (h_apex - p_h))] by 2-D Newton on
+eq. (14) with the Jacobian [B; dv'z/d(theta, k)]: the x loop keeps the paper's multiplier a while
+the next apex is set to h_apex (deadbeat). With ``apex_height=None`` k_h stays k_h_bar (the paper's
+law).
 """
 
 from __future__ import annotations
@@ -34,10 +36,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from juggler_description.wall_arm_kinematics import normal_from_angles
-from juggler_interfaces.ballistics import apex_height
 
 from juggler_control.impact_model import GRAVITY, impact_velocity
+from juggler_description.wall_arm_kinematics import normal_from_angles
+from juggler_interfaces.ballistics import apex_height
 
 Array = np.ndarray
 
@@ -55,13 +57,13 @@ class WallLawParams:
     p_h: float = 0.35                       # hitting plane height
     k_yp: float = 15.0 * math.pi / 180.0    # eq. (26) gains (rad / m, rad / rad)
     k_ytheta: float = 0.625
-    k_h: float = 0.2                        # k_h_bar of eq. (11), and the Newton start of the height loop
+    k_h: float = 0.2  # k_h_bar of eq. (11), and the Newton start of the height loop
     theta_ry_bar: float = math.radians(-15.0)
     e: float = 0.84                         # ball-racket restitution
     e_w: float = 0.91                       # ball-wall restitution
     l: float = 0.9                          # wall distance
-    ball_radius: float = 0.0                # the ball centre meets the wall at l - ball_radius
-    wall_start_apex: float = 0.75           # start the wall phase once an apex exceeds this (sec. 5)
+    ball_radius: float = 0.0  # the ball centre meets the wall at l - ball_radius
+    wall_start_apex: float = 0.75  # start the wall phase once an apex exceeds this (sec. 5)
     apex_height: float | None = 0.80        # height loop target; None = constant k_h (the paper)
     k_h_min: float = 0.0                    # 0 < k_h < 1 (sec. 4.2)
     k_h_max: float = 0.95
@@ -93,7 +95,8 @@ class HitPrediction:
 
 @dataclass(frozen=True)
 class HitCommand:
-    """What the racket does at the coming hit: orientation (eqs. 19, 26) and mirror gain k_h (eq. 11)."""
+    """What the racket does at the coming hit: orientation (eqs. 19, 26) and mirror gain k_h (eq.
+    11)."""
 
     theta_rx: float
     theta_ry: float
@@ -116,28 +119,47 @@ def wall_rebound(v_ball: Array, e_w: float) -> Array:
 def racket_matrices(theta_ry: float, e: float) -> tuple[Array, Array]:
     """The two 2x2 matrices of eq. (12) in the (x, z) plane: v' = A v_b + B V_R."""
     s2, c2, sin2 = math.sin(theta_ry) ** 2, math.cos(theta_ry) ** 2, math.sin(2.0 * theta_ry)
-    a = np.array([[1.0 - (1.0 + e) * s2, 0.5 * (1.0 + e) * sin2], [0.5 * (1.0 + e) * sin2, 1.0 - (1.0 + e) * c2]])
+    a = np.array(
+        [
+            [1.0 - (1.0 + e) * s2, 0.5 * (1.0 + e) * sin2],
+            [0.5 * (1.0 + e) * sin2, 1.0 - (1.0 + e) * c2],
+        ]
+    )
     return a, np.eye(2) - a
 
 
 def outgoing_velocity(v_b: Array, theta_ry: float, k_h: float, e: float) -> Array:
-    """Eq. (14): (v'_bx, v'_bz) after a hit with V_R = (0, -k_h v_bz) (eq. 13); v_b = (v_bx, v_bz)."""
+    """Eq. (14): (v'_bx, v'_bz) after a hit with V_R = (0, -k_h v_bz) (eq. 13); v_b = (v_bx,
+    v_bz)."""
     vx, vz = float(v_b[0]), float(v_b[1])
     sin2, c2 = math.sin(2.0 * theta_ry), math.cos(theta_ry) ** 2
-    return np.array([(1.0 - (1.0 + e) * math.sin(theta_ry) ** 2) * vx + 0.5 * (1.0 + e) * (1.0 + k_h) * sin2 * vz,
-                     0.5 * (1.0 + e) * sin2 * vx + (1.0 - (1.0 + e) * (1.0 + k_h) * c2) * vz])
+    return np.array(
+        [
+            (1.0 - (1.0 + e) * math.sin(theta_ry) ** 2) * vx
+            + 0.5 * (1.0 + e) * (1.0 + k_h) * sin2 * vz,
+            0.5 * (1.0 + e) * sin2 * vx + (1.0 - (1.0 + e) * (1.0 + k_h) * c2) * vz,
+        ]
+    )
 
 
 def outgoing_jacobian(v_b: Array, theta_ry: float, k_h: float, e: float) -> Array:
     """d(v'_bx, v'_bz) / d(theta_Ry, k_h) of eq. (14), analytic (rows v'x, v'z)."""
     vx, vz = float(v_b[0]), float(v_b[1])
     sin2, cos2, c2 = math.sin(2.0 * theta_ry), math.cos(2.0 * theta_ry), math.cos(theta_ry) ** 2
-    return np.array([[-(1.0 + e) * sin2 * vx + (1.0 + e) * (1.0 + k_h) * cos2 * vz, 0.5 * (1.0 + e) * sin2 * vz],
-                     [(1.0 + e) * cos2 * vx + (1.0 + e) * (1.0 + k_h) * sin2 * vz, -(1.0 + e) * c2 * vz]])
+    return np.array(
+        [
+            [
+                -(1.0 + e) * sin2 * vx + (1.0 + e) * (1.0 + k_h) * cos2 * vz,
+                0.5 * (1.0 + e) * sin2 * vz,
+            ],
+            [(1.0 + e) * cos2 * vx + (1.0 + e) * (1.0 + k_h) * sin2 * vz, -(1.0 + e) * c2 * vz],
+        ]
+    )
 
 
 def product_gradient(v_b: Array, theta_ry: float, k_h: float, e: float) -> Array:
-    """B = [b1, b2] of eq. (17): d(v'_bx v'_bz) / d(theta_Ry, k_h), by the product rule on eq. (14)."""
+    """B = [b1, b2] of eq. (17): d(v'_bx v'_bz) / d(theta_Ry, k_h), by the product rule on eq.
+    (14)."""
     vo = outgoing_velocity(v_b, theta_ry, k_h, e)
     jac = outgoing_jacobian(v_b, theta_ry, k_h, e)
     return vo[1] * jac[0] + vo[0] * jac[1]
@@ -150,10 +172,15 @@ def hit_point_transition(x_b: float, v_out: Array, p: WallLawParams) -> float:
     v_x -> -e_w v'x (v_z untouched, smooth wall), and is back at p_h after T = 2 v'z / g, so
     x[i+1] = l - e_w v'x (T - T_w). Valid when T_w < T (the wall is reached): x[i+1] < l.
     """
-    return -p.e_w * x_b + (1.0 + p.e_w) * p.wall_x - 2.0 * p.e_w * float(v_out[0]) * float(v_out[1]) / p.gravity
+    return (
+        -p.e_w * x_b
+        + (1.0 + p.e_w) * p.wall_x
+        - 2.0 * p.e_w * float(v_out[0]) * float(v_out[1]) / p.gravity
+    )
 
 
-# --- the x loop: eqs. (16)-(24) --------------------------------------------------------------------
+# --- the x loop: eqs. (16)-(24)
+# --------------------------------------------------------------------
 
 def equilibrium_product(p: WallLawParams) -> float:
     """P_eq = v'x v'z that maps x_bd to itself under eq. (15)."""
@@ -194,9 +221,9 @@ def wall_hit_angles(x_hat: float, v_b: Array, p: WallLawParams) -> tuple[float, 
     """(theta_Ry, k_h) for the coming hit at x_hat with incoming (v_bx, v_bz): eqs. (16)-(19), (23).
 
     theta_eq solves P(theta_eq) = P_eq (the fixed point, see the module docstring); the feedback is
-    dP = b1 dtheta = -b1 k_x (x_hat - x_bd) with k_x of eq. (23). Paper (apex_height None): k_h = k_h_bar
-    and theta_Ry = theta_eq - k_x (x_hat - x_bd), linear in x as in eq. (19). Height loop: (theta, k_h)
-    meet P = P_eq + dP and v'z = sqrt(2 g (apex - p_h)) exactly.
+    dP = b1 dtheta = -b1 k_x (x_hat - x_bd) with k_x of eq. (23). Paper (apex_height None): k_h =
+    k_h_bar and theta_Ry = theta_eq - k_x (x_hat - x_bd), linear in x as in eq. (19). Height loop:
+    (theta, k_h) meet P = P_eq + dP and v'z = sqrt(2 g (apex - p_h)) exactly.
     """
     lo, hi = -p.theta_limit, p.theta_limit
     p_eq = equilibrium_product(p)
@@ -214,7 +241,9 @@ def wall_hit_angles(x_hat: float, v_b: Array, p: WallLawParams) -> tuple[float, 
         return np.array([vo[0] * vo[1] - target_p, vo[1] - vz_d])
 
     def jacobian(z: Array) -> Array:
-        return np.vstack([product_gradient(v_b, z[0], z[1], p.e), outgoing_jacobian(v_b, z[0], z[1], p.e)[1]])
+        return np.vstack(
+            [product_gradient(v_b, z[0], z[1], p.e), outgoing_jacobian(v_b, z[0], z[1], p.e)[1]]
+        )
 
     z_eq = _newton(lambda z: residual(z, p_eq), jacobian, [p.theta_ry_bar, p.k_h], box_lo, box_hi)
     b1 = product_gradient(v_b, *z_eq, p.e)[0]
@@ -223,7 +252,8 @@ def wall_hit_angles(x_hat: float, v_b: Array, p: WallLawParams) -> tuple[float, 
     return float(z[0]), float(z[1])
 
 
-# --- the y loop: eqs. (25)-(26) --------------------------------------------------------------------
+# --- the y loop: eqs. (25)-(26)
+# --------------------------------------------------------------------
 
 def y_transition(v_b0: float, p: WallLawParams) -> tuple[Array, Array]:
     """Eq. (25), sign of the input column fixed for theta_Rx > 0 toward +y:
@@ -239,17 +269,21 @@ def y_transition(v_b0: float, p: WallLawParams) -> tuple[Array, Array]:
 
 def theta_rx_law(y_b: float, theta_b: float, p: WallLawParams) -> float:
     """Eq. (26): theta_Rx[i] = -k_yp (y_b[i] - y_bd) - k_ytheta theta_b[i]."""
-    return float(np.clip(-p.k_yp * (y_b - p.y_bd) - p.k_ytheta * theta_b, -p.theta_limit, p.theta_limit))
+    return float(
+        np.clip(-p.k_yp * (y_b - p.y_bd) - p.k_ytheta * theta_b, -p.theta_limit, p.theta_limit)
+    )
 
 
-# --- prediction: eqs. (27)-(29) --------------------------------------------------------------------
+# --- prediction: eqs. (27)-(29)
+# --------------------------------------------------------------------
 
 def predict_hit(p_b: Array, v_b: Array, p: WallLawParams) -> HitPrediction:
     """Eqs. (27)-(29) from the ball position / velocity now.
 
-    T = (v_z + sqrt(v_z^2 + 2 g (z - p_h))) / g (29), v_hat_bz = sqrt(v_z^2 + 2 g (z - p_h)) (27, with
-    the 2). x: if the ball flies toward the wall and reaches it first (T_w = (l - x) / v_x < T),
-    x_hat = l - e_w v_x (T - T_w) and v_bx[i] = -e_w v_x; otherwise x_hat = x + v_x T (28). y_hat = y + v_y T.
+    T = (v_z + sqrt(v_z^2 + 2 g (z - p_h))) / g (29), v_hat_bz = sqrt(v_z^2 + 2 g (z - p_h)) (27,
+    with the 2). x: if the ball flies toward the wall and reaches it first (T_w = (l - x) / v_x <
+    T), x_hat = l - e_w v_x (T - T_w) and v_bx[i] = -e_w v_x; otherwise x_hat = x + v_x T (28).
+    y_hat = y + v_y T.
     """
     x, y, z = (float(c) for c in p_b)
     vx, vy, vz = (float(c) for c in v_b)
@@ -263,17 +297,24 @@ def predict_hit(p_b: Array, v_b: Array, p: WallLawParams) -> HitPrediction:
         x_hat, vx_hit = p.wall_x - p.e_w * vx * (t - (p.wall_x - x) / vx), -p.e_w * vx
     else:
         x_hat, vx_hit = x + vx * t, vx
-    return HitPrediction(t, np.array([x_hat, y + vy * t, p.p_h]), np.array([vx_hit, vy, -v_hit]), wall_ahead)
+    return HitPrediction(
+        t, np.array([x_hat, y + vy * t, p.p_h]), np.array([vx_hit, vy, -v_hit]), wall_ahead
+    )
 
 
-# --- eq. (11) and the phase logic ------------------------------------------------------------------
+# --- eq. (11) and the phase logic
+# ------------------------------------------------------------------
 
 def racket_position_reference(p_b: Array, v_b: Array, x_hat: float, k_h: float,
                               p: WallLawParams) -> tuple[Array, Array, Array]:
     """Eq. (11) and its time derivatives along the flight (x_hat constant between hits, eq. 13):
     p_Rd = (x_hat, y_b, p_h - k_h (z_b - p_h)), v = (0, v_by, -k_h v_bz), a = (0, 0, k_h g)."""
     pos = np.array([x_hat, float(p_b[1]), p.p_h - k_h * (float(p_b[2]) - p.p_h)])
-    return pos, np.array([0.0, float(v_b[1]), -k_h * float(v_b[2])]), np.array([0.0, 0.0, k_h * p.gravity])
+    return (
+        pos,
+        np.array([0.0, float(v_b[1]), -k_h * float(v_b[2])]),
+        np.array([0.0, 0.0, k_h * p.gravity]),
+    )
 
 
 def wall_phase_ready(apex: float, p: WallLawParams) -> bool:
@@ -283,7 +324,8 @@ def wall_phase_ready(apex: float, p: WallLawParams) -> bool:
 
 def paddle_hit_command(pred: HitPrediction, p: WallLawParams) -> HitCommand:
     """Before the wall phase: juggle in place at (x_bd, y_bd) (eq. 26 in x and in y) and raise the
-    ball (height loop target wall_start_apex + 5 cm, or k_h_bar, whose (1 + e)(1 + k_h) > 2 pumps)."""
+    ball (height loop target wall_start_apex + 5 cm, or k_h_bar, whose (1 + e)(1 + k_h) > 2
+    pumps)."""
     theta_bx = math.atan2(pred.velocity[0], -pred.velocity[2])
     # theta_Ry turns the face about -y: the x analogue of eq. (26) has the opposite sign.
     theta_ry = float(np.clip(p.k_yp * (pred.position[0] - p.x_bd) + p.k_ytheta * theta_bx,
@@ -294,7 +336,9 @@ def paddle_hit_command(pred: HitPrediction, p: WallLawParams) -> HitCommand:
         vx, vz = pred.velocity[0], pred.velocity[2]
         vz_d = math.sqrt(2.0 * p.gravity * (p.wall_start_apex + 0.05 - p.p_h))
         c2 = math.cos(theta_ry) ** 2
-        k_h = (0.5 * (1 + p.e) * math.sin(2 * theta_ry) * vx + vz - vz_d) / ((1 + p.e) * c2 * vz) - 1.0
+        k_h = (0.5 * (1 + p.e) * math.sin(2 * theta_ry) * vx + vz - vz_d) / (
+            (1 + p.e) * c2 * vz
+        ) - 1.0
         k_h = float(np.clip(k_h, p.k_h_min, p.k_h_max))
     return HitCommand(theta_rx, theta_ry, k_h, float(pred.position[0]))
 
@@ -302,7 +346,9 @@ def paddle_hit_command(pred: HitPrediction, p: WallLawParams) -> HitCommand:
 def wall_hit_command(pred: HitPrediction, p: WallLawParams) -> HitCommand:
     """The wall phase: theta_Ry, k_h from eqs. (16)-(23) (+ height loop), theta_Rx from eq. (26)."""
     theta_ry, k_h = wall_hit_angles(float(pred.position[0]), pred.velocity[[0, 2]], p)
-    return HitCommand(theta_rx_law(pred.position[1], pred.theta_b, p), theta_ry, k_h, float(pred.position[0]))
+    return HitCommand(
+        theta_rx_law(pred.position[1], pred.theta_b, p), theta_ry, k_h, float(pred.position[0])
+    )
 
 
 class WallLaw:
@@ -324,12 +370,17 @@ class WallLaw:
         return wall_hit_command(pred, p) if self.wall_phase else paddle_hit_command(pred, p)
 
     def reference(self, p_b: Array, v_b: Array) -> tuple[Array, Array, Array, HitCommand]:
-        """Racket pose reference [p_R; theta_Rx; theta_Ry] with rate and acceleration (the angles held
+        """Racket pose reference [p_R; theta_Rx; theta_Ry] with rate and acceleration (the angles
+        held
         constant: shaping their steps is the caller's), and the command it came from."""
         cmd = self.command(p_b, v_b)
         pos, vel, acc = racket_position_reference(p_b, v_b, cmd.x_hat, cmd.k_h, self.params)
-        return (np.concatenate([pos, [cmd.theta_rx, cmd.theta_ry]]), np.concatenate([vel, [0.0, 0.0]]),
-                np.concatenate([acc, [0.0, 0.0]]), cmd)
+        return (
+            np.concatenate([pos, [cmd.theta_rx, cmd.theta_ry]]),
+            np.concatenate([vel, [0.0, 0.0]]),
+            np.concatenate([acc, [0.0, 0.0]]),
+            cmd,
+        )
 
 
 def racket_normal(cmd: HitCommand) -> Array:

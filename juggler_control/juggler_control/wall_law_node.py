@@ -5,17 +5,23 @@ Subscribes ``ball/states`` (the observer's estimate, never ground truth) and pub
 rate. The reference for t + reference_delay is computed from the ball state stamped t, predicted
 forward along the flight model: the law runs one period ahead of the torque loop (as mirror_law).
 
-Everything else is the core's (juggler_control.wall_reference): prediction eqs. (27)-(29), the racket
-position of eq. (11) with the ball radius and the racket-surface offset, the orientation of eqs.
-(15)-(26) with the paddle/wall phase latch (wall phase once an apex exceeds wall_start_apex), the
-height loop on k_h (apex_height; <= 0 gives the paper's constant k_h), the once-per-flight jumps of
-x_hat and the orientation ramped over ramp_time, and eq. (3) inverted (IK, qd = J^-1 xd,
+Everything else is the core's (juggler_control.wall_reference): prediction eqs. (27)-(29), the
+racket position of eq. (11) with the ball radius and the racket-surface offset, the orientation of
+eqs. (15)-(26) with the paddle/wall phase latch (wall phase once an apex exceeds wall_start_apex),
+the height loop on k_h (apex_height; <= 0 gives the paper's constant k_h), the once-per-flight jumps
+of x_hat and the orientation ramped over ramp_time, and eq. (3) inverted (IK, qd = J^-1 xd,
 qdd = J^-1 (xdd - Jdot qd)). With no ball tracked the racket waits level under (x_bd, y_bd).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from rclpy.node import Node
+
+from juggler_control.impact_model import predict_ball
+from juggler_control.racket_reference import JointReference as JointRef
+from juggler_control.wall_law import WallLaw, WallLawParams
+from juggler_control.wall_reference import ReferenceConfig, WallReference
 from juggler_description.wall_arm_kinematics import load_wall_arm
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
@@ -24,12 +30,6 @@ from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallState, BallStateArray, JointReference
-from rclpy.node import Node
-
-from juggler_control.impact_model import predict_ball
-from juggler_control.racket_reference import JointReference as JointRef
-from juggler_control.wall_law import WallLaw, WallLawParams
-from juggler_control.wall_reference import ReferenceConfig, WallReference
 
 #: node parameter -> (WallLawParams field, description); defaults are the paper's (sec. 5)
 LAW_PARAMETERS = {
@@ -69,25 +69,38 @@ class WallLawNode(Node):
         paper = WallLawParams(ball_radius=0.02)
         law = {field: float(p(name, float(getattr(paper, field)), _d(text)).value)
                for name, (field, text) in LAW_PARAMETERS.items()}
-        apex = float(p('apex_height', float(paper.apex_height),
-                       _d('height loop: apex of the ball centre, m (<= 0: constant k_h, the paper)')).value)
+        apex = float(
+            p(
+                "apex_height",
+                float(paper.apex_height),
+                _d("height loop: apex of the ball centre, m (<= 0: constant k_h, the paper)"),
+            ).value
+        )
         shaping = ReferenceConfig()
         ref = {name: float(p(name, float(getattr(shaping, name)), _d(text)).value)
                for name, text in REFERENCE_PARAMETERS.items()}
         arm = load_wall_arm(datasheet or None)
         params = WallLawParams(**law, apex_height=apex if apex > 0.0 else None)
-        self.reference = WallReference(WallLaw(params), arm, ReferenceConfig(ball_radius=params.ball_radius, **ref))
+        self.reference = WallReference(
+            WallLaw(params), arm, ReferenceConfig(ball_radius=params.ball_radius, **ref)
+        )
         self.joint_names = list(arm.names)
         self.last: JointRef | None = None
 
         self.diag = NodeDiagnostics(self)
         self.ref_pub = self.create_publisher(JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
         self.create_subscription(BallStateArray, topics.BALL_STATES, self._on_balls, qos.SENSOR)
-        lo, hi = (round(v, 3) for v in (1 + params.e_w) * params.wall_x / np.array([2 + params.e_w, params.e_w]))
+        lo, hi = (
+            round(v, 3)
+            for v in (1 + params.e_w) * params.wall_x / np.array([2 + params.e_w, params.e_w])
+        )
         self.get_logger().info(
-            f'target ({params.x_bd}, {params.y_bd}) on p_h = {params.p_h} m, eq. (24) range {lo} < x_bd < {hi}; '
-            f'height loop {"off" if params.apex_height is None else f"apex {params.apex_height} m"}; '
-            f'ramp {self.reference.config.ramp_time} s')
+            f"target ({params.x_bd}, {params.y_bd}) on p_h = {params.p_h} m, eq. (24) range {lo} < "
+            f"x_bd < {hi}; "
+            "height loop "
+            f"{'off' if params.apex_height is None else f'apex {params.apex_height} m'}; "
+            f"ramp {self.reference.config.ramp_time} s"
+        )
 
     def _on_balls(self, msg: BallStateArray) -> None:
         stamp = to_ns(msg.header.stamp)
@@ -117,8 +130,10 @@ class WallLawNode(Node):
             ref = JointRef(self.last.q, zero, zero)
         self.last = ref
         if self.reference.law.wall_phase and not was_wall:
-            self.get_logger().info(f'apex above {self.reference.law.params.wall_start_apex} m: wall phase '
-                                   f'from t = {t:.3f} s')
+            self.get_logger().info(
+                f"apex above {self.reference.law.params.wall_start_apex} m: wall phase "
+                f"from t = {t:.3f} s"
+            )
         self.diag.count('references_tracking' if self.reference.tracking else 'references_waiting')
         self.ref_pub.publish(conv.joint_reference(stamp + self.delay_ns, self.joint_names,
                                                   ref.q, ref.qd, ref.qdd))

@@ -1,4 +1,5 @@
-"""Wall-juggling scores from a ball's impact sequence (simulator ground truth, /sim/impacts). No ROS.
+"""Wall-juggling scores from a ball's impact sequence (simulator ground truth, /sim/impacts). No
+ROS.
 
 A *wall hit* is a racket hit whose flight before it met the wall; a run of them ends at a racket hit
 without a wall rebound before it, or at a floor / arm contact (a drop).

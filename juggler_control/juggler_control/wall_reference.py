@@ -1,24 +1,31 @@
-"""The wall law as a racket reference over time (Nakashima et al., eqs. 11-29), shaped for the arm. No ROS.
+"""The wall law as a racket reference over time (Nakashima et al., eqs. 11-29), shaped for the arm.
+No ROS.
 
 Per control tick, from the ball state (p_b, v_b) at time t:
 
-1. ``WallLaw.command`` (wall_law.py): the prediction of eqs. (27)-(29), the orientation of eqs. (15)-(26)
+1. ``WallLaw.command`` (wall_law.py): the prediction of eqs. (27)-(29), the orientation of eqs.
+(15)-(26)
    with the paddle/wall phase latch, the mirror gain k_h of eq. (11) (height loop).
-2. Eq. (11) for the ball *centre* (x_hat, y_b, p_h - k_h (z_b - p_h)), whose derivatives along the flight
+2. Eq. (11) for the ball *centre* (x_hat, y_b, p_h - k_h (z_b - p_h)), whose derivatives along the
+flight
    are (0, v_by, -k_h v_bz) and (0, 0, k_h g) (eq. 13).
-3. The racket-surface offset: the ball centre touches the face when it is d = r + thickness / 2 along
+3. The racket-surface offset: the ball centre touches the face when it is d = r + thickness / 2
+along
    the normal n from the racket centre, so p_R = p_ball,mirror - d n(theta_Rx, theta_Ry); then the
    centre of a ball on the hitting plane z = p_h meets the face exactly there.
 4. Shaping: x_hat, theta_Rx and theta_Ry jump once per flight (right after each hit the prediction
    targets the next hit). At each new flight (the predicted time to the hit grows by more than
    ``new_flight_jump``) they move from where the reference was to the live command along a quintic
-   smoothstep over ``ramp_time`` (zero rate and acceleration at both ends: peak rate 1.875 D / T, peak
-   acceleration 5.77 D / T^2 for a jump D). After the ramp they follow the command as it is refined.
-5. The racket centre is kept in a box of half side ``workspace`` around (x_bd, y_bd) and above ``z_min``.
+   smoothstep over ``ramp_time`` (zero rate and acceleration at both ends: peak rate 1.875 D / T,
+   peak acceleration 5.77 D / T^2 for a jump D). After the ramp they follow the command as it is
+   refined.
+5. The racket centre is kept in a box of half side ``workspace`` around (x_bd, y_bd) and above
+``z_min``.
 6. Racket recoil (ours; ``ball_mass`` 0 is the paper's Assumption 3): at each new flight the law's e
    becomes the effective coefficient of racket_recoil.py for the arm's effective mass at the current
    joint reference (e = 0.84 -> ~0.830). Without it x_b settles ~2 cm beyond x_bd in MuJoCo.
-7. Trim (ours; ``trim_gain`` 0 is the paper's law): a per-hit integrator on the hit point and the apex,
+7. Trim (ours; ``trim_gain`` 0 is the paper's law): a per-hit integrator on the hit point and the
+apex,
    for the model errors left (eq. (20)'s loop is proportional, so any leaves a steady offset). After
    every flight that met the wall the aim moves against the error of the estimated hit point (the
    last x_hat, y_hat before the hit) and of the flight's apex: aim -= trim_gain (measured - target),
@@ -30,8 +37,9 @@ Per control tick, from the ball state (p_b, v_b) at time t:
    trim_gain x trim_step, on average toward -x and a higher apex.
 
 The result is a PoseReference; :meth:`WallReference.joint` converts it to a joint reference (IK warm
-started from the previous solution, eq. 3). With no ball (or a ball that fell below the hitting plane)
-the racket waits level under (x_bd, y_bd) with its face on the hitting plane (the ready pose).
+started from the previous solution, eq. 3). With no ball (or a ball that fell below the hitting
+plane) the racket waits level under (x_bd, y_bd) with its face on the hitting plane (the ready
+pose).
 """
 
 from __future__ import annotations
@@ -40,13 +48,6 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from juggler_description.wall_arm_kinematics import (
-    WallArm,
-    default_wall_arm,
-    inverse_kinematics,
-    normal_from_angles,
-)
-from juggler_interfaces.ballistics import apex_height
 
 from juggler_control.racket_recoil import effective_restitution, racket_effective_mass
 from juggler_control.racket_reference import JointReference, PoseReference, joint_reference
@@ -59,6 +60,13 @@ from juggler_control.wall_law import (
     predict_hit,
     racket_position_reference,
 )
+from juggler_description.wall_arm_kinematics import (
+    WallArm,
+    default_wall_arm,
+    inverse_kinematics,
+    normal_from_angles,
+)
+from juggler_interfaces.ballistics import apex_height
 
 Array = np.ndarray
 
@@ -67,20 +75,27 @@ Array = np.ndarray
 class ReferenceConfig:
     """Shaping and safety of the racket reference (units in the names' comments)."""
 
-    ramp_time: float = 0.15          # s: once-per-flight jumps of x_hat, theta_Rx, theta_Ry ramp over this
-    new_flight_jump: float = 0.05    # s: predicted time to the hit growing by more than this = a new flight
-    ball_radius: float = 0.02        # m
-    workspace: float = 0.20          # m: half side of the (x, y) box around (x_bd, y_bd) for the racket centre
+    ramp_time: float = 0.15  # s: once-per-flight jumps of x_hat, theta_Rx, theta_Ry ramp over this
+    new_flight_jump: float = (
+        0.05  # s: predicted time to the hit growing by more than this = a new flight
+    )
+    ball_radius: float = 0.02  # m
+    workspace: float = (
+        0.20  # m: half side of the (x, y) box around (x_bd, y_bd) for the racket centre
+    )
     z_min: float = 0.10              # m: lowest racket centre
     lost_below: float = 0.05         # m: a falling ball this far under p_h is lost -> ready pose
-    ball_mass: float = 0.0027        # kg, for the racket recoil (0: off, the paper's Assumption 3)
-    trim_gain: float = 0.3           # per-hit integral gain on the hit point / apex errors (0: off, the paper)
+    ball_mass: float = 0.0027  # kg, for the racket recoil (0: off, the paper's Assumption 3)
+    trim_gain: float = (
+        0.3  # per-hit integral gain on the hit point / apex errors (0: off, the paper)
+    )
     trim_step: float = 0.02          # m: errors clipped to this before integrating
     trim_limit: float = 0.10         # m: largest aim offset
 
 
 def smoothstep(s: float) -> tuple[float, float, float]:
-    """Quintic 10 s^3 - 15 s^4 + 6 s^5 on [0, 1] (clamped outside) and its first two derivatives in s."""
+    """Quintic 10 s^3 - 15 s^4 + 6 s^5 on [0, 1] (clamped outside) and its first two derivatives in
+    s."""
     if s <= 0.0:
         return 0.0, 0.0, 0.0
     if s >= 1.0:
@@ -90,8 +105,9 @@ def smoothstep(s: float) -> tuple[float, float, float]:
 
 
 class FlightRamp:
-    """A vector reference that ramps from its value at :meth:`start` to a (moving) target over ramp_time:
-    v(t) = v0 + S((t - t0) / T) (target(t) - v0), S the quintic smoothstep; rate and acceleration are
+    """A vector reference that ramps from its value at :meth:`start` to a (moving) target over
+    ramp_time: v(t) = v0 + S((t - t0) / T) (target(t) - v0), S the quintic smoothstep; rate and
+    acceleration are
     S' / T and S'' / T^2 times (target - v0) (the target's own drift is slow and left out)."""
 
     def __init__(self, ramp_time: float, initial: Array) -> None:
@@ -125,9 +141,12 @@ def normal_angle_jacobian(theta_rx: float, theta_ry: float, h: float = 1e-6) -> 
 
 
 class WallReference:
-    """WallLaw + eq. (11) + surface offset + per-flight shaping -> racket pose and joint references."""
+    """WallLaw + eq. (11) + surface offset + per-flight shaping -> racket pose and joint
+    references."""
 
-    def __init__(self, law: WallLaw, arm: WallArm | None = None, config: ReferenceConfig | None = None) -> None:
+    def __init__(
+        self, law: WallLaw, arm: WallArm | None = None, config: ReferenceConfig | None = None
+    ) -> None:
         self.law = law
         self.arm = default_wall_arm() if arm is None else arm
         self.config = ReferenceConfig() if config is None else config
@@ -137,15 +156,17 @@ class WallReference:
         self.ramp = FlightRamp(self.config.ramp_time, [p.x_bd, 0.0, 0.0])
         self.dynamics = SerialChainDynamics(self.arm.chain)
         self.command: HitCommand | None = None
-        self.target = law.params                    # what the user asked for; law.params is the trimmed aim
+        self.target = law.params  # what the user asked for; law.params is the trimmed aim
         self.trim = np.zeros(3)                     # aim offsets: x_bd, y_bd, apex_height
         self._time_to_hit: float | None = None
-        self._last: tuple[HitPrediction, float] | None = None   # last prediction of this flight, its apex
+        self._last: tuple[HitPrediction, float] | None = (
+            None  # last prediction of this flight, its apex
+        )
         self._met_wall = False
         self._q: Array | None = None
         self.tracking = False
 
-    # --- pose ---------------------------------------------------------------------------------------
+    # --- pose -------------------------------------------------------------------------------------
     def ready_pose(self) -> PoseReference:
         """Racket level under (x_bd, y_bd), face on the hitting plane, at rest."""
         p = self.target
@@ -156,7 +177,8 @@ class WallReference:
         return float(p_b[2]) < self.law.params.p_h - self.config.lost_below and float(v_b[2]) < 0.0
 
     def pose(self, t: float, p_b: Array | None, v_b: Array | None) -> PoseReference:
-        """The racket pose reference at time t for the ball state (p_b, v_b) at t (None: no ball)."""
+        """The racket pose reference at time t for the ball state (p_b, v_b) at t (None: no
+        ball)."""
         if p_b is None or v_b is None or self._lost(p_b, v_b):
             self._reset()
             return self.ready_pose()
@@ -164,7 +186,10 @@ class WallReference:
         p = self.law.params
         try:
             pred = predict_hit(p_b, v_b, p)
-            new_flight = self._time_to_hit is None or pred.time > self._time_to_hit + self.config.new_flight_jump
+            new_flight = (
+                self._time_to_hit is None
+                or pred.time > self._time_to_hit + self.config.new_flight_jump
+            )
             if pred.time > 0.0:
                 if new_flight:
                     self._after_flight()
@@ -174,7 +199,10 @@ class WallReference:
                 self._met_wall |= pred.wall_ahead
                 self.command, self._time_to_hit = cmd, pred.time
                 if self._met_wall and not pred.wall_ahead and v_b[2] < 0.0:
-                    self._last = (pred, apex_height(p_b[2], v_b[2], p.gravity))   # past the wall, falling
+                    self._last = (
+                        pred,
+                        apex_height(p_b[2], v_b[2], p.gravity),
+                    )  # past the wall, falling
         except Unreachable:
             pass
         if self.command is None:
@@ -186,14 +214,19 @@ class WallReference:
         vel[0], accel[0] = rate[0], acc[0]
         n = normal_from_angles(shaped[1], shaped[2])
         dn = normal_angle_jacobian(shaped[1], shaped[2])
-        pos, vel, accel = pos - self.offset * n, vel - self.offset * dn @ rate[1:], accel - self.offset * dn @ acc[1:]
+        pos, vel, accel = (
+            pos - self.offset * n,
+            vel - self.offset * dn @ rate[1:],
+            accel - self.offset * dn @ acc[1:],
+        )
         x = np.concatenate([pos, shaped[1:]])
         xd = np.concatenate([vel, rate[1:]])
         xdd = np.concatenate([accel, acc[1:]])
         return self._limited(x, xd, xdd)
 
     def _after_flight(self) -> None:
-        """Steps 6 and 7 of the module docstring, at the start of a new flight (the last one just ended)."""
+        """Steps 6 and 7 of the module docstring, at the start of a new flight (the last one just
+        ended)."""
         self._recoil()
         self._trim()
 
@@ -203,7 +236,7 @@ class WallReference:
         if c.trim_gain <= 0.0 or self._last is None or not (self._met_wall and self.law.wall_phase):
             return
         pred, apex = self._last
-        self._last = None                  # one trim per flight that reached the racket from the wall
+        self._last = None  # one trim per flight that reached the racket from the wall
         err = np.array([pred.position[0] - target.x_bd, pred.position[1] - target.y_bd,
                         0.0 if target.apex_height is None else apex - target.apex_height])
         self.trim = np.clip(self.trim - c.trim_gain * np.clip(err, -c.trim_step, c.trim_step),
@@ -216,8 +249,9 @@ class WallReference:
         """Step 6 of the module docstring."""
         if self.config.ball_mass > 0.0 and self._q is not None:
             mass = racket_effective_mass(self._q, self.arm, self.dynamics)
-            self.law.params = replace(self.law.params,
-                                      e=effective_restitution(self.target.e, self.config.ball_mass, mass))
+            self.law.params = replace(
+                self.law.params, e=effective_restitution(self.target.e, self.config.ball_mass, mass)
+            )
 
     def _limited(self, x: Array, xd: Array, xdd: Array) -> PoseReference:
         p, c = self.target, self.config
@@ -235,8 +269,11 @@ class WallReference:
         # ball below the plane for a vision delay, and that flight's trim is still due)
         self.command, self._time_to_hit, self.tracking = None, None, False
 
-    # --- joints -------------------------------------------------------------------------------------
-    def joint(self, t: float, p_b: Array | None, v_b: Array | None) -> tuple[JointReference, PoseReference]:
+    # --- joints
+    # -------------------------------------------------------------------------------------
+    def joint(
+        self, t: float, p_b: Array | None, v_b: Array | None
+    ) -> tuple[JointReference, PoseReference]:
         """Joint reference (eq. 3 inverted, IK warm-started from the last solution) and the pose it
         came from. Raises ValueError if the IK fails (the caller holds its last reference)."""
         if self._q is None:

@@ -24,8 +24,14 @@ def test_exact_model_tracks():
     model = load_arm_model('buehgler')
     base = base_parameters(model.chain)
     exc, _ = design_excitation(model, duration=1.0, period=3.0, candidates=1, seed=1)
-    run = run_adaptive(controller(model, base, exc, np.zeros(base.count)), ArmPlant(model, exc.centre).step,
-                       exc.centre, np.zeros(3), exc, rate=250.0)
+    run = run_adaptive(
+        controller(model, base, exc, np.zeros(base.count)),
+        ArmPlant(model, exc.centre).step,
+        exc.centre,
+        np.zeros(3),
+        exc,
+        rate=250.0,
+    )
     assert np.abs(np.array(run.error)).max() < 2e-3
 
 

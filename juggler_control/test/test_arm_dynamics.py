@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from juggler_description import buehgler_kinematics as bk
 
 from juggler_control.arm_dynamics import ArmDynamics
+from juggler_description import buehgler_kinematics as bk
 
 ARM = ArmDynamics()
 LIM = bk.default_datasheet().joints
@@ -35,7 +35,12 @@ def test_gravity_is_gradient_of_potential() -> None:
     h = 1e-6
     for _ in range(20):
         q = random_q(rng)
-        fd = np.array([(ARM.potential_energy(q + h * e) - ARM.potential_energy(q - h * e)) / (2 * h) for e in np.eye(3)])
+        fd = np.array(
+            [
+                (ARM.potential_energy(q + h * e) - ARM.potential_energy(q - h * e)) / (2 * h)
+                for e in np.eye(3)
+            ]
+        )
         np.testing.assert_allclose(ARM.gravity_torque(q), fd, atol=1e-7)
 
 
@@ -45,7 +50,9 @@ def test_coriolis_from_christoffel_symbols() -> None:
     h = 1e-6
     for _ in range(10):
         q, qd = random_q(rng), rng.normal(size=3)
-        dm = [(ARM.mass_matrix(q + h * e) - ARM.mass_matrix(q - h * e)) / (2 * h) for e in np.eye(3)]
+        dm = [
+            (ARM.mass_matrix(q + h * e) - ARM.mass_matrix(q - h * e)) / (2 * h) for e in np.eye(3)
+        ]
         mdot = sum(dm[k] * qd[k] for k in range(3))
         expected = mdot @ qd - 0.5 * np.array([qd @ dm[k] @ qd for k in range(3)])
         np.testing.assert_allclose(ARM.coriolis(q, qd), expected, atol=1e-7)

@@ -1,15 +1,16 @@
-"""The controller's Lagrangian models against MuJoCo on the robots' MJCF files (juggler_description):
-M(q), the bias C qd + g and the joint damping of the Buehgler (ArmDynamics) and of the wall arm
+"""The controller's Lagrangian models against MuJoCo on the robots' MJCF files
+(juggler_description): M(q), the bias C qd + g and the joint damping of the Buehgler (ArmDynamics)
+and of the wall arm
 (eq. 1 of Nakashima et al., SerialChainDynamics)."""
 
 from __future__ import annotations
 
 import numpy as np
-from juggler_description.robot_models import robot_model_path
-from juggler_description.wall_arm_kinematics import default_wall_arm
 
 from juggler_control.arm_dynamics import ArmDynamics
 from juggler_control.task_space_control import wall_arm_dynamics
+from juggler_description.robot_models import robot_model_path
+from juggler_description.wall_arm_kinematics import default_wall_arm
 
 MJCF = robot_model_path('buehgler')
 
@@ -33,7 +34,9 @@ def test_mass_matrix_bias_and_damping_match_mujoco() -> None:
     qpos_adr = np.array([model.jnt_qposadr[model.joint(f'joint{i}').id] for i in (1, 2, 3)])
     arm = ArmDynamics()
     np.testing.assert_allclose(model.dof_damping[dofs], arm.damping, atol=1e-12)
-    np.testing.assert_allclose(model.dof_armature[dofs], 0.0, atol=1e-12)  # our model has no rotor inertia
+    np.testing.assert_allclose(
+        model.dof_armature[dofs], 0.0, atol=1e-12
+    )  # our model has no rotor inertia
     rng = np.random.default_rng(0)
     for _ in range(20):
         q = rng.uniform([-3.0, -2.7, -1.1], [3.0, -0.4, 1.1])

@@ -3,9 +3,6 @@ least-squares and physically consistent fits, the excitation checks and the writ
 
 import numpy as np
 import pytest
-from juggler_description.buehgler_kinematics import load_arm_datasheet
-from juggler_description.serial_chain import RigidBody
-from juggler_description.wall_arm_kinematics import load_wall_arm
 
 from juggler_control.arm_dynamics import ArmDynamics
 from juggler_control.arm_identification import (
@@ -29,13 +26,20 @@ from juggler_control.dynamic_regressor import (
 from juggler_control.excitation_trajectory import design_excitation
 from juggler_control.serial_chain_dynamics import SerialChainDynamics
 from juggler_control.task_space_control import wall_arm_dynamics
+from juggler_description.buehgler_kinematics import load_arm_datasheet
+from juggler_description.serial_chain import RigidBody
+from juggler_description.wall_arm_kinematics import load_wall_arm
 
 ROBOTS = ('buehgler', 'wall_arm')
 
 
 def random_states(dof: int, n: int = 6, seed: int = 0):
     rng = np.random.default_rng(seed)
-    return rng.uniform(-2.0, 2.0, (n, dof)), rng.normal(0.0, 2.0, (n, dof)), rng.normal(0.0, 5.0, (n, dof))
+    return (
+        rng.uniform(-2.0, 2.0, (n, dof)),
+        rng.normal(0.0, 2.0, (n, dof)),
+        rng.normal(0.0, 5.0, (n, dof)),
+    )
 
 
 def synthetic(model, truth, seed: int = 1, noise: float = 0.001, rate: float = 200.0):
@@ -50,13 +54,19 @@ def synthetic(model, truth, seed: int = 1, noise: float = 0.001, rate: float = 2
 @pytest.mark.parametrize('robot', ROBOTS)
 def test_regressor_times_parameters_is_the_inverse_dynamics(robot):
     model = load_arm_model(robot)
-    ours = ArmDynamics(load_arm_datasheet()) if robot == 'buehgler' else wall_arm_dynamics(load_wall_arm())
+    ours = (
+        ArmDynamics(load_arm_datasheet())
+        if robot == "buehgler"
+        else wall_arm_dynamics(load_wall_arm())
+    )
     q, qd, qdd = random_states(model.dof)
     y = regressor(model.chain, q, qd, qdd)
     assert np.einsum('nip,p->ni', y, model.theta()) == pytest.approx(
         np.array([ours.inverse_dynamics(*s) for s in zip(q, qd, qdd)]), abs=1e-9)
     kin = ChainKinematics(model.chain, q)
-    columns = np.stack([rnea(kin, e, qd, qdd) for e in np.eye(y.shape[-1] - 2 * model.dof)], axis=-1)
+    columns = np.stack(
+        [rnea(kin, e, qd, qdd) for e in np.eye(y.shape[-1] - 2 * model.dof)], axis=-1
+    )
     assert rigid_body_regressor(model.chain, q, qd, qdd) == pytest.approx(columns, abs=1e-12)
 
 
@@ -68,14 +78,23 @@ def test_slotine_li_regressor_is_christoffel(robot):
     theta = model.theta()
     q, qd, qdd = random_states(model.dof, seed=2)
     sl = slotine_li_regressor(model.chain, q, qd, qd, qdd)
-    assert sl[..., :-2 * model.dof] == pytest.approx(rigid_body_regressor(model.chain, q, qd, qdd), abs=1e-12)
+    assert sl[..., : -2 * model.dof] == pytest.approx(
+        rigid_body_regressor(model.chain, q, qd, qdd), abs=1e-12
+    )
     rb = theta[:-2 * model.dof] - model.fixed_theta   # dyn is the chain without the racket
     zero = np.zeros_like(qd)
     h = 1e-6
     for k in range(len(q)):
         m_dot = (dyn.mass_matrix(q[k] + h * qd[k]) - dyn.mass_matrix(q[k] - h * qd[k])) / (2 * h)
-        c = np.column_stack([slotine_li_regressor(model.chain, q[k:k + 1], qd[k:k + 1], e[None], zero[:1], 0.0)
-                             [0, :, :-2 * model.dof] @ rb for e in np.eye(model.dof)])
+        c = np.column_stack(
+            [
+                slotine_li_regressor(
+                    model.chain, q[k : k + 1], qd[k : k + 1], e[None], zero[:1], 0.0
+                )[0, :, : -2 * model.dof]
+                @ rb
+                for e in np.eye(model.dof)
+            ]
+        )
         skew = m_dot - 2.0 * c
         assert skew + skew.T == pytest.approx(np.zeros_like(skew), abs=1e-6)
 
@@ -120,7 +139,9 @@ def test_fit_recovers_the_perturbed_arm(robot, tmp_path):
         controller_model = wall_arm_dynamics(load_wall_arm(path))
     q, qd, qdd = random_states(nominal.dof, seed=4)
     rb = rigid_body_regressor(nominal.chain, q, qd, qdd) @ reloaded.theta()[:-2 * nominal.dof]
-    assert np.array([controller_model.rnea(*s) for s in zip(q, qd, qdd)]) == pytest.approx(rb, abs=1e-9)
+    assert np.array([controller_model.rnea(*s) for s in zip(q, qd, qdd)]) == pytest.approx(
+        rb, abs=1e-9
+    )
 
 
 def test_a_joint_that_never_moved_is_named():
@@ -144,7 +165,9 @@ def test_poor_excitation_gives_the_condition_number():
     qd = 0.5 * np.cos(t)[:, None] * np.ones(3)
     qdd = -0.5 * np.sin(t)[:, None] * np.ones(3)
     tau = regressor(nominal.chain, q, qd, qdd) @ nominal.theta()
-    with pytest.raises(PoorExcitationError, match=r'condition number [0-9.e+]+ .*richer excitation'):
+    with pytest.raises(
+        PoorExcitationError, match=r"condition number [0-9.e+]+ .*richer excitation"
+    ):
         fit_base(base_parameters(nominal.chain), nominal, MotionData(q, qd, qdd, tau))
 
 
@@ -158,23 +181,32 @@ def test_a_run_cut_short_is_refused():
 
 def test_impossible_parameters_are_never_written(tmp_path):
     nominal = load_arm_model('buehgler')
-    bad = nominal.with_links([RigidBody(-1.0, np.zeros(3), np.eye(3) * 0.01)] + [j.link for j in nominal.chain.joints[1:]],
-                             nominal.damping, nominal.coulomb)
+    bad = nominal.with_links(
+        [RigidBody(-1.0, np.zeros(3), np.eye(3) * 0.01)]
+        + [j.link for j in nominal.chain.joints[1:]],
+        nominal.damping,
+        nominal.coulomb,
+    )
     with pytest.raises(ValueError, match='mass'):
         write_parameter_file(bad, tmp_path / 'bad.yaml')
     with pytest.raises(ValueError, match='triangle'):
-        check_physical([RigidBody(1.0, np.zeros(3), np.diag([0.01, 0.01, 0.05]))], np.zeros(1), np.zeros(1))
+        check_physical(
+            [RigidBody(1.0, np.zeros(3), np.diag([0.01, 0.01, 0.05]))], np.zeros(1), np.zeros(1)
+        )
     assert not (tmp_path / 'bad.yaml').exists()
 
 
 def test_physical_fit_of_non_physical_least_squares_is_physical():
-    """Noise so large that the LS base parameters are far off: the written model is still physical."""
+    """Noise so large that the LS base parameters are far off: the written model is still
+    physical."""
     nominal = load_arm_model('buehgler')
     data, _ = synthetic(nominal, perturbed_arm(nominal), noise=0.3)
     base = base_parameters(nominal.chain)
     fit = fit_base(base, nominal, data)
     phys = physically_consistent(base, nominal, data, fit)
-    check_physical([j.link for j in phys.model.chain.joints], phys.model.damping, phys.model.coulomb)
+    check_physical(
+        [j.link for j in phys.model.chain.joints], phys.model.damping, phys.model.coulomb
+    )
 
 
 @pytest.mark.parametrize('robot', ROBOTS)

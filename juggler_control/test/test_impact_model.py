@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from juggler_description import buehgler_kinematics as bk
 
 from juggler_control import impact_model as im
+from juggler_description import buehgler_kinematics as bk
 
 
 def test_flight_map_matches_prediction_and_composes() -> None:
@@ -14,10 +14,14 @@ def test_flight_map_matches_prediction_and_composes() -> None:
     a, a_s = im.flight_matrices(0.3)
     np.testing.assert_allclose(a @ w + a_s, im.predict_ball(w, 0.3), atol=1e-15)
     # F^s o F^t = F^(s+t): the flow property of eq. (2).
-    np.testing.assert_allclose(im.predict_ball(im.predict_ball(w, 0.1), 0.2), im.predict_ball(w, 0.3), atol=1e-15)
+    np.testing.assert_allclose(
+        im.predict_ball(im.predict_ball(w, 0.1), 0.2), im.predict_ball(w, 0.3), atol=1e-15
+    )
     np.testing.assert_allclose(im.predict_ball(im.predict_ball(w, 0.25), -0.25), w, atol=1e-15)
     # Vertical energy is a flight invariant.
-    assert im.vertical_energy(im.predict_ball(w, 0.37)) == pytest.approx(im.vertical_energy(w), abs=1e-12)
+    assert im.vertical_energy(im.predict_ball(w, 0.37)) == pytest.approx(
+        im.vertical_energy(w), abs=1e-12
+    )
 
 
 def test_impact_eq3_restitution_and_tangential() -> None:
@@ -40,9 +44,13 @@ def test_collision_map_eq8_and_environmental_system_eq9() -> None:
     bdot = np.array([0.05, -0.02, -3.0])
     c = im.collision_map(bdot, q, qd, s2, alpha=0.8)
     v = bk.hit_point_jacobian(q, s2) @ qd
-    np.testing.assert_allclose(bdot + c, im.impact_velocity(bdot, v, bk.paddle_normal(q), 0.8), atol=1e-14)
+    np.testing.assert_allclose(
+        bdot + c, im.impact_velocity(bdot, v, bk.paddle_normal(q), 0.8), atol=1e-14
+    )
     b = bk.paddle_point(q, s2)
     w = np.concatenate([b, bdot])
     t = 0.5
     w_next = im.environmental_control_system(w, c, t)
-    np.testing.assert_allclose(w_next, im.predict_ball(np.concatenate([b, bdot + c]), t), atol=1e-14)
+    np.testing.assert_allclose(
+        w_next, im.predict_ball(np.concatenate([b, bdot + c]), t), atol=1e-14
+    )

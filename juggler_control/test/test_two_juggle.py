@@ -1,4 +1,5 @@
-"""Eqs. (15)-(16) and the phase regulation: the switch's shape, then the closed loop with an ideal paddle."""
+"""Eqs. (15)-(16) and the phase regulation: the switch's shape, then the closed loop with an ideal
+paddle."""
 
 from __future__ import annotations
 
@@ -9,8 +10,16 @@ import pytest
 
 from juggler_control.impact_model import GRAVITY, predict_ball
 from juggler_control.two_ball_ideal_sim import released_pair_run
-from juggler_control.two_juggle import (PhaseRegulation, SwitchGains, TwoJuggleLaw, blade_apex_positions, phase,
-                                        predicted_phase_at_impact, switch, urgency)
+from juggler_control.two_juggle import (
+    PhaseRegulation,
+    SwitchGains,
+    TwoJuggleLaw,
+    blade_apex_positions,
+    phase,
+    predicted_phase_at_impact,
+    switch,
+    urgency,
+)
 
 POSITIONS = blade_apex_positions((0.0, 0.45), 0.2)
 LAW = TwoJuggleLaw.at(POSITIONS)
@@ -36,8 +45,12 @@ def test_urgency_and_switch_shape() -> None:
     grid = np.linspace(0, 1, 11)
     values = np.array([[switch(a, b) for b in grid] for a in grid])
     assert values.min() >= 0.0 and values.max() <= 1.0
-    assert all(switch(1.0, b) == pytest.approx(1.0, abs=1e-4) for b in grid[:-1])      # s = 1 when sigma_0 = 1
-    assert all(switch(a, 1.0) == pytest.approx(0.0, abs=1e-4) for a in grid[:-1])      # s = 0 when sigma_1 = 1
+    assert all(
+        switch(1.0, b) == pytest.approx(1.0, abs=1e-4) for b in grid[:-1]
+    )  # s = 1 when sigma_0 = 1
+    assert all(
+        switch(a, 1.0) == pytest.approx(0.0, abs=1e-4) for a in grid[:-1]
+    )  # s = 0 when sigma_1 = 1
     assert switch(1.0, 1.0) == pytest.approx(0.5)
 
 
@@ -57,14 +70,17 @@ def test_paddle_follows_the_ball_about_to_be_struck() -> None:
     assert predicted_phase_at_impact(w0, w1, z_c) == pytest.approx(0.0, abs=1e-3)   # anti-phase
 
 
-def _tail_error(law: TwoJuggleLaw, release: float, seconds: float = 8.0) -> tuple[np.ndarray, object]:
+def _tail_error(
+    law: TwoJuggleLaw, release: float, seconds: float = 8.0
+) -> tuple[np.ndarray, object]:
     run = released_pair_run(law, release, seconds)
     assert not run.lost, run.lost
     return np.abs(run.anti_phase_errors()), run
 
 
 def test_anti_phase_is_a_stable_fixed_point() -> None:
-    """Released in anti-phase it stays; released 0.2 period off it returns, contracting each impact."""
+    """Released in anti-phase it stays; released 0.2 period off it returns, contracting each
+    impact."""
     err, run = _tail_error(LAW, 0.5)
     assert err.max() < 2e-3
     err, run = _tail_error(LAW, 0.3)

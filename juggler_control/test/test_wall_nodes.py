@@ -7,14 +7,14 @@ import os
 import numpy as np
 import pytest
 import rclpy  # a dependency of the package: missing, the test fails instead of skipping
-from juggler_description.robot_models import home_pose
-from juggler_description.wall_arm_kinematics import racket_pose
-from juggler_interfaces import conversions as conv
 from rclpy.parameter import Parameter
 
 from juggler_control import torque_controller_node, wall_law_node
 from juggler_control.racket_reference import JointReference, pose_reference
 from juggler_control.task_space_control import TaskSpaceController
+from juggler_description.robot_models import home_pose
+from juggler_description.wall_arm_kinematics import racket_pose
+from juggler_interfaces import conversions as conv
 
 NAMES = ['joint1', 'joint2', 'joint3', 'joint5', 'joint6']
 HOME = np.array(home_pose('wall_arm'))

@@ -6,12 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from juggler_description.wall_arm_kinematics import (
-    NOMINAL_SEED,
-    inverse_kinematics,
-    normal_from_angles,
-    racket_pose,
-)
 
 from juggler_control.impact_model import predict_ball
 from juggler_control.racket_recoil import effective_restitution, racket_effective_mass
@@ -23,6 +17,12 @@ from juggler_control.racket_reference import (
 )
 from juggler_control.wall_law import WallLaw, WallLawParams
 from juggler_control.wall_reference import FlightRamp, ReferenceConfig, WallReference, smoothstep
+from juggler_description.wall_arm_kinematics import (
+    NOMINAL_SEED,
+    inverse_kinematics,
+    normal_from_angles,
+    racket_pose,
+)
 
 P = WallLawParams(ball_radius=0.02)
 OFFSET = 0.02 + 0.0015
@@ -35,7 +35,11 @@ def test_eq3_round_trip_joint_pose_joint():
         ref = JointReference(q, rng.normal(size=5), rng.normal(size=5))
         pose = pose_reference(ref)
         back = joint_reference(pose, q + 0.01)
-        for a, b, tol in ((back.q, ref.q, 1e-9), (back.qd, ref.qd, 1e-9), (back.qdd, ref.qdd, 1e-7)):
+        for a, b, tol in (
+            (back.q, ref.q, 1e-9),
+            (back.qd, ref.qd, 1e-9),
+            (back.qdd, ref.qdd, 1e-7),
+        ):
             assert np.max(np.abs(a - b)) < tol        # qdd: Jdot qd is a central difference
         assert racket_pose(back.q) == pytest.approx(pose.x, abs=1e-9)
 
@@ -62,7 +66,8 @@ def flight(p0, v0, times):
 
 
 def test_racket_face_meets_the_ball_centre_on_the_hitting_plane():
-    """Along a paddle-phase flight falling onto the racket: at z_b = p_h, the ball centre is d along the
+    """Along a paddle-phase flight falling onto the racket: at z_b = p_h, the ball centre is d along
+    the
     commanded normal from the racket centre (eq. 11 + the surface offset), once the ramp is over."""
     ref = WallReference(WallLaw(P), config=ReferenceConfig(trim_gain=0.0, ball_mass=0.0))
     p0, v0 = np.array([0.66, -0.24, 0.80]), np.array([0.02, -0.01, 0.0])
@@ -136,7 +141,8 @@ def _wall_flight_state(t: float, vx: float, vz: float, x0: float = 0.65, y0: flo
 
 def test_trim_once_per_wall_flight_from_the_ball_past_the_wall():
     """The trim measures the hit point and apex from the last estimate of the ball past the wall and
-    falling, once per flight: unsettled post-impact estimates that make the predicted time to the hit
+    falling, once per flight: unsettled post-impact estimates that make the predicted time to the
+    hit
     jump twice (two "new flights" within 4 ms of a hit) must not trim again."""
     from juggler_control.wall_law import predict_hit
     from juggler_interfaces.ballistics import apex_height

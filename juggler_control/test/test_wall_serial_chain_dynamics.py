@@ -1,14 +1,15 @@
 """General serial-chain RNEA: M(q) SPD and equal to RNEA columns, power balance, gravity = dV/dq,
-and agreement with the Buehgler ArmDynamics (the same equations, so the Buehgler can use this one)."""
+and agreement with the Buehgler ArmDynamics (the same equations, so the Buehgler can use this
+one)."""
 
 import numpy as np
 import pytest
-from juggler_description.buehgler_kinematics import buehgler_chain, default_datasheet
-from juggler_description.serial_chain import Joint, RigidBody, SerialChain
-from juggler_description.wall_arm_kinematics import NOMINAL_SEED, default_wall_arm
 
 from juggler_control.arm_dynamics import ArmDynamics
 from juggler_control.serial_chain_dynamics import SerialChainDynamics
+from juggler_description.buehgler_kinematics import buehgler_chain, default_datasheet
+from juggler_description.serial_chain import Joint, SerialChain
+from juggler_description.wall_arm_kinematics import NOMINAL_SEED, default_wall_arm
 
 
 def wall_dynamics() -> SerialChainDynamics:
@@ -41,7 +42,10 @@ def test_power_balance_and_gravity_gradient():
         h = 1e-5
         power = (energy(h) - energy(-h)) / (2 * h)
         assert float(qd @ dyn.rnea(q, qd, qdd)) == pytest.approx(power, rel=1e-7, abs=1e-8)
-        grad = [(dyn.potential_energy(q + h * e) - dyn.potential_energy(q - h * e)) / (2 * h) for e in np.eye(5)]
+        grad = [
+            (dyn.potential_energy(q + h * e) - dyn.potential_energy(q - h * e)) / (2 * h)
+            for e in np.eye(5)
+        ]
         assert dyn.gravity_torque(q) == pytest.approx(grad, abs=1e-7)
         assert dyn.inverse_dynamics(q, qd, qdd) == pytest.approx(
             dyn.mass_matrix(q) @ qdd + dyn.bias(q, qd), abs=1e-10)
@@ -55,7 +59,9 @@ def test_same_as_the_buehgler_arm_dynamics():
     rng = np.random.default_rng(2)
     for _ in range(5):
         q, qd, qdd = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
-        assert ours.inverse_dynamics(q, qd, qdd) == pytest.approx(theirs.inverse_dynamics(q, qd, qdd), abs=1e-12)
+        assert ours.inverse_dynamics(q, qd, qdd) == pytest.approx(
+            theirs.inverse_dynamics(q, qd, qdd), abs=1e-12
+        )
         assert ours.rnea(q, qd, qdd, gravity=False) == pytest.approx(
             theirs.rnea(q, qd, qdd, gravity=False), abs=1e-12)
 

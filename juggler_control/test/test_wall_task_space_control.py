@@ -5,6 +5,8 @@ import math
 
 import numpy as np
 import pytest
+
+from juggler_control.task_space_control import TaskSpaceController
 from juggler_description.wall_arm_kinematics import (
     NOMINAL_SEED,
     inverse_kinematics,
@@ -14,8 +16,6 @@ from juggler_description.wall_arm_kinematics import (
     racket_pose,
 )
 
-from juggler_control.task_space_control import TaskSpaceController
-
 NOMINAL = np.array([0.65, -0.25, 0.35, 0.0, math.radians(-15.0)])
 
 
@@ -23,7 +23,11 @@ def test_both_forms_of_eq8_agree_and_linearise():
     ctl = TaskSpaceController()
     rng = np.random.default_rng(0)
     for _ in range(5):
-        q, qd, u = NOMINAL_SEED + rng.normal(scale=0.2, size=5), rng.normal(size=5), rng.normal(size=5)
+        q, qd, u = (
+            NOMINAL_SEED + rng.normal(scale=0.2, size=5),
+            rng.normal(size=5),
+            rng.normal(size=5),
+        )
         m_r, c_r_xd, n_r = ctl.task_space_model(q, qd)
         j = racket_jacobian(q)
         tau_paper = j.T @ (m_r @ u + c_r_xd + n_r) + ctl.arm.damping * qd
@@ -40,9 +44,15 @@ def test_tracks_a_racket_reference_on_the_arm_dynamics():
     amp = np.array([0.0, 0.0, 0.05, 0.0, math.radians(5.0)])
 
     def ref(t: float):
-        return NOMINAL + amp * math.sin(w * t), amp * w * math.cos(w * t), -amp * w * w * math.sin(w * t)
+        return (
+            NOMINAL + amp * math.sin(w * t),
+            amp * w * math.cos(w * t),
+            -amp * w * w * math.sin(w * t),
+        )
 
-    q = inverse_kinematics(NOMINAL + np.array([0.01, -0.01, 0.0, 0.02, 0.0]))  # start off the reference
+    q = inverse_kinematics(
+        NOMINAL + np.array([0.01, -0.01, 0.0, 0.02, 0.0])
+    )  # start off the reference
     qd = np.zeros(5)
     dt, worst = 1e-3, np.zeros(5)
     for k in range(2000):
@@ -58,6 +68,8 @@ def test_tracks_a_racket_reference_on_the_arm_dynamics():
 def test_torque_clips_at_the_limits():
     ctl = TaskSpaceController()
     q = inverse_kinematics(NOMINAL)
-    tau = ctl.torque(q, np.zeros(5), NOMINAL + np.array([0.5, 0.5, 0.5, 1.0, 1.0]), np.zeros(5), np.zeros(5))
+    tau = ctl.torque(
+        q, np.zeros(5), NOMINAL + np.array([0.5, 0.5, 0.5, 1.0, 1.0]), np.zeros(5), np.zeros(5)
+    )
     assert np.all(np.abs(tau) <= ctl.arm.torque_max)
     assert np.any(np.abs(tau) == ctl.arm.torque_max)

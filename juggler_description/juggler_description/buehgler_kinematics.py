@@ -4,7 +4,8 @@ Conventions (the datasheet header, ``config/buehgler_arm.yaml``):
 
     H(q) = Rz(q1) . Trans(0, d2, 0) . Ry(q2) . Rz(q3)        gripper frame in the world (base) frame
     n(q)     = H(q) [1 0 0 0]^T                              paddle normal   = gripper x axis
-    p(q, s2) = H(q) [dg 0 s2 1]^T                            paddle point (s1 = 0), major axis = gripper z
+    p(q, s2) = H(q) [dg 0 s2 1]^T                            paddle point (s1 = 0), major axis =
+    gripper z
 
 This reproduces eq. (5) of the paper term by term (checked in the tests). No ROS imports here.
 """
@@ -40,7 +41,8 @@ class BuehglerGeometry:
 
 @dataclass(frozen=True)
 class LinkInertia:
-    """One rigid link: mass (kg), centre of mass and principal inertia about it, both in the link frame."""
+    """One rigid link: mass (kg), centre of mass and principal inertia about it, both in the link
+    frame."""
 
     mass: float
     com: tuple[float, float, float]
@@ -125,12 +127,16 @@ def _geom(geom: BuehglerGeometry | None) -> BuehglerGeometry:
 
 
 def cross3(a: Array, b: Array) -> Array:
-    """a x b for 3-vectors, written out: np.cross's generality costs far more than the arithmetic."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    """a x b for 3-vectors, written out: np.cross's generality costs far more than the
+    arithmetic."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def rotation(q: Array) -> Array:
-    """Rotation part of H(q): Rz(q1) Ry(q2) Rz(q3) (columns: paddle normal, paddle width, major axis)."""
+    """Rotation part of H(q): Rz(q1) Ry(q2) Rz(q3) (columns: paddle normal, paddle width, major
+    axis)."""
     c1, s1 = math.cos(q[0]), math.sin(q[0])
     c2, s2 = math.cos(q[1]), math.sin(q[1])
     c3, s3 = math.cos(q[2]), math.sin(q[2])
@@ -150,7 +156,8 @@ def shoulder_origin(q: Array, geom: BuehglerGeometry | None = None) -> Array:
 
 
 def gripper_frame(q: Array, geom: BuehglerGeometry | None = None) -> Array:
-    """Homogeneous gripper frame H(q) = Rz(q1) Trans(0, d2, 0) Ry(q2) Rz(q3), 4x4 (used in eq. 4)."""
+    """Homogeneous gripper frame H(q) = Rz(q1) Trans(0, d2, 0) Ry(q2) Rz(q3), 4x4 (used in eq.
+    4)."""
     h = np.eye(4)
     h[:3, :3] = rotation(q)
     h[:3, 3] = shoulder_origin(q, geom)
@@ -174,7 +181,9 @@ def _wrap(angle: float) -> float:
     return math.remainder(angle, 2.0 * math.pi)
 
 
-def inverse_kinematics(b: Array, q3: float = 0.0, geom: BuehglerGeometry | None = None) -> tuple[float, float, float]:
+def inverse_kinematics(
+    b: Array, q3: float = 0.0, geom: BuehglerGeometry | None = None
+) -> tuple[float, float, float]:
     """Inverse paddle kinematics p^{-1}(b) of eq. (6): (q1, q2, s2) with p((q1, q2, q3), s2) = b.
 
     Re-derived from eq. (5) (the printed eq. 6 is garbled). Rotating the world by -q1, eq. (5) reads
@@ -184,9 +193,9 @@ def inverse_kinematics(b: Array, q3: float = 0.0, geom: BuehglerGeometry | None 
 
     The lateral offset e = d2 + dg sin q3 is fixed by q3, so the horizontal radius r gives
     u = -sqrt(r^2 - e^2) (the branch with sin q2 < 0, the only one inside the joint-2 range
-    [-2.8, -0.3]: the paddle reaches out along the rotated -x axis), and q1 = atan2(b_y, b_x) - atan2(e, u).
-    (u, z) is (a, s2) with a = dg cos q3 rotated by -q2, hence s2 = sqrt(u^2 + z^2 - a^2) >= 0 and
-    q2 = atan2(s2, a) - atan2(z, u), wrapped into (-pi, pi].
+    [-2.8, -0.3]: the paddle reaches out along the rotated -x axis), and q1 = atan2(b_y, b_x) -
+    atan2(e, u). (u, z) is (a, s2) with a = dg cos q3 rotated by -q2, hence s2 = sqrt(u^2 + z^2 -
+    a^2) >= 0 and q2 = atan2(s2, a) - atan2(z, u), wrapped into (-pi, pi].
 
     Raises ValueError when b is out of reach for this q3 (r < |e| or |b - shoulder| < |a|).
     """
@@ -196,11 +205,15 @@ def inverse_kinematics(b: Array, q3: float = 0.0, geom: BuehglerGeometry | None 
     a = g.dg * math.cos(q3)
     u2 = bx * bx + by * by - e * e
     if u2 < 0.0:
-        raise ValueError(f'point {b} is inside the cylinder of radius {abs(e):.3f} m the paddle cannot reach')
+        raise ValueError(
+            f"point {b} is inside the cylinder of radius {abs(e):.3f} m the paddle cannot reach"
+        )
     u = -math.sqrt(u2)
     s2sq = u2 + bz * bz - a * a
     if s2sq < 0.0:
-        raise ValueError(f'point {b} is closer to the shoulder than the paddle offset {abs(a):.3f} m')
+        raise ValueError(
+            f"point {b} is closer to the shoulder than the paddle offset {abs(a):.3f} m"
+        )
     s2 = math.sqrt(s2sq)
     q1 = _wrap(math.atan2(by, bx) - math.atan2(e, u))
     q2 = _wrap(math.atan2(s2, a) - math.atan2(bz, u))
@@ -229,8 +242,8 @@ def point_jacobian(q: Array, point: Array, geom: BuehglerGeometry | None = None)
 def hit_point_jacobian(q: Array, s2: float, geom: BuehglerGeometry | None = None) -> Array:
     """Hit-point velocity Jacobian D_q p(q, s) of eq. (7): v = J(q, s2) qd with s held fixed.
 
-    Holding s fixed is the projection Pi_Q of eq. (7): the paddle point's velocity due to the robot's
-    motion only, not the contact point sliding over the paddle with the ball.
+    Holding s fixed is the projection Pi_Q of eq. (7): the paddle point's velocity due to the
+    robot's motion only, not the contact point sliding over the paddle with the ball.
     """
     return point_jacobian(q, paddle_point(q, s2, geom), geom)
 

@@ -1,12 +1,13 @@
-"""A serial chain of revolute joints: description, forward kinematics, geometric Jacobian. No ROS imports.
+"""A serial chain of revolute joints: description, forward kinematics, geometric Jacobian. No ROS
+imports.
 
 Frame convention (the one the wall-arm datasheet documents):
 
     F_i = F_{i-1} . Trans(offset_i) . Rot(axis_i, q_i),      F_0 = world (the arm's base),
 
 so joint i's axis passes through the origin of F_i, and link i is rigid in F_i. A *locked* joint
-(``locked_at`` set) keeps its angle: it is part of the chain's geometry but not a coordinate; all the
-functions here take and return the *active* joint coordinates only.
+(``locked_at`` set) keeps its angle: it is part of the chain's geometry but not a coordinate; all
+the functions here take and return the *active* joint coordinates only.
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ Array = np.ndarray
 
 @dataclass(frozen=True)
 class RigidBody:
-    """Mass (kg), centre of mass (m) and inertia about the centre of mass (kg m^2, 3x3), in its frame."""
+    """Mass (kg), centre of mass (m) and inertia about the centre of mass (kg m^2, 3x3), in its
+    frame."""
 
     mass: float
     com: Array

@@ -30,7 +30,8 @@ Array = np.ndarray
 
 @dataclass(frozen=True)
 class Surface:
-    """A bounded plane: centre, unit normal (towards the ball), in-plane unit axes and half extents."""
+    """A bounded plane: centre, unit normal (towards the ball), in-plane unit axes and half
+    extents."""
 
     name: str
     point: Array  # (3,) centre of the face, world frame (m)
@@ -41,7 +42,10 @@ class Surface:
     def contains(self, b: Array, margin: float = 0.0) -> bool:
         """Whether b projects onto the face (extended by margin on every side)."""
         u = (np.asarray(b) - self.point) @ self.axes
-        return abs(float(u[0])) <= self.half_size[0] + margin and abs(float(u[1])) <= self.half_size[1] + margin
+        return (
+            abs(float(u[0])) <= self.half_size[0] + margin
+            and abs(float(u[1])) <= self.half_size[1] + margin
+        )
 
 
 def buehgler_paddle(q: Array, geom: bk.BuehglerGeometry | None = None) -> Surface:
@@ -73,7 +77,8 @@ def wall(arm: wk.WallArm | None = None) -> Surface:
 
 @dataclass(frozen=True)
 class StrikerModel:
-    """A robot's moving striking face (from joint positions, in `joint_names` order) and its fixed surfaces."""
+    """A robot's moving striking face (from joint positions, in `joint_names` order) and its fixed
+    surfaces."""
 
     robot: str
     joint_names: tuple[str, ...]

@@ -36,7 +36,8 @@ Array = np.ndarray
 
 DATASHEET_PATH = Path(__file__).resolve().parent / 'config' / 'wall_arm.yaml'
 
-#: A seed near the nominal hitting pose (x_bd, y_bd, p_h, theta_Rx = 0, theta_Ry = -15 deg), elbow up.
+#: A seed near the nominal hitting pose (x_bd, y_bd, p_h, theta_Rx = 0, theta_Ry = -15 deg), elbow
+#: up.
 NOMINAL_SEED = np.array([-0.3672, 0.4299, 1.9128, -0.5269, -0.0930])
 
 
@@ -72,17 +73,35 @@ def load_wall_arm(path: str | Path | None = None) -> WallArm:
     for spec in raw['joints']:
         link = rigid_body(raw['links'][spec['name']])
         if spec is raw['joints'][-1]:  # the racket is rigid on the last link
-            link = link.combined(rigid_body(raw['links']['racket']).transformed(tool_rotation, tool_offset))
+            link = link.combined(
+                rigid_body(raw["links"]["racket"]).transformed(tool_rotation, tool_offset)
+            )
         locked = spec.get('locked_at')
-        joints.append(Joint(spec['name'], np.array(spec['offset'], float), np.array(spec['axis'], float), link,
-                            None if locked is None else float(locked)))
+        joints.append(
+            Joint(
+                spec["name"],
+                np.array(spec["offset"], float),
+                np.array(spec["axis"], float),
+                link,
+                None if locked is None else float(locked),
+            )
+        )
     act = raw['actuators']
     chain = SerialChain(tuple(joints), tool_offset, tool_rotation)
     names = tuple(str(n) for n in act['names'])
     if names != tuple(chain.joints[i].name for i in chain.active):
         raise ValueError(f'actuator names {names} do not match the active joints of the chain')
-    return WallArm(chain, float(racket['side']), float(racket['thickness']), float(raw['wall']['distance']), names,
-                   *(np.array(act[k], dtype=float) for k in ('position_min', 'position_max', 'torque_max', 'damping')))
+    return WallArm(
+        chain,
+        float(racket["side"]),
+        float(racket["thickness"]),
+        float(raw["wall"]["distance"]),
+        names,
+        *(
+            np.array(act[k], dtype=float)
+            for k in ("position_min", "position_max", "torque_max", "damping")
+        ),
+    )
 
 
 @lru_cache(maxsize=1)
@@ -133,7 +152,9 @@ def racket_jacobian(q: Array, arm: WallArm | None = None) -> Array:
     return np.vstack([jg[:3], _angle_gradient(n) @ (-n_cross) @ jg[3:]])
 
 
-def racket_jacobian_dot_qd(q: Array, qd: Array, arm: WallArm | None = None, eps: float = 1e-6) -> Array:
+def racket_jacobian_dot_qd(
+    q: Array, qd: Array, arm: WallArm | None = None, eps: float = 1e-6
+) -> Array:
     """Jdot_R qd (the racket's acceleration at zero joint acceleration), by a central difference of
     J_R along qd: (J(q + eps qd) - J(q - eps qd)) / (2 eps) qd, error O(eps^2 |qd|^3)."""
     qd = np.asarray(qd, dtype=float)

@@ -1,9 +1,9 @@
-"""Eqs. (5)-(7): forward kinematics as printed, inverse kinematics re-derived, hit-point Jacobian."""
+"""Eqs. (5)-(7): forward kinematics as printed, inverse kinematics re-derived, hit-point
+Jacobian."""
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -48,7 +48,9 @@ def test_forward_kinematics_is_eq5() -> None:
         np.testing.assert_allclose(bk.paddle_normal(q), n, atol=1e-14)
         np.testing.assert_allclose(bk.paddle_point(q, s2), p, atol=1e-14)
         h = bk.gripper_frame(q)
-        np.testing.assert_allclose(h @ np.array([GEOM.dg, 0.0, s2, 1.0]), np.append(p, 1.0), atol=1e-14)
+        np.testing.assert_allclose(
+            h @ np.array([GEOM.dg, 0.0, s2, 1.0]), np.append(p, 1.0), atol=1e-14
+        )
         np.testing.assert_allclose(h[:3, :3].T @ h[:3, :3], np.eye(3), atol=1e-14)
         assert np.linalg.det(h[:3, :3]) == pytest.approx(1.0)
 
@@ -94,9 +96,12 @@ def test_hit_point_jacobian_eq7() -> None:
     h = 1e-6
     for q in random_configurations(rng, 50):
         s2 = rng.uniform(GEOM.paddle_s2_min, GEOM.paddle_s2_max)
-        fd = np.column_stack([
-            (bk.paddle_point(q + h * e, s2) - bk.paddle_point(q - h * e, s2)) / (2 * h) for e in np.eye(3)
-        ])
+        fd = np.column_stack(
+            [
+                (bk.paddle_point(q + h * e, s2) - bk.paddle_point(q - h * e, s2)) / (2 * h)
+                for e in np.eye(3)
+            ]
+        )
         np.testing.assert_allclose(bk.hit_point_jacobian(q, s2), fd, atol=1e-8)
 
 

@@ -1,4 +1,5 @@
-"""Wall-arm racket kinematics: FK(IK(x)) = x over the working volume, J_R and Jdot_R qd vs differences."""
+"""Wall-arm racket kinematics: FK(IK(x)) = x over the working volume, J_R and Jdot_R qd vs
+differences."""
 
 import itertools
 import math
@@ -27,8 +28,12 @@ def working_volume() -> list[np.ndarray]:
     offsets = [-0.15, 0.0, 0.15]
     angles_x = [math.radians(a) for a in (-15.0, 0.0, 15.0)]
     angles_y = [math.radians(a) for a in (-30.0, -15.0, 0.0)]
-    return [NOMINAL + np.array([dx, dy, dz, 0.0, 0.0]) + np.array([0, 0, 0, ax, ay + math.radians(15.0)])
-            for dx, dy, dz, ax, ay in itertools.product(offsets, offsets, offsets, angles_x, angles_y)]
+    return [
+        NOMINAL
+        + np.array([dx, dy, dz, 0.0, 0.0])
+        + np.array([0, 0, 0, ax, ay + math.radians(15.0)])
+        for dx, dy, dz, ax, ay in itertools.product(offsets, offsets, offsets, angles_x, angles_y)
+    ]
 
 
 def test_datasheet_has_the_paper_masses_and_five_active_joints():
@@ -68,10 +73,18 @@ def test_jacobian_matches_finite_differences():
         q = inverse_kinematics(x)
         j = racket_jacobian(q)
         h = 1e-6
-        jd = np.column_stack([pose_error(racket_pose(q + h * e), racket_pose(q - h * e)) / (2 * h) for e in np.eye(5)])
+        jd = np.column_stack(
+            [
+                pose_error(racket_pose(q + h * e), racket_pose(q - h * e)) / (2 * h)
+                for e in np.eye(5)
+            ]
+        )
         assert j == pytest.approx(jd, abs=1e-8)
         qd = rng.normal(size=5)
         # Jdot qd = d^2/dt^2 x_R(q + t qd) at t = 0
         h = 1e-4
-        xdd = (pose_error(racket_pose(q + h * qd), racket_pose(q)) - pose_error(racket_pose(q), racket_pose(q - h * qd))) / h**2
+        xdd = (
+            pose_error(racket_pose(q + h * qd), racket_pose(q))
+            - pose_error(racket_pose(q), racket_pose(q - h * qd))
+        ) / h**2
         assert racket_jacobian_dot_qd(q, qd) == pytest.approx(xdd, abs=1e-5)

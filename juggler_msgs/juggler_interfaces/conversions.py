@@ -22,13 +22,19 @@ from typing import Sequence
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Vector3
-from juggler_msgs.msg import (BallMeasurement, BallMeasurementArray, BallState, BallStateArray,
-                              JointReference, JointTorqueCommand)
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
 from juggler_interfaces.stamps import NS_PER_S, from_ns, to_ns
 from juggler_interfaces.topics import WORLD_FRAME
+from juggler_msgs.msg import (
+    BallMeasurement,
+    BallMeasurementArray,
+    BallState,
+    BallStateArray,
+    JointReference,
+    JointTorqueCommand,
+)
 
 
 @dataclass
@@ -216,7 +222,9 @@ def measurements_from_msg(msg: BallMeasurementArray) -> list[Measurement]:
             raise ValueError(f'measurement position must be finite, got {p}')
         sens = np.asarray(m.velocity_sensitivity, dtype=float).reshape(3, 3)
         if not np.all(np.isfinite(sens)):
-            raise ValueError(f'measurement velocity_sensitivity must be finite, got {sens.tolist()}')
+            raise ValueError(
+                f"measurement velocity_sensitivity must be finite, got {sens.tolist()}"
+            )
         out.append(Measurement(p, np.asarray(m.position_covariance, dtype=float).reshape(3, 3),
                                (m.left_u, m.left_v), (m.right_u, m.right_v),
                                m.left_area, m.right_area, m.id, sens if np.any(sens) else None))

@@ -1,4 +1,5 @@
-"""The one ``main()`` every node's console entry point uses, and the executor every node spins on."""
+"""The one ``main()`` every node's console entry point uses, and the executor every node spins
+on."""
 
 from __future__ import annotations
 
@@ -30,8 +31,8 @@ def make_executor(context: rclpy.Context | None = None) -> Executor:
 
     Why EventsExecutor: it dispatches in C++ from the middleware's event callbacks instead of
     rebuilding a wait set in Python per callback, several times cheaper per message (measured
-    in docs/results.md), and every lockstep node handles 500-1000 messages per sim second. SingleThreadedExecutor stays
-    available as the reference (and for A/B measurements).
+    in docs/results.md), and every lockstep node handles 500-1000 messages per sim second.
+    SingleThreadedExecutor stays available as the reference (and for A/B measurements).
     """
     if os.environ.get(EXECUTOR_ENV, 'events') == 'single':
         return SingleThreadedExecutor(context=context)

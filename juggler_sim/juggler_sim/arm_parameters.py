@@ -35,7 +35,9 @@ def apply_arm_parameters(model: mujoco.MjModel, robot: str, joint_names: tuple[s
         body = model.body(_BODIES[robot][key]).id
         inertia = np.asarray(spec['inertia'], dtype=float)
         if float(spec['mass']) <= 0.0 or inertia.shape != (3,) or np.any(inertia <= 0.0):
-            raise ValueError(f'{path}: link {key} needs a positive mass and 3 positive principal inertias')
+            raise ValueError(
+                f"{path}: link {key} needs a positive mass and 3 positive principal inertias"
+            )
         model.body_mass[body] = float(spec['mass'])
         model.body_ipos[body] = np.asarray(spec['com'], dtype=float)
         model.body_iquat[body] = [1.0, 0.0, 0.0, 0.0]

@@ -1,4 +1,5 @@
-"""When and where the second ball is released into a running juggle (the human hand of sec. 4). No ROS.
+"""When and where the second ball is released into a running juggle (the human hand of sec. 4). No
+ROS.
 
 Rizzi & Koditschek 1992, sec. 4: a second ball introduced while the first is juggled, released at
 some phase of the first. Here the release is part of the simulated world: after the first ball's
@@ -9,7 +10,8 @@ some phase of the first. Here the release is part of the simulated world: after 
 vz the first ball's vertical speed after that impact, d the phase difference of the pair at
 release in periods (0 = in phase: both at their apexes together; 0.5 = anti-phase: the second at
 its apex when the first is struck). A negative d draws it uniformly from [0, 1) with the seed.
-Computed from the simulator's own impact events, so a lockstep run releases at the same tick every time.
+Computed from the simulator's own impact events, so a lockstep run releases at the same tick every
+time.
 """
 
 from __future__ import annotations
@@ -49,7 +51,9 @@ class ScheduledRelease:
         self.impacts_seen += 1
         if self.impacts_seen >= self.after_impacts and vz_after > 0.0:
             t_apex = t + vz_after / self.gravity
-            self.release_time = t_apex + (self.phase_difference % 1.0) * 2.0 * vz_after / self.gravity
+            self.release_time = (
+                t_apex + (self.phase_difference % 1.0) * 2.0 * vz_after / self.gravity
+            )
 
     def due(self, t: float) -> bool:
         """True once (the first call at or after the release time)."""

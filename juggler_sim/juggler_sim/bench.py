@@ -1,4 +1,5 @@
-"""Benchmark of the simulator core: physics steps/s and stereo render pairs/s (medians over repeats).
+"""Benchmark of the simulator core: physics steps/s and stereo render pairs/s (medians over
+repeats).
 
 Run ``python -m juggler_sim.bench [--repeats 5] [--steps 20000] [--pairs 100] [--balls 2]``.
 """

@@ -67,7 +67,10 @@ class DrawnStereo:
             raise ValueError(f'distortion must be 5 finite plumb_bob coefficients, got {d}')
         self.geometry = geometry
         baseline = -geometry.right.P[0, 3] / geometry.right.P[0, 0]
-        self.cameras = (DrawnCamera(geometry.left, 0.0, d), DrawnCamera(geometry.right, baseline, d))
+        self.cameras = (
+            DrawnCamera(geometry.left, 0.0, d),
+            DrawnCamera(geometry.right, baseline, d),
+        )
         self.radius, self.pixel_sigma = ball_radius, pixel_sigma
         self.rng = np.random.default_rng(seed)
 

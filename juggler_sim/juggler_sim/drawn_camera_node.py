@@ -17,6 +17,9 @@ the next tick when the frame arrives. So ``right_offset`` < 2 control periods, c
 from __future__ import annotations
 
 import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image
+
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.ballistics import predict_ball
@@ -25,9 +28,6 @@ from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray
-from rclpy.node import Node
-from sensor_msgs.msg import CameraInfo, Image
-
 from juggler_sim.drawn_camera import DEFAULT_DISTORTION, DrawnStereo
 from juggler_sim.scene import get_robot
 from juggler_sim.stereo_rig import StereoGeometry

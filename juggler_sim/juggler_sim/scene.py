@@ -39,6 +39,7 @@ from .stereo_rig import StereoConfig, add_stereo_cameras, configure_black_visual
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
+
 from juggler_description.robot_models import home_pose, robot_model_path  # noqa: E402
 
 MODELS_DIR = Path(__file__).resolve().parent / 'models'

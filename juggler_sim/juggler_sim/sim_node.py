@@ -41,6 +41,12 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
@@ -49,18 +55,12 @@ from juggler_interfaces.parameters import describe as _describe
 from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray, ImpactEvent, JointTorqueCommand
 from juggler_msgs.srv import PerturbBall, ResetBalls, SpawnBall
-from rclpy.clock import Clock as RosClock
-from rclpy.clock import ClockType
-from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-
 from juggler_sim.ball_release import ScheduledRelease
 from juggler_sim.commander_gate import CommanderGate, Endpoint
 from juggler_sim.scene import SceneOptions, get_robot
 from juggler_sim.tick_pacer import TickPacer
-from juggler_sim.world import ImpactEvent as Impact, SimWorld
-
+from juggler_sim.world import ImpactEvent as Impact
+from juggler_sim.world import SimWorld
 
 #: lockstep start: wall seconds to wait for the tick writers to match the graph's readers
 MATCH_WAIT_S = 10.0
@@ -98,8 +98,11 @@ class SimNode(Node):
             'initial_balls', start + [0.0, 0.0, 0.0],
             _describe('initial balls, 6 numbers each: x y z (m) vx vy vz (m/s), world frame')
         ).value, dtype=float)
-        self.initial_q = p('initial_joint_positions', [0.0],
-                           _describe('initial joint positions, rad ([0.0]: the home keyframe)')).value
+        self.initial_q = p(
+            "initial_joint_positions",
+            [0.0],
+            _describe("initial joint positions, rad ([0.0]: the home keyframe)"),
+        ).value
         self.safe_damping = p('safe_damping', 2.0,
                               _describe('dynamic braking on a rejected command, N m s/rad')).value
         self.command_timeout = p('command_timeout', 0.02,
@@ -135,8 +138,13 @@ class SimNode(Node):
         release_position = p('release_position', [0.0, 0.6, 0.62], _describe(
             'x y z (m) where the released ball starts at rest (its apex)')).value
         release_ball = int(p('release_ball', 1, _describe('which ball slot is released')).value)
-        self.release = (ScheduledRelease(release_ball, release_after, release_phase, release_position,
-                                         seed=int(seed)) if release_after > 0 else None)
+        self.release = (
+            ScheduledRelease(
+                release_ball, release_after, release_phase, release_position, seed=int(seed)
+            )
+            if release_after > 0
+            else None
+        )
 
         if self.initial_balls.size % 6:
             raise ValueError(f'initial_balls needs 6 numbers per ball, got '
@@ -466,7 +474,10 @@ class SimNode(Node):
                  ) -> PerturbBall.Response:
         try:
             self.world.perturb_ball(req.id, conv.xyz(req.delta_velocity))
-            res.success, res.message = True, f'ball {req.id} kicked by {conv.xyz(req.delta_velocity)} m/s'
+            res.success, res.message = (
+                True,
+                f"ball {req.id} kicked by {conv.xyz(req.delta_velocity)} m/s",
+            )
         except ValueError as exc:
             res.success, res.message = False, str(exc)
         return res

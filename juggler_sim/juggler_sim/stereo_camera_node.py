@@ -6,11 +6,12 @@ camera trigger (``sim/exposure/joint_states`` + ``sim/exposure/ball_truth``, at 
 cores. Publishes ``stereo/{left,right}/image_raw`` (mono8) and ``stereo/{left,right}/camera_info``,
 all four stamped with the exposure time, as soon as the pair is rendered. (Lockstep has no
 delivery latency to model: the observer's ``vision_delay`` decides which frames count at a tick;
-in real time the latency is the real render and transport time.) A dropped frame is published as its two camera_info messages and two *empty* images (0 x 0, no
-data) with the exposure stamp: a triggered camera knows it fired, and the stereo processor turns
-that into an empty measurement array marked ``frame_dropped``, which keeps the lockstep observer
-from waiting for a frame that will never come (docs/architecture.md). A hardware driver in real
-time simply publishes nothing for a lost frame; nothing waits there.
+in real time the latency is the real render and transport time.) A dropped frame is published as its
+two camera_info messages and two *empty* images (0 x 0, no data) with the exposure stamp: a
+triggered camera knows it fired, and the stereo processor turns that into an empty measurement array
+marked ``frame_dropped``, which keeps the lockstep observer from waiting for a frame that will never
+come (docs/architecture.md). A hardware driver in real time simply publishes nothing for a lost
+frame; nothing waits there.
 
 Real time (``lockstep`` false): frames are stamped at exposure (the trigger's wall-clock stamp)
 and delivered when rendered, as a camera driver delivers after read-out. A trigger that is
@@ -22,6 +23,9 @@ is skipped, as a camera drops a frame it cannot read out in time: counted as
 from __future__ import annotations
 
 import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image, JointState
+
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
@@ -29,9 +33,6 @@ from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray
-from rclpy.node import Node
-from sensor_msgs.msg import CameraInfo, Image, JointState
-
 from juggler_sim.scene import SceneOptions, get_robot
 from juggler_sim.stereo_rig import CameraModel, CameraNoise, StereoConfig, StereoRenderer
 from juggler_sim.window_render import DEFAULT_WINDOW, WindowedStereoRenderer
@@ -188,9 +189,12 @@ class StereoCameraNode(Node):
             if 0 <= ball.id < len(positions):
                 positions[ball.id] = conv.xyz(ball.position)
             else:  # not rendered: the cameras would silently miss a ball the simulator has
-                self.diag.reject('ball_without_slot', f'ball {ball.id} is in the exposure state but '
-                                 f'the camera scene has {len(positions)} ball slot(s); set '
-                                 f'stereo_camera ball_count as the simulator\'s')
+                self.diag.reject(
+                    "ball_without_slot",
+                    f"ball {ball.id} is in the exposure state but "
+                    f"the camera scene has {len(positions)} ball slot(s); set "
+                    f"stereo_camera ball_count as the simulator's",
+                )
         frame = self.renderer.render_pair(q, positions)
         out = [(pub, camera_info_msg(cam, stamp)) for pub, cam in zip(self.info_pubs,
                                                                           self.cameras)]

@@ -25,7 +25,8 @@ import numpy as np
 
 @dataclass(frozen=True)
 class CameraNoise:
-    """Camera noise model (applied by juggler_sim.stereo_rig, see there). Defaults: 0.5 px jitter."""
+    """Camera noise model (applied by juggler_sim.stereo_rig, see there). Defaults: 0.5 px
+    jitter."""
 
     pixel_sigma: float = 0.5
     intensity_sigma: float = 0.0
@@ -174,7 +175,8 @@ def rotation_to_quaternion_xyzw(r: np.ndarray) -> np.ndarray:
 
 def look_at_rotation(position: np.ndarray, target: np.ndarray,
                      up: np.ndarray = np.array([0.0, 0.0, 1.0])) -> np.ndarray:
-    """Rotation (columns = optical x, y, z in world) of a camera at ``position`` facing ``target``."""
+    """Rotation (columns = optical x, y, z in world) of a camera at ``position`` facing
+    ``target``."""
     z = target - position
     z = z / np.linalg.norm(z)
     x = np.cross(z, up)

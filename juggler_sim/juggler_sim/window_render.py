@@ -1,4 +1,5 @@
-"""Render only windows around the balls: the same images as a full render, at a fraction of the cost.
+"""Render only windows around the balls: the same images as a full render, at a fraction of the
+cost.
 
 The simulated cameras see white balls on black (juggler_sim.stereo_rig): every other pixel of a
 frame is 0 whatever the arm does, and the arm matters only where it hides a ball. So each camera
@@ -59,7 +60,9 @@ class WindowedStereoRenderer(StereoRenderer):
         bp = bp[:len(self._ball_qadr)]
         self._balls = bp[np.all(np.isfinite(bp), axis=1)]
 
-    def _window_origins(self, index: int, shift: tuple[float, float]) -> list[tuple[int, int]] | None:
+    def _window_origins(
+        self, index: int, shift: tuple[float, float]
+    ) -> list[tuple[int, int]] | None:
         """Top-left pixels of the windows of camera ``index``; None: render the full frame."""
         cam = self.geometry.cameras[index]
         if len(self._balls) == 0:

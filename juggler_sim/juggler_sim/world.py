@@ -23,14 +23,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import mujoco  # noqa: E402  (scene selected the GL backend before the first import)
 import numpy as np
 
-from .scene import (BALL_RADIUS, SceneOptions, ball_name, build_model,  # noqa: F401 (re-export)
-                    park_position)
-
-import mujoco  # noqa: E402  (scene selected the GL backend before the first import)
-
 from .arm_parameters import apply_arm_parameters  # noqa: E402
+from .scene import BALL_RADIUS, SceneOptions, ball_name, build_model, park_position  # noqa: F401 (re-export)
 
 
 @dataclass
@@ -152,7 +149,9 @@ class SimWorld:
         self.data = mujoco.MjData(self.model)
         if arm_parameters:  # a rig that differs from the nominal files (juggler calibrate perturb)
             apply_arm_parameters(self.model, self.robot.name, self.joint_names, arm_parameters)
-            mujoco.mj_setConst(self.model, self.data)   # derived masses and weights of the new inertials
+            mujoco.mj_setConst(
+                self.model, self.data
+            )  # derived masses and weights of the new inertials
         m = self.model
         self._arm_qpos = np.array([m.jnt_qposadr[m.joint(j).id] for j in self.joint_names])
         self._arm_dof = np.array([m.jnt_dofadr[m.joint(j).id] for j in self.joint_names])
@@ -226,7 +225,8 @@ class SimWorld:
     # -------------------------------------------------------------------------------- arm
 
     def set_arm_state(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
-        """Teleport the arm to joint positions ``q`` (rad) and velocities ``qd`` (rad/s, default 0)."""
+        """Teleport the arm to joint positions ``q`` (rad) and velocities ``qd`` (rad/s, default
+        0)."""
         self.data.qpos[self._arm_qpos] = np.asarray(q, float)
         self.data.qvel[self._arm_dof] = 0.0 if qd is None else np.asarray(qd, float)
         mujoco.mj_forward(self.model, self.data)

@@ -2,6 +2,7 @@
 clash with the other packages' conftest modules when the whole repo is collected)."""
 
 import numpy as np
+
 from juggler_sim.world import SimWorld
 
 # PD gains of the test-only joint servo (N m / rad, N m s / rad)

@@ -3,6 +3,7 @@
 import mujoco
 import numpy as np
 import pytest
+
 from juggler_description.buehgler_kinematics import (
     gripper_frame,
     inverse_kinematics,
@@ -10,7 +11,6 @@ from juggler_description.buehgler_kinematics import (
     paddle_normal,
     paddle_point,
 )
-
 from juggler_sim.scene import BUEHGLER, SceneOptions, build_model
 
 SHEET = load_arm_datasheet()

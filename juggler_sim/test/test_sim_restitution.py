@@ -7,8 +7,8 @@ restitution is taken relative to the paddle's contact-point velocity before and 
 
 import numpy as np
 import pytest
-
 from sim_helpers import paddle_frame, servo_torque
+
 from juggler_sim.scene import BALL_RADIUS, SceneOptions
 from juggler_sim.world import SimWorld
 

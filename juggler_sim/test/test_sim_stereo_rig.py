@@ -1,12 +1,19 @@
-"""(c) Camera geometry: CameraInfo P projects the true ball centre onto the rendered blob centroid."""
+"""(c) Camera geometry: CameraInfo P projects the true ball centre onto the rendered blob
+centroid."""
 
 import cv2
 import numpy as np
 import pytest
 
 from juggler_sim.scene import BALL_RADIUS, BUEHGLER, SceneOptions
-from juggler_sim.stereo_rig import (NO_NOISE, CameraNoise, StereoGeometry, StereoRenderer,
-                                    cylinder_points, fits_in_view)
+from juggler_sim.stereo_rig import (
+    NO_NOISE,
+    CameraNoise,
+    StereoGeometry,
+    StereoRenderer,
+    cylinder_points,
+    fits_in_view,
+)
 
 DG = 0.05
 HOME = BUEHGLER.home_q

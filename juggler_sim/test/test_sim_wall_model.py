@@ -11,6 +11,7 @@ from juggler_sim.world import SimWorld  # isort: skip
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+
 from juggler_description.serial_chain import SerialChain, tool_frame  # noqa: E402
 from juggler_description.wall_arm_kinematics import default_wall_arm, racket_frame  # noqa: E402
 
@@ -47,6 +48,7 @@ def test_registered_with_five_actuated_joints_j4_welded(model):
 
 def test_inertials_limits_damping_torques_match_datasheet(model):
     import yaml
+
     from juggler_description.wall_arm_kinematics import DATASHEET_PATH
     raw = yaml.safe_load(DATASHEET_PATH.read_text())
     for joint, body in list(LINK_BODIES.items()) + [('racket', 'racket')]:
@@ -63,7 +65,9 @@ def test_inertials_limits_damping_torques_match_datasheet(model):
         assert model.dof_armature[j.dofadr[0]] == 0.0
         a = model.actuator(name)
         assert a.trntype == mujoco.mjtTrn.mjTRN_JOINT and a.trnid[0] == j.id and a.gear[0] == 1.0
-        assert a.ctrllimited and np.array_equal(a.ctrlrange, [-ARM.torque_max[i], ARM.torque_max[i]])
+        assert a.ctrllimited and np.array_equal(
+            a.ctrlrange, [-ARM.torque_max[i], ARM.torque_max[i]]
+        )
     for spec in raw['joints']:
         assert np.array_equal(model.body(LINK_BODIES[spec['name']]).pos, spec['offset'])
         if spec['name'] in ARM.names:
@@ -74,14 +78,18 @@ def test_inertials_limits_damping_torques_match_datasheet(model):
 def test_racket_plate_and_wall_geometry(model):
     g = model.geom('racket')
     assert model.body(int(g.bodyid[0])).name == 'racket'
-    assert np.allclose(2 * g.size, [ARM.racket_side, ARM.racket_side, ARM.racket_thickness], atol=1e-15)
+    assert np.allclose(
+        2 * g.size, [ARM.racket_side, ARM.racket_side, ARM.racket_thickness], atol=1e-15
+    )
     assert np.array_equal(g.pos, [0, 0, 0]) and np.allclose(g.quat, [1, 0, 0, 0])
     assert model.site('racket_surface').pos[2] == pytest.approx(ARM.racket_thickness / 2, abs=1e-15)
     w = model.geom('wall')
     assert w.type == mujoco.mjtGeom.mjGEOM_PLANE and w.pos[0] == ARM.wall_distance
     d = mujoco.MjData(model)
     mujoco.mj_kinematics(model, d)
-    assert np.allclose(d.geom_xmat[w.id].reshape(3, 3)[:, 2], [-1, 0, 0], atol=1e-15)   # faces the arm
+    assert np.allclose(
+        d.geom_xmat[w.id].reshape(3, 3)[:, 2], [-1, 0, 0], atol=1e-15
+    )  # faces the arm
 
 
 def test_racket_pose_matches_eq2_kinematics(model):

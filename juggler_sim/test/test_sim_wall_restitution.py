@@ -1,12 +1,14 @@
-"""The wall scene's two bounces as MuJoCo produces them: ball-racket e = 0.84 (racket still or swinging,
-level or tilted) and ball-wall e_w = 0.91 (Nakashima et al., sec. 5), each within +-0.03, relative to
-the contact-point velocity (eq. 7); the smooth surfaces keep the tangential velocity (Assumption 2)."""
+"""The wall scene's two bounces as MuJoCo produces them: ball-racket e = 0.84 (racket still or
+swinging, level or tilted) and ball-wall e_w = 0.91 (Nakashima et al., sec. 5), each within +-0.03,
+relative to
+the contact-point velocity (eq. 7); the smooth surfaces keep the tangential velocity (Assumption
+2)."""
 
 import numpy as np
 import pytest
-from juggler_description.wall_arm_kinematics import inverse_kinematics
 from wall_sim_helpers import racket_surface, servo_torque
 
+from juggler_description.wall_arm_kinematics import inverse_kinematics
 from juggler_sim.scene import BALL_RADIUS, WALL_ARM, SceneOptions
 from juggler_sim.world import SimWorld
 
@@ -23,7 +25,11 @@ def first_hit(world: SimWorld, body: str, q0, qd0, steps: int = 100):
     t0 = world.time
     for _ in range(steps):
         t = world.time - t0
-        hits = [e for e in world.step(servo_torque(world, q0 + qd0 * (t + 0.001), qd0), 1) if e.body == body]
+        hits = [
+            e
+            for e in world.step(servo_torque(world, q0 + qd0 * (t + 0.001), qd0), 1)
+            if e.body == body
+        ]
         if hits:
             return hits[0]
     raise AssertionError(f'no {body} impact')

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from sim_helpers import paddle_frame, servo_torque
+
 from juggler_sim.scene import BALL_RADIUS, SceneOptions
 from juggler_sim.world import SimWorld
 
@@ -29,7 +29,9 @@ def test_same_seed_same_truth_bitwise():
     b, ev_b, _ = run_truth(seed=5)
     assert np.array_equal(a, b)  # bitwise
     assert len(ev_a) == len(ev_b) > 0
-    assert [(e.ball_id, e.time, e.body) for e in ev_a] == [(e.ball_id, e.time, e.body) for e in ev_b]
+    assert [(e.ball_id, e.time, e.body) for e in ev_a] == [
+        (e.ball_id, e.time, e.body) for e in ev_b
+    ]
     c, _, _ = run_truth(seed=6)
     assert not np.array_equal(a, c)  # the seed matters (start jitter)
 

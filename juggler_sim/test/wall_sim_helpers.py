@@ -2,6 +2,7 @@
 actuated joints and the racket frame as MuJoCo has it."""
 
 import numpy as np
+
 from juggler_sim.world import SimWorld
 
 # PD gains of the test-only joint servo (N m / rad, N m s / rad), joints 1 2 3 5 6

@@ -154,7 +154,9 @@ class BallFilter(ImpactRefit):
     The impact re-fit (opened by `update`) is the ImpactRefit half (impact_refit.py).
     """
 
-    def __init__(self, t: float, z: np.ndarray, r: np.ndarray, cfg: FilterConfig = FilterConfig()) -> None:
+    def __init__(
+        self, t: float, z: np.ndarray, r: np.ndarray, cfg: FilterConfig = FilterConfig()
+    ) -> None:
         self.cfg = cfg
         self.t = float(t)
         self.x = np.concatenate([np.asarray(z, dtype=float), np.zeros(3)])
@@ -202,14 +204,18 @@ class BallFilter(ImpactRefit):
         striking surface (None: the vision-only re-fit).
         """
         if not t > self.t:
-            raise ValueError(f'measurement at t={t:.6f} s is not after the filter time {self.t:.6f} s')
+            raise ValueError(
+                f"measurement at t={t:.6f} s is not after the filter time {self.t:.6f} s"
+            )
         z = np.asarray(z, dtype=float)
         r = np.asarray(r, dtype=float)
         nis = self.nis(t, z, r, b)
         rec = Record(t, z, r, self.x, self.p, self.t, b)
         if self._refit is None and (nis <= self.cfg.gate_chi2 or self.n_updates < 3) \
                 and not self._contact_before(t, z, r, contact):
-            self.x, self.p, _ = kf_step(self.x, self.p, self.t, t, z, r, self.cfg.accel_noise_density, b)
+            self.x, self.p, _ = kf_step(
+                self.x, self.p, self.t, t, z, r, self.cfg.accel_noise_density, b
+            )
             self.t = t
             self.n_updates += 1
             self._history.append(rec)
@@ -314,7 +320,9 @@ class BallFilter(ImpactRefit):
         return (log_density(z - x_jump[:3], p_jump[:3, :3] + r)
                 > log_density(z - x_on[:3], p_on[:3, :3] + r))
 
-    def _eq3(self, x: np.ndarray, p: np.ndarray, c: Contact, e: float) -> tuple[np.ndarray, np.ndarray]:
+    def _eq3(
+        self, x: np.ndarray, p: np.ndarray, c: Contact, e: float
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Eq. (3) at contact c with restitution e on candidates (K, 6) / (K, 6, 6); the law's
         own spread on v_n+ is restitution_sigma x the closing speed."""
         return flight_batch.restitution_jump(x, p, c.normal, e, c.surface_speed,

@@ -150,7 +150,9 @@ class BallTracker:
         self._next_id = 0
         self.last_frame_time = -math.inf
 
-    def _cost_matrix(self, tracks: list[_Track], meas: list[Measurement], t: float, gate: float, radius: bool):
+    def _cost_matrix(
+        self, tracks: list[_Track], meas: list[Measurement], t: float, gate: float, radius: bool
+    ):
         cost = np.full((len(tracks), len(meas)), np.inf)
         for i, tr in enumerate(tracks):
             x_pred, v_pred = np.split(tr.filt.predict(t)[0], 2) if radius else (None, None)
@@ -162,10 +164,14 @@ class BallTracker:
                     cost[i, j] = d2
                 elif radius and np.linalg.norm(
                         m.position - (x_pred if b is None else x_pred + b @ v_pred)) <= reach:
-                    cost[i, j] = gate + 1.0 + math.log1p(d2)  # admissible, dearer than any gated pair
+                    cost[i, j] = (
+                        gate + 1.0 + math.log1p(d2)
+                    )  # admissible, dearer than any gated pair
         return cost
 
-    def update(self, t_exposure: float, measurements, contact: ContactFinder | None = None) -> FrameReport:
+    def update(
+        self, t_exposure: float, measurements, contact: ContactFinder | None = None
+    ) -> FrameReport:
         """Process one stereo frame's measurements (all with exposure time t_exposure).
 
         contact: where the striker is (striker_contact.StrikerContact), for the impact re-fits;
@@ -197,7 +203,9 @@ class BallTracker:
             tracks = [tr for tr in self._tracks if (tr.id >= 0) == confirmed]
             cand = [meas[j] for j in free]
             g = gate if confirmed else self.cfg.birth_gate_chi2
-            cols = assign(self._cost_matrix(tracks, cand, t, g, confirmed), miss_cost=2.0 * g + 10.0)
+            cols = assign(
+                self._cost_matrix(tracks, cand, t, g, confirmed), miss_cost=2.0 * g + 10.0
+            )
             taken = set()
             for tr, c in zip(tracks, cols):
                 if c < 0:
@@ -217,7 +225,11 @@ class BallTracker:
                     rep.tentative.append(j)
             free = [j for j in free if j not in taken]
         for j in free:
-            self._tracks.append(_Track(BallFilter(t, meas[j].position, meas[j].covariance, self.cfg.filter), -1, 1, t))
+            self._tracks.append(
+                _Track(
+                    BallFilter(t, meas[j].position, meas[j].covariance, self.cfg.filter), -1, 1, t
+                )
+            )
             rep.tentative.append(j)
         self._manage(t, rep)
         return rep

@@ -11,11 +11,11 @@ are known as soon as a frame later than that has arrived (frames arrive in order
 dropped ones included): each frame releases, in one burst, the states of every tick up to its
 stamp + vision_delay. The output does not depend on CPU load, and downstream nodes wake once a
 frame instead of once a tick (a wake-up costs more than a message; measured in docs/results.md).
-Before the first frame, nothing is published: the scenarios start the simulator only when the whole vision chain is
-matched (``wait_for_subscribers``). Real time: every frame is used as soon as it arrives, and
-in the same way releases in one burst the states of the control ticks from now (one tick back)
-to ``realtime_horizon`` ahead, on the simulator's tick grid (the phase of the newest joint
-state; the epoch's grid without joint states); a later frame's burst supersedes the earlier
+Before the first frame, nothing is published: the scenarios start the simulator only when the whole
+vision chain is matched (``wait_for_subscribers``). Real time: every frame is used as soon as it
+arrives, and in the same way releases in one burst the states of the control ticks from now (one
+tick back) to ``realtime_horizon`` ahead, on the simulator's tick grid (the phase of the newest
+joint state; the epoch's grid without joint states); a later frame's burst supersedes the earlier
 one's states of the same ticks. No timer: the graph downstream wakes once a frame, not once a
 tick, exactly as in lockstep. The horizon must cover a frame period plus the frame's latency.
 
@@ -40,6 +40,9 @@ from collections import deque
 from dataclasses import replace
 
 import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
@@ -47,9 +50,6 @@ from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
-from rclpy.node import Node
-from sensor_msgs.msg import JointState
-
 from juggler_vision.ball_filter import FilterConfig
 from juggler_vision.ball_observer import BallTracker, Measurement, TrackerConfig
 from juggler_vision.striker_contact import BALL_RADIUS, StrikerContact
@@ -112,7 +112,9 @@ class BallObserverNode(Node):
         self._joints_node: Node | None = None
         if model is not None:
             self.joint_names = list(model.joint_names)
-            self.contact = StrikerContact(model.surface, len(model.joint_names), model.static, radius)
+            self.contact = StrikerContact(
+                model.surface, len(model.joint_names), model.static, radius
+            )
             # Not spun by any executor: its reader's history (2 s) is drained once a frame.
             # Its own __node remap: a command line's global `-r __node:=ball_observer` would
             # otherwise give both nodes one name (topic remaps still apply to it).

@@ -1,4 +1,5 @@
-"""Cost of the camera processing and the observer, medians over repeats (`python -m juggler_vision.bench`).
+"""Cost of the camera processing and the observer, medians over repeats (`python -m
+juggler_vision.bench`).
 
 Stereo pair (640x480 mono8, one ball, synthetic rig at 2 m): window path and full-frame path of
 blob detection + pairing + triangulation. Observer: `BallTracker.update` per frame (plain

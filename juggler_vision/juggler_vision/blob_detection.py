@@ -149,8 +149,12 @@ def _components(
     """
     _, binary = cv2.threshold(patch, cfg.threshold, 255, cv2.THRESH_BINARY)
     # 16-bit labels run ~3x faster; they hold up to 65535 components, which only noise exceeds.
-    ltype = cv2.CV_16U if binary.size < 2 * 65535 or cv2.countNonZero(binary) < 65535 else cv2.CV_32S
-    n, labels, stats, cents = cv2.connectedComponentsWithStatsWithAlgorithm(binary, 8, ltype, cv2.CCL_DEFAULT)
+    ltype = (
+        cv2.CV_16U if binary.size < 2 * 65535 or cv2.countNonZero(binary) < 65535 else cv2.CV_32S
+    )
+    n, labels, stats, cents = cv2.connectedComponentsWithStatsWithAlgorithm(
+        binary, 8, ltype, cv2.CCL_DEFAULT
+    )
     out = Detections()
     ph, pw = patch.shape
     img_h, img_w = full_shape
@@ -175,7 +179,9 @@ def _components(
             cu = m['m10'] / m['m00'] + x + x0
             cv_ = m['m01'] / m['m00'] + y + y0
         out.blobs.append(
-            Blob(cu, cv_, float(area), (x + x0, y + y0, w, h), max(w, h) / min(w, h), area / (w * h))
+            Blob(
+                cu, cv_, float(area), (x + x0, y + y0, w, h), max(w, h) / min(w, h), area / (w * h)
+            )
         )
     return out
 

@@ -1,4 +1,5 @@
-"""Camera registration: the stereo pair's pose in the arm's base frame from a marker. No ROS imports.
+"""Camera registration: the stereo pair's pose in the arm's base frame from a marker. No ROS
+imports.
 
 A bright marker rigid on the striker is carried through a set of arm poses; forward kinematics gives
 its world position X_k at each, and each camera sees it at pixel u_k. The unknown is the
@@ -53,19 +54,28 @@ def _check_inputs(world: Array, uv: Array, name: str) -> None:
     if world.ndim != 2 or world.shape[1] != 3:
         raise ValueError(f'marker positions must be (N, 3) metres, got shape {world.shape}')
     if uv.shape != (world.shape[0], 2):
-        raise ValueError(f'{name} pixels must be (N, 2) matching {world.shape[0]} markers, got {uv.shape}')
+        raise ValueError(
+            f"{name} pixels must be (N, 2) matching {world.shape[0]} markers, got {uv.shape}"
+        )
     if world.shape[0] < 6:
         raise ValueError(f'need at least 6 marker poses to register a camera, got {world.shape[0]}')
     spread = np.linalg.svd(world - world.mean(axis=0), compute_uv=False)
     if spread[1] < 0.05 * math.sqrt(world.shape[0]):
-        raise ValueError(f'the marker positions are (nearly) on a line (spread {spread} m): move the arm '
-                         f'through poses that span a volume of at least 0.2 m per axis')
+        raise ValueError(
+            f"the marker positions are (nearly) on a line (spread {spread} m): move the arm "
+            f"through poses that span a volume of at least 0.2 m per axis"
+        )
 
 
 def pnp_camera_pose(world: Array, uv: Array, k: Array) -> Array:
     """Camera (optical frame) -> world 4x4 from PnP with intrinsics K and no distortion."""
-    ok, rvec, tvec = cv2.solvePnP(world.astype(np.float64), uv.astype(np.float64), np.asarray(k, float),
-                                  None, flags=cv2.SOLVEPNP_ITERATIVE)
+    ok, rvec, tvec = cv2.solvePnP(
+        world.astype(np.float64),
+        uv.astype(np.float64),
+        np.asarray(k, float),
+        None,
+        flags=cv2.SOLVEPNP_ITERATIVE,
+    )
     if not ok:
         raise ValueError('solvePnP found no pose: check that pixels and markers correspond')
     r = _rotation(rvec)
@@ -80,7 +90,9 @@ def _project(p: Array, world_to_left: Array, x: Array) -> Array:
     return (h[:2] / h[2]).T
 
 
-def _residual(pose6: Array, p_left: Array, p_right: Array, world: Array, uv_l: Array, uv_r: Array) -> Array:
+def _residual(
+    pose6: Array, p_left: Array, p_right: Array, world: Array, uv_l: Array, uv_r: Array
+) -> Array:
     t = np.eye(4)
     t[:3, :3] = _rotation(pose6[:3])
     t[:3, 3] = pose6[3:]
@@ -95,10 +107,15 @@ def register_stereo(world: Array, uv_left: Array, uv_right: Array, p_left: Array
     world, uv_left, uv_right = (np.asarray(a, dtype=float) for a in (world, uv_left, uv_right))
     _check_inputs(world, uv_left, 'left')
     _check_inputs(world, uv_right, 'right')
-    p_left, p_right = np.asarray(p_left, float).reshape(3, 4), np.asarray(p_right, float).reshape(3, 4)
+    p_left, p_right = (
+        np.asarray(p_left, float).reshape(3, 4),
+        np.asarray(p_right, float).reshape(3, 4),
+    )
     k = p_left[:, :3]
     if not np.allclose(p_right[:, :3], k) or not np.allclose(p_left[:, 3], 0.0):
-        raise ValueError('expected a rectified pair: P_left = K [I | 0], P_right = K [I | t] (ROS stereo)')
+        raise ValueError(
+            "expected a rectified pair: P_left = K [I | 0], P_right = K [I | t] (ROS stereo)"
+        )
     offset = np.linalg.solve(k, p_right[:, 3])   # right camera coordinates = left + offset
     left = pnp_camera_pose(world, uv_left, k)
     right = pnp_camera_pose(world, uv_right, k)
@@ -109,8 +126,12 @@ def register_stereo(world: Array, uv_left: Array, uv_right: Array, p_left: Array
     f = _residual(x, p_left, p_right, world, uv_left, uv_right)
     for _ in range(iterations):
         h = 1e-7
-        jac = np.column_stack([(_residual(x + h * e, p_left, p_right, world, uv_left, uv_right) - f) / h
-                               for e in np.eye(6)])
+        jac = np.column_stack(
+            [
+                (_residual(x + h * e, p_left, p_right, world, uv_left, uv_right) - f) / h
+                for e in np.eye(6)
+            ]
+        )
         step = np.linalg.lstsq(jac, -f, rcond=None)[0]
         x_new = x + step
         f_new = _residual(x_new, p_left, p_right, world, uv_left, uv_right)
@@ -136,9 +157,15 @@ def pose_vector(t: Array) -> list[float]:
     """[x, y, z, qx, qy, qz, qw] (the processor's ``camera_pose``) of a 4x4 pose."""
     r = t[:3, :3]
     qw = math.sqrt(max(0.0, 1.0 + r[0, 0] + r[1, 1] + r[2, 2])) / 2.0
-    qx = math.copysign(math.sqrt(max(0.0, 1.0 + r[0, 0] - r[1, 1] - r[2, 2])) / 2.0, r[2, 1] - r[1, 2])
-    qy = math.copysign(math.sqrt(max(0.0, 1.0 - r[0, 0] + r[1, 1] - r[2, 2])) / 2.0, r[0, 2] - r[2, 0])
-    qz = math.copysign(math.sqrt(max(0.0, 1.0 - r[0, 0] - r[1, 1] + r[2, 2])) / 2.0, r[1, 0] - r[0, 1])
+    qx = math.copysign(
+        math.sqrt(max(0.0, 1.0 + r[0, 0] - r[1, 1] - r[2, 2])) / 2.0, r[2, 1] - r[1, 2]
+    )
+    qy = math.copysign(
+        math.sqrt(max(0.0, 1.0 - r[0, 0] + r[1, 1] - r[2, 2])) / 2.0, r[0, 2] - r[2, 0]
+    )
+    qz = math.copysign(
+        math.sqrt(max(0.0, 1.0 - r[0, 0] - r[1, 1] + r[2, 2])) / 2.0, r[1, 0] - r[0, 1]
+    )
     return [float(v) for v in (*t[:3, 3], qx, qy, qz, qw)]
 
 

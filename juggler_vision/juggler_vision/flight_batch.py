@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from juggler_interfaces.ballistics import predict_ball
 
 LOG_2PI = math.log(2.0 * math.pi)
@@ -30,7 +31,9 @@ def predict(x: np.ndarray, p: np.ndarray, s: np.ndarray, q: float) -> tuple[np.n
     ppp, ppv, pvv = p[:, :3, :3], p[:, :3, 3:], p[:, 3:, 3:]
     out = np.empty_like(p)
     pv_new = ppv + s33 * pvv
-    out[:, :3, :3] = ppp + s33 * (ppv + ppv.transpose(0, 2, 1)) + s33 * s33 * pvv + (q / 3.0) * s33**3 * _I3
+    out[:, :3, :3] = (
+        ppp + s33 * (ppv + ppv.transpose(0, 2, 1)) + s33 * s33 * pvv + (q / 3.0) * s33**3 * _I3
+    )
     out[:, :3, 3:] = pv_new + (q / 2.0) * s33 * s33 * _I3
     out[:, 3:, :3] = out[:, :3, 3:].transpose(0, 2, 1)
     out[:, 3:, 3:] = pvv + q * s33 * _I3

@@ -1,4 +1,5 @@
-"""Camera images in the encodings real drivers publish -> the mono8 grey image the blob finder takes.
+"""Camera images in the encodings real drivers publish -> the mono8 grey image the blob finder
+takes.
 
 The paper's camera processing thresholds a grey image (sec. 2.3); real drivers (camera_ros,
 spinnaker, usb_cam, v4l2_camera) publish ``sensor_msgs/Image`` in one of these encodings

@@ -20,7 +20,8 @@ from .striker_contact import Contact, ContactFinder
 
 @dataclass(frozen=True)
 class ImpactHypothesis:
-    """Prior on the velocity jump Delta at an impact: N(0, sigma_axial^2 a a^T + sigma_lateral^2 (I - a a^T)).
+    """Prior on the velocity jump Delta at an impact: N(0, sigma_axial^2 a a^T + sigma_lateral^2 (I
+    - a a^T)).
 
     axis None means isotropic (sigma_axial everywhere). prior is the hypothesis' prior probability.
     """
@@ -73,7 +74,9 @@ DEFAULT_CONTACTS = (
 
 def _jump_covariance(h: ImpactHypothesis, normal: np.ndarray) -> np.ndarray:
     """h's covariance with its axis set to the contact normal."""
-    return ImpactHypothesis(h.name, tuple(normal), h.sigma_axial, h.sigma_lateral, h.prior).covariance()
+    return ImpactHypothesis(
+        h.name, tuple(normal), h.sigma_axial, h.sigma_lateral, h.prior
+    ).covariance()
 
 
 @dataclass(frozen=True)
@@ -113,7 +116,7 @@ class ImpactRefit:
         """
         cfg, c = self.cfg, self._contact.contact
         closing_len = c.closing_speed * cfg.contact_duration
-        target = (float(c.normal @ c.position) + c.surface_speed * (t_i - c.time) - 0.5 * closing_len)
+        target = float(c.normal @ c.position) + c.surface_speed * (t_i - c.time) - 0.5 * closing_len
         return c.normal, target, closing_len**2 / 12.0 + cfg.contact_surface_sigma**2
 
     def _find_contact(self, finder: ContactFinder) -> _ContactPrior | None:
@@ -141,14 +144,16 @@ class ImpactRefit:
         return _ContactPrior(c, sigma_t, self._restitution(c))
 
     def _law_jump(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Eq. (3) with the contact's restitution and face speed on candidates (K, 6) / (K, 6, 6)."""
+        """Eq. (3) with the contact's restitution and face speed on candidates (K, 6) / (K, 6,
+        6)."""
         return self._eq3(x, p, self._contact.contact, self._contact.restitution)
 
     def _replay(self, jump_cov: np.ndarray | None, t_i: float, skip: int = -1, keep: bool = False,
                 anchored: bool = False, law: bool = False):
         """Run the buffered measurements from the base state, adding jump_cov to the velocity
         covariance at t_i (None: no jump) and leaving out record `skip`; anchored: the contact's
-        plane measurement at t_i first (`_anchor`); law: eq. (3)'s map before the jump (`_law_jump`).
+        plane measurement at t_i first (`_anchor`); law: eq. (3)'s map before the jump
+        (`_law_jump`).
 
         Returns (log-likelihood of the used measurements, x, p, kept records).
         """
@@ -181,8 +186,13 @@ class ImpactRefit:
             total += ll
         return total, x, p, kept
 
-    def _replay_batch(self, jump_covs: np.ndarray, t_is: np.ndarray, anchored: np.ndarray | None = None,
-                      law: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _replay_batch(
+        self,
+        jump_covs: np.ndarray,
+        t_is: np.ndarray,
+        anchored: np.ndarray | None = None,
+        law: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """`_replay` for K (jump covariance (K, 3, 3), impact time (K,), anchored (K,) bool,
         law (K,) bool) candidates at once.
 
@@ -217,7 +227,9 @@ class ImpactRefit:
             total += ll
         return total, x, p
 
-    def _peak_time(self, cov: np.ndarray, a: float, b: float, points: int = 9, levels: int = 4) -> float:
+    def _peak_time(
+        self, cov: np.ndarray, a: float, b: float, points: int = 9, levels: int = 4
+    ) -> float:
         """Impact time of largest likelihood on [a, b]: nested grids, each +-1 cell of the last.
 
         Batched grids instead of a golden-section search: 4 levels of 9 candidates resolve
@@ -239,8 +251,9 @@ class ImpactRefit:
         Every candidate explains the same buffered measurements, so their log-likelihoods (the
         marginal likelihoods of linear-Gaussian models) are comparable. The impact time has a
         uniform prior between the base state and the first flagged measurement and is integrated
-        on a grid, the best hypothesis' peak by Laplace's method. The filter takes the moment-matched mixture: with one
-        post-impact frame the impact time is unknown and the covariance says so.
+        on a grid, the best hypothesis' peak by Laplace's method. The filter takes the
+        moment-matched mixture: with one post-impact frame the impact time is unknown and the
+        covariance says so.
 
         Position continuity at the impact (the replay carries the pre-impact state to t_i and
         only the velocity jumps) constrains the impact time, not the post-impact normal speed:
@@ -248,8 +261,8 @@ class ImpactRefit:
         (test_impact_information.py shows the normal-speed error equals a free fit's).
 
         A predicted striker contact (self._contact) adds the contact hypotheses: impact time
-        uniform over the contact duration (widened by the contact time's uncertainty), integrated on a grid of
-        cfg.contact_time_steps points; jump along the contact normal (eq. 3). They take
+        uniform over the contact duration (widened by the contact time's uncertainty), integrated on
+        a grid of cfg.contact_time_steps points; jump along the contact normal (eq. 3). They take
         their priors' share of the impact probability, the vision-only hypotheses the rest.
         """
         cfg, recs = self.cfg, self._refit
@@ -260,12 +273,15 @@ class ImpactRefit:
         ll, x, p, _ = self._replay(None, math.inf)
         cands.append((ll + math.log(cfg.no_impact_prior), x, p, 'none', math.nan))
         ll, x, p, _ = self._replay(None, math.inf, skip=i_flag)
-        cands.append((ll + math.log(cfg.outlier_prior * cfg.clutter_density), x, p, 'outlier', math.nan))
+        cands.append(
+            (ll + math.log(cfg.outlier_prior * cfg.clutter_density), x, p, "outlier", math.nan)
+        )
         n = cfg.impact_time_steps * (i_flag + 1)
         width = (hi - lo) / n
         covs = {h.name: h.covariance() for h in cfg.impact_hypotheses}
         grid = lo + (np.arange(n) + 0.5) * width
-        # Candidate batches: (hypothesis, its covariance, its impact-time grid, log prior per point).
+        # Candidate batches: (hypothesis, its covariance, its impact-time grid, log prior per
+        # point).
         vision_share = 1.0
         batches = []
         laws: set[str] = set()  # names of the candidates with eq. (3)'s restitution prior
@@ -293,8 +309,11 @@ class ImpactRefit:
         lls, xs, ps = self._replay_batch(
             np.concatenate([np.repeat(cv[None], len(g), axis=0) for _, cv, g, _ in batches]),
             np.concatenate([g for _, _, g, _ in batches]),
-            np.concatenate([np.full(len(g), ':' in name) for name, _, g, _ in batches]),
-            np.concatenate([np.full(len(g), name in laws) for name, _, g, _ in batches]) if laws else None)
+            np.concatenate([np.full(len(g), ":" in name) for name, _, g, _ in batches]),
+            np.concatenate([np.full(len(g), name in laws) for name, _, g, _ in batches])
+            if laws
+            else None,
+        )
         k = 0
         for name, _, g, log_w in batches:
             for j in range(len(g)):
@@ -312,7 +331,9 @@ class ImpactRefit:
         dx = xs - x_mean
         p_mean = np.einsum('k,kij->ij', w, np.array([c[2] for c in cands])) + (dx.T * w) @ dx
         names = [c[3] for c in cands]
-        probs = {nm: float(w[[k for k, q in enumerate(names) if q == nm]].sum()) for nm in set(names)}
+        probs = {
+            nm: float(w[[k for k, q in enumerate(names) if q == nm]].sum()) for nm in set(names)
+        }
         map_name = max(probs, key=probs.get)
         i_map = int(np.argmax(np.where([q == map_name for q in names], w, -1.0)))
         t_map = cands[i_map][4]
@@ -331,7 +352,9 @@ class ImpactRefit:
             v_before = self.predict_base(t_map)[3:]
         return ImpactEstimate(t_map, map_name, probs[map_name], v_before, x_mean[3:].copy())
 
-    def _laplace(self, cands: list, best: int, lo: float, hi: float, width: float, share: float) -> None:
+    def _laplace(
+        self, cands: list, best: int, lo: float, hi: float, width: float, share: float
+    ) -> None:
         """Replace the best vision-only hypothesis' grid by its refined peak (Laplace's method).
 
         Maximise, then integrate when the peak is narrower than a grid cell (the usual case
@@ -350,7 +373,9 @@ class ImpactRefit:
         if curv > 0.0 and curv * (0.5 * width) ** 2 > 1.0:
             var_t = 1.0 / curv
             dxdt = (xp - xm) / (2.0 * eps)
-            log_ev = l0 + math.log(share * h.prior / (hi - lo)) + 0.5 * math.log(2.0 * math.pi * var_t)
+            log_ev = (
+                l0 + math.log(share * h.prior / (hi - lo)) + 0.5 * math.log(2.0 * math.pi * var_t)
+            )
             cands[:] = [c for c in cands if c[3] != h.name]
             cands.append((log_ev, x0, p0 + var_t * np.outer(dxdt, dxdt), h.name, t_star))
 

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from juggler_interfaces.ballistics import GRAVITY
 from juggler_interfaces.ballistics import flight_matrices as flight_transition
 

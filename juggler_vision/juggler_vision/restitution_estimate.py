@@ -3,12 +3,14 @@
 Eq. (3) of Rizzi & Koditschek 1992 (and Nakashima et al.'s e, e_w): the ball's velocity relative to
 the striking face, along the face normal n, is reversed and scaled by alpha,
 
-    n . (v_after - v_s) = -alpha n . (v_before - v_s),       v_s: the face's material velocity there.
+    n . (v_after - v_s) = -alpha n . (v_before - v_s),       v_s: the face's material velocity
+    there.
 
 Nothing here reads ground truth. The ball's positions come from the observer (or the triangulated
 measurements), the face from forward kinematics of the joint states (``striker_surface``):
 
-1. impacts: the times the ball's centre comes within ``contact_gap`` of a face (centre-to-face distance
+1. impacts: the times the ball's centre comes within ``contact_gap`` of a face (centre-to-face
+distance
    minus the radius), as local minima of that gap with the ball inside the face's extent;
 2. around each, a ballistic parabola (known gravity) is fitted by least squares to the positions in
    each flight segment, leaving out ``margin`` seconds next to the impact, where an observer is busy
@@ -26,16 +28,17 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
-from juggler_interfaces.ballistics import GRAVITY
 
 from juggler_description.striker_surface import Surface
+from juggler_interfaces.ballistics import GRAVITY
 
 Array = np.ndarray
 
 
 @dataclass(frozen=True)
 class ImpactEstimate:
-    """One impact: time (s), which face, alpha, and the normal relative speeds before and after (m/s)."""
+    """One impact: time (s), which face, alpha, and the normal relative speeds before and after
+    (m/s)."""
 
     time: float
     surface: str
@@ -55,7 +58,8 @@ class RestitutionSummary:
 
 
 def fit_parabola(t: Array, p: Array, t0: float) -> tuple[Array, Array]:
-    """Position and velocity at t0 of the ballistic flight p(t) = p0 + v0 (t - t0) - g/2 (t - t0)^2 e_z
+    """Position and velocity at t0 of the ballistic flight p(t) = p0 + v0 (t - t0) - g/2 (t - t0)^2
+    e_z
     that fits the samples best (linear least squares; needs at least 3 samples)."""
     if len(t) < 3:
         raise ValueError(f'a flight segment needs at least 3 samples, got {len(t)}')
@@ -99,12 +103,20 @@ def _gap(s: Surface, b: Array, radius: float) -> float:
     return float(s.normal @ (b - s.point)) - radius
 
 
-def estimate_impacts(t: Array, positions: Array, joints: JointTrack | None,
-                     moving: Sequence[tuple[str, Callable[[Array], Surface]]] = (),
-                     static: Sequence[Surface] = (), radius: float = 0.02, contact_gap: float = 0.015,
-                     margin: float = 0.03, window: float = 0.15, min_samples: int = 5
-                     ) -> list[ImpactEstimate]:
-    """Every impact of one ball (positions (N, 3) at times t) on the moving faces and static ones."""
+def estimate_impacts(
+    t: Array,
+    positions: Array,
+    joints: JointTrack | None,
+    moving: Sequence[tuple[str, Callable[[Array], Surface]]] = (),
+    static: Sequence[Surface] = (),
+    radius: float = 0.02,
+    contact_gap: float = 0.015,
+    margin: float = 0.03,
+    window: float = 0.15,
+    min_samples: int = 5,
+) -> list[ImpactEstimate]:
+    """Every impact of one ball (positions (N, 3) at times t) on the moving faces and static
+    ones."""
     t, positions = np.asarray(t, dtype=float), np.asarray(positions, dtype=float)
     faces: list[tuple[str, Callable[[float], Surface], Callable[[Array], Surface] | None]] = []
     for name, surface in moving:
@@ -113,7 +125,9 @@ def estimate_impacts(t: Array, positions: Array, joints: JointTrack | None,
         faces.append((name, lambda tt, s=surface: s(joints.at(tt)[0]), surface))
     for s in static:
         faces.append((s.name, lambda tt, s=s: s, None))
-    candidates: list[tuple[float, str, Callable[[float], Surface], Callable[[Array], Surface] | None]] = []
+    candidates: list[
+        tuple[float, str, Callable[[float], Surface], Callable[[Array], Surface] | None]
+    ] = []
     for name, at, surface in faces:
         gaps = np.array([_gap(at(tk), b, radius) if at(tk).contains(b, radius) else np.inf
                          for tk, b in zip(t, positions)])
@@ -136,7 +150,11 @@ def estimate_impacts(t: Array, positions: Array, joints: JointTrack | None,
         b_c, vb_c = _flight(pb, vb, tc - tk)
         _, va_c = _flight(pa, va, tc - tk)
         s = at(tc)
-        vs = np.zeros(3) if surface is None else face_velocity(surface, *joints.at(tc), b_c - radius * s.normal)
+        vs = (
+            np.zeros(3)
+            if surface is None
+            else face_velocity(surface, *joints.at(tc), b_c - radius * s.normal)
+        )
         approach = float(s.normal @ (vb_c - vs))
         separation = float(s.normal @ (va_c - vs))
         if approach >= 0.0 or separation <= 0.0:
@@ -147,7 +165,8 @@ def estimate_impacts(t: Array, positions: Array, joints: JointTrack | None,
 
 def _contact_time(at: Callable[[float], Surface], p0: Array, v0: Array, t0: float, radius: float,
                   span: float = 0.02) -> float:
-    """Where the incoming flight's gap to the face is zero, by bisection in [t0 - span, t0 + span]."""
+    """Where the incoming flight's gap to the face is zero, by bisection in [t0 - span, t0 +
+    span]."""
     def gap(tt: float) -> float:
         return _gap(at(tt), _flight(p0, v0, tt - t0)[0], radius)
 
@@ -166,7 +185,11 @@ def summarize(impacts: Sequence[ImpactEstimate]) -> list[RestitutionSummary]:
     for name in dict.fromkeys(i.surface for i in impacts):
         values = np.array([i.restitution for i in impacts if i.surface == name])
         med = float(np.median(values))
-        out.append(RestitutionSummary(name, med, float(1.4826 * np.median(np.abs(values - med))), len(values)))
+        out.append(
+            RestitutionSummary(
+                name, med, float(1.4826 * np.median(np.abs(values - med))), len(values)
+            )
+        )
     return out
 
 

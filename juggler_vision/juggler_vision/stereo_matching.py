@@ -119,10 +119,12 @@ def pair_blobs(
     """Stereo measurements from the blobs of one frame, ids from the priors (id, 3-D position)."""
     out = StereoFrame()
     d_range = rig.disparity_range(cfg.depth_range[0], cfg.depth_range[1]) if rig.rectified else None
-    epi = np.array([[_epipolar_cost(rig, bl, br, cfg, d_range) for br in right] for bl in left]).reshape(
-        len(left), len(right)
-    )
-    pairs = [(i, j) for i in range(len(left)) for j in range(len(right)) if math.isfinite(epi[i, j])]
+    epi = np.array(
+        [[_epipolar_cost(rig, bl, br, cfg, d_range) for br in right] for bl in left]
+    ).reshape(len(left), len(right))
+    pairs = [
+        (i, j) for i in range(len(left)) for j in range(len(right)) if math.isfinite(epi[i, j])
+    ]
     claimed: list[tuple[int, int, int]] = []  # (track id, i, j)
     if priors and pairs:
         gate2 = cfg.prior_gate_px**2
@@ -147,7 +149,10 @@ def pair_blobs(
             claimed.append((-1, rest_l[a], rest_r[b]))
         else:
             bl = left[rest_l[a]]
-            out.rejected.append(f'left blob ({bl.u:.1f}, {bl.v:.1f}): no right blob on its row within the disparity range')
+            out.rejected.append(
+                f"left blob ({bl.u:.1f}, {bl.v:.1f}): no right blob on its row within the "
+                f"disparity range"
+            )
     paired_r = {j for _, _, j in claimed}
     for j in rest_r:
         if j not in paired_r:
@@ -159,7 +164,10 @@ def pair_blobs(
             out.rejected.append(f'pair ({i}, {j}): {err}')
             continue
         if sp.reprojection_error > cfg.max_reprojection_px:
-            out.rejected.append(f'pair ({i}, {j}): reprojection {sp.reprojection_error:.2f} px > {cfg.max_reprojection_px}')
+            out.rejected.append(
+                f"pair ({i}, {j}): reprojection {sp.reprojection_error:.2f} px > "
+                f"{cfg.max_reprojection_px}"
+            )
             continue
         # Third homogeneous coordinate of K [R | t] X: the depth in the left camera (K[2] = 0 0 1).
         depth = float(rig.p_left[2, :3] @ sp.position + rig.p_left[2, 3])
@@ -168,11 +176,16 @@ def pair_blobs(
         lo, hi = cfg.area_ratio_range
         if not all(lo <= q <= hi for q in ratios):
             out.rejected.append(
-                f'pair ({i}, {j}): areas {left[i].area:.0f}, {right[j].area:.0f} px vs {expected:.0f} expected '
-                f'at depth {depth:.2f} m (merged or partly hidden blob)'
+                f"pair ({i}, {j}): areas {left[i].area:.0f}, {right[j].area:.0f} px vs "
+                f"{expected:.0f} expected "
+                f"at depth {depth:.2f} m (merged or partly hidden blob)"
             )
             continue
-        out.measurements.append(StereoMeasurement(tid, sp.position, sp.covariance, left[i], right[j], sp.reprojection_error))
+        out.measurements.append(
+            StereoMeasurement(
+                tid, sp.position, sp.covariance, left[i], right[j], sp.reprojection_error
+            )
+        )
     return out
 
 
@@ -188,8 +201,13 @@ def _dedupe(blobs: list[Blob]) -> list[Blob]:
 class StereoBallDetector:
     """One stereo frame -> ball measurements: window path around priors, full frame otherwise."""
 
-    def __init__(self, rig: StereoRig, blob_cfg: BlobConfig = BlobConfig(), cfg: StereoConfig = StereoConfig(),
-                 lenses: tuple[LensModel, LensModel] | None = None) -> None:
+    def __init__(
+        self,
+        rig: StereoRig,
+        blob_cfg: BlobConfig = BlobConfig(),
+        cfg: StereoConfig = StereoConfig(),
+        lenses: tuple[LensModel, LensModel] | None = None,
+    ) -> None:
         """lenses: (left, right) raw -> rectified mappings; None: the images are rectified."""
         self.rig, self.blob_cfg, self.cfg = rig, blob_cfg, cfg
         self.lenses = lenses if lenses and not all(lens.identity for lens in lenses) else None
@@ -203,7 +221,9 @@ class StereoBallDetector:
         uv = self.lenses[side].rectified_pixels(np.array([(b.u, b.v) for b in blobs]))
         return [replace(b, u=float(p[0]), v=float(p[1])) for b, p in zip(blobs, uv)]
 
-    def _windows(self, image: np.ndarray, pmat: np.ndarray, priors, side: int) -> tuple[list[Blob], list[str], bool]:
+    def _windows(
+        self, image: np.ndarray, pmat: np.ndarray, priors, side: int
+    ) -> tuple[list[Blob], list[str], bool]:
         blobs, rejected, all_found = [], [], True
         for _, x in priors:
             h = pmat[:, :3] @ np.asarray(x, dtype=float) + pmat[:, 3]
@@ -216,13 +236,17 @@ class StereoBallDetector:
                 if centre is None:
                     all_found = False
                     continue
-            det: Detections = detect_in_window(image, centre, self.blob_cfg, self.rig.fx * BALL_RADIUS / h[2])
+            det: Detections = detect_in_window(
+                image, centre, self.blob_cfg, self.rig.fx * BALL_RADIUS / h[2]
+            )
             all_found &= bool(det.blobs)
             blobs += det.blobs
             rejected += [f'{r.reason} at ({r.u:.1f}, {r.v:.1f})' for r in det.rejected]
         return _dedupe(blobs), rejected, all_found
 
-    def process(self, left: np.ndarray, right: np.ndarray, priors: list[tuple[int, np.ndarray]] = ()) -> StereoFrame:
+    def process(
+        self, left: np.ndarray, right: np.ndarray, priors: list[tuple[int, np.ndarray]] = ()
+    ) -> StereoFrame:
         """priors: (track id, predicted 3-D position at this frame's exposure time)."""
         rej: list[str] = []
         full = (not priors or self._frames_since_full + 1 >= self.cfg.full_frame_every
@@ -239,7 +263,9 @@ class StereoBallDetector:
             self._frames_since_full = 0
         else:
             self._frames_since_full += 1
-        frame = pair_blobs(self.rig, self._rectified(bl, 0), self._rectified(br, 1), self.cfg, priors)
+        frame = pair_blobs(
+            self.rig, self._rectified(bl, 0), self._rectified(br, 1), self.cfg, priors
+        )
         if full:
             # Balls the last full frame saw: while fewer priors come (a new ball has no confirmed
             # track yet), search the full frame every frame, so the observer gets the consecutive

@@ -35,6 +35,9 @@ an empty array with ``frame_dropped`` set.
 from __future__ import annotations
 
 import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image
+
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.ballistics import predict_ball
@@ -43,9 +46,6 @@ from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
-from rclpy.node import Node
-from sensor_msgs.msg import CameraInfo, Image
-
 from juggler_vision.blob_detection import BlobConfig
 from juggler_vision.frame_pairing import FrameAssembler, StereoInputs, validate_frame
 from juggler_vision.image_encoding import UnsupportedEncoding

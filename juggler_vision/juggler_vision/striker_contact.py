@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import Callable, Protocol, Sequence
 
 import numpy as np
+
 from juggler_interfaces.ballistics import GRAVITY
 
 BALL_RADIUS = 0.02  # m (docs/architecture.md: ping-pong balls)
@@ -196,7 +197,9 @@ class StrikerContact:
 
         a, b = 0, len(ts) - 1
         if not (gap(a) > 0.0 and gap(b) <= 0.0):
-            return None  # in front of the face all along (no contact yet), or behind it from the start
+            return (
+                None  # in front of the face all along (no contact yet), or behind it from the start
+            )
         while b - a > 1:  # bisection on the ticks: the gap closes monotonically over a re-fit
             m = (a + b) // 2
             a, b = (m, b) if gap(m) > 0.0 else (a, m)
@@ -212,7 +215,9 @@ class StrikerContact:
         # point pos over the tick (not the gap rate minus n . v_ball, which would mix the ball's
         # tick-mean velocity with its velocity at t_c: up to g h / 2 = 1 cm/s off).
         sa, sb = cache[a][0], cache[b][0]
-        u_n = float(sa.normal @ (pos - sa.point) - sb.normal @ (pos - sb.point)) / float(ts[b] - ts[a])
+        u_n = float(sa.normal @ (pos - sa.point) - sb.normal @ (pos - sb.point)) / float(
+            ts[b] - ts[a]
+        )
         return Contact(t_c, pos, np.asarray(surf.normal, dtype=float), surf.name,
                        float((ga - gb) / (ts[b] - ts[a])), u_n)
 

@@ -35,7 +35,9 @@ def make_rig(
     p_right = p_left.copy()
     p_right[0, 3] = -fx * baseline
     pose = np.eye(4)
-    pose[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])  # columns: x_c, y_c, z_c
+    pose[:3, :3] = np.array(
+        [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]
+    )  # columns: x_c, y_c, z_c
     pose[:3, 3] = [-baseline / 2.0, -distance, height]
     return StereoRig(p_left, p_right, pose), p_left, p_right, pose
 

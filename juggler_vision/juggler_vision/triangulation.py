@@ -29,7 +29,9 @@ def validate_projection(p: np.ndarray, name: str = 'P') -> np.ndarray:
     if arr.shape == (12,):
         arr = arr.reshape(3, 4)  # CameraInfo.p is a flat row-major float64[12]
     if arr.shape != (3, 4):
-        raise ValueError(f'{name}: expected a 3x4 projection matrix (or 12 values), got shape {arr.shape}')
+        raise ValueError(
+            f"{name}: expected a 3x4 projection matrix (or 12 values), got shape {arr.shape}"
+        )
     if not np.all(np.isfinite(arr)):
         raise ValueError(f'{name}: expected finite values, got {arr.tolist()}')
     if abs(np.linalg.det(arr[:, :3])) < 1e-12:
@@ -43,11 +45,15 @@ def validate_projection(p: np.ndarray, name: str = 'P') -> np.ndarray:
 def validate_transform(t: np.ndarray, name: str = 'T') -> np.ndarray:
     arr = np.asarray(t, dtype=float)
     if arr.shape != (4, 4) or not np.all(np.isfinite(arr)):
-        raise ValueError(f'{name}: expected a finite 4x4 homogeneous transform, got shape {arr.shape}')
+        raise ValueError(
+            f"{name}: expected a finite 4x4 homogeneous transform, got shape {arr.shape}"
+        )
     if not np.allclose(arr[3], [0.0, 0.0, 0.0, 1.0]) or not np.allclose(
         arr[:3, :3] @ arr[:3, :3].T, np.eye(3), atol=1e-6
     ):
-        raise ValueError(f'{name}: expected a rigid transform (rotation + translation, last row 0 0 0 1)')
+        raise ValueError(
+            f"{name}: expected a rigid transform (rotation + translation, last row 0 0 0 1)"
+        )
     return arr
 
 
@@ -89,7 +95,10 @@ def triangulate_dlt(p_left: np.ndarray, p_right: np.ndarray, uv_left, uv_right) 
     _, sv, vt = np.linalg.svd(a)
     xh = vt[-1]
     if sv[2] < 1e-9 * sv[0] or abs(xh[3]) < 1e-12 * np.linalg.norm(xh[:3]):
-        raise ValueError(f'rays are parallel or the views coincide (zero disparity): left {uv_left}, right {uv_right}')
+        raise ValueError(
+            f"rays are parallel or the views coincide (zero disparity): left {uv_left}, right "
+            f"{uv_right}"
+        )
     return xh[:3] / xh[3]
 
 
@@ -117,7 +126,9 @@ class StereoRig:
         pl = validate_projection(p_left, 'P_left')
         pr = validate_projection(p_right, 'P_right')
         # Rectified pair: same intrinsics and rows; the baseline sits in P_right[0, 3].
-        self.rectified = bool(np.allclose(pl[:, :3], pr[:, :3]) and np.allclose(pl[1:, 3], pr[1:, 3]))
+        self.rectified = bool(
+            np.allclose(pl[:, :3], pr[:, :3]) and np.allclose(pl[1:, 3], pr[1:, 3])
+        )
         self.fx_baseline = float(pl[0, 3] - pr[0, 3]) if self.rectified else float('nan')
         self.fx = float(pl[0, 0])
         if camera_to_world is not None:
@@ -125,7 +136,9 @@ class StereoRig:
             pl, pr = pl @ world_to_camera, pr @ world_to_camera
         self.p_left, self.p_right = pl, pr
         # Both cameras' rows stacked once, so projection and Jacobian are a few vector ops.
-        self._uv_rows = np.vstack([pl[:2], pr[:2]])  # (4, 4): rows giving u_l, v_l, u_r, v_r numerators
+        self._uv_rows = np.vstack(
+            [pl[:2], pr[:2]]
+        )  # (4, 4): rows giving u_l, v_l, u_r, v_r numerators
         self._w_rows = np.vstack([pl[2], pl[2], pr[2], pr[2]])  # (4, 4): matching denominators
 
     def _project_all(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -161,7 +174,9 @@ class StereoRig:
         offsets = np.array([dt_left, dt_left, dt_right, dt_right])[:, None]
         return inv3(j.T @ j)[0] @ j.T @ (offsets * j)
 
-    def triangulate(self, uv_left, uv_right, sigma_px: float = 0.5, refine: bool = True) -> StereoPoint:
+    def triangulate(
+        self, uv_left, uv_right, sigma_px: float = 0.5, refine: bool = True
+    ) -> StereoPoint:
         """3-D point, its covariance for pixel noise sigma_px per coordinate, reprojection error."""
         x = triangulate_dlt(self.p_left, self.p_right, uv_left, uv_right)
         z = np.array([uv_left[0], uv_left[1], uv_right[0], uv_right[1]], dtype=float)

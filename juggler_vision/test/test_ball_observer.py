@@ -39,7 +39,9 @@ def test_flight_transition_is_eq2_exact():
     for s in (0.37, -0.21):
         a, b = flight_transition(s)
         x = a @ x0 + b
-        np.testing.assert_allclose(x[:3], x0[:3] + s * x0[3:] + 0.5 * s * s * np.array([0, 0, -9.81]))
+        np.testing.assert_allclose(
+            x[:3], x0[:3] + s * x0[3:] + 0.5 * s * s * np.array([0, 0, -9.81])
+        )
         np.testing.assert_allclose(x[3:], x0[3:] + s * np.array([0, 0, -9.81]))
 
 
@@ -64,7 +66,10 @@ def test_in_flight_accuracy():
             e_v.append(s.velocity - truth.velocity[k])
     rms_p = np.sqrt(np.mean(np.square(e_p), axis=0))
     rms_v = np.sqrt(np.mean(np.sum(np.square(e_v), axis=1)))
-    print(f'in-flight RMS: position x y z {np.round(1e3 * rms_p, 2)} mm, velocity {1e2 * rms_v:.2f} cm/s')
+    print(
+        f"in-flight RMS: position x y z {np.round(1e3 * rms_p, 2)} mm, velocity {1e2 * rms_v:.2f} "
+        f"cm/s"
+    )
     assert rms_p[0] <= 2e-3 and rms_p[2] <= 2e-3
     assert rms_p[1] <= 4e-3
     assert rms_v <= 2e-2
@@ -85,8 +90,9 @@ def test_post_impact_velocity():
                 errs.append(np.linalg.norm(s.velocity - truth.velocity[k]))
     rms3, rms5 = np.sqrt(np.mean(np.square(err3))), np.sqrt(np.mean(np.square(err5)))
     print(
-        f'post-impact |dv|: 3 frames RMS {1e2 * rms3:.1f} cm/s (median {1e2 * np.median(err3):.1f}), '
-        f'5 frames RMS {1e2 * rms5:.1f} cm/s, n={len(err3)}'
+        f"post-impact |dv|: 3 frames RMS {1e2 * rms3:.1f} cm/s (median "
+        f"{1e2 * np.median(err3):.1f}), "
+        f"5 frames RMS {1e2 * rms5:.1f} cm/s, n={len(err3)}"
     )
     assert np.median(err3) < 0.05
     assert rms3 < 0.08
@@ -123,7 +129,10 @@ def test_crossing_balls_keep_ids():
     times = np.arange(0.0, 1.0, 1.0 / FPS)
     a = bouncing_ball(np.array([-0.4, 0.1, 0.9]), np.array([0.8, 0.0, 1.0]), times, paddle_z=-5.0)
     b = bouncing_ball(np.array([0.4, -0.1, 0.9]), np.array([-0.8, 0.0, 1.0]), times, paddle_z=-5.0)
-    ma, mb = noisy_measurements(rig, a.position, SIGMA_PX, rng), noisy_measurements(rig, b.position, SIGMA_PX, rng)
+    ma, mb = (
+        noisy_measurements(rig, a.position, SIGMA_PX, rng),
+        noisy_measurements(rig, b.position, SIGMA_PX, rng),
+    )
     tracker = BallTracker()
     id_of = {}
     for k, t in enumerate(times):
@@ -133,7 +142,12 @@ def test_crossing_balls_keep_ids():
         if len(states) < 2:
             continue
         for s in states:
-            who = 'a' if np.linalg.norm(s.position - a.position[k]) < np.linalg.norm(s.position - b.position[k]) else 'b'
+            who = (
+                "a"
+                if np.linalg.norm(s.position - a.position[k])
+                < np.linalg.norm(s.position - b.position[k])
+                else "b"
+            )
             id_of.setdefault(s.id, who)
             assert id_of[s.id] == who, f'track {s.id} swapped at t={t:.3f}'
     assert sorted(id_of.values()) == ['a', 'b']
@@ -148,7 +162,9 @@ def test_latency_correction_predicts_forward():
     for k, t in enumerate(truth.t[:15]):
         tracker.update(t, [meas[k]])
     (s,) = tracker.states_at(truth.t[14] + 0.02)
-    full = bouncing_ball(np.array([0.0, 0.0, 0.8]), np.array([0.05, -0.03, 0.0]), np.array([0.0, truth.t[14] + 0.02]))
+    full = bouncing_ball(
+        np.array([0.0, 0.0, 0.8]), np.array([0.05, -0.03, 0.0]), np.array([0.0, truth.t[14] + 0.02])
+    )
     assert np.linalg.norm(s.position - full.position[1]) < 0.01
     assert s.last_measurement_time == truth.t[14]
 
@@ -157,7 +173,10 @@ def test_track_death_after_max_unseen():
     tracker = BallTracker(TrackerConfig(max_unseen=0.3))
     cov = 1e-6 * np.eye(3)
     for k in range(5):
-        tracker.update(k / FPS, [Measurement(np.array([0.0, 0.0, 1.0]) + [0, 0, -0.5 * 9.81 * (k / FPS) ** 2], cov)])
+        tracker.update(
+            k / FPS,
+            [Measurement(np.array([0.0, 0.0, 1.0]) + [0, 0, -0.5 * 9.81 * (k / FPS) ** 2], cov)],
+        )
     assert len(tracker.states_at(5 / FPS)) == 1
     died = []
     for k in range(5, 40):
@@ -175,7 +194,9 @@ def test_out_of_order_frames_rejected():
 
 
 def test_bad_measurement_rejected_with_reason():
-    rep = BallTracker().update(0.0, [(np.array([np.nan, 0, 0]), np.eye(3)), (np.zeros(2), np.eye(3))])
+    rep = BallTracker().update(
+        0.0, [(np.array([np.nan, 0, 0]), np.eye(3)), (np.zeros(2), np.eye(3))]
+    )
     assert [j for j, _ in rep.rejected] == [0, 1]
 
 
@@ -190,7 +211,9 @@ def test_birth_needs_consistent_measurements():
         tracker.update(k / FPS, [])
     for k in range(10, 13):  # a falling ball: consistent with eq. (2), born on the third hit
         s = (k - 10) / FPS
-        rep = tracker.update(k / FPS, [Measurement(np.array([0.0, 0.0, 1.0 - 0.5 * 9.81 * s * s]), cov)])
+        rep = tracker.update(
+            k / FPS, [Measurement(np.array([0.0, 0.0, 1.0 - 0.5 * 9.81 * s * s]), cov)]
+        )
         assert rep.born == ([0] if k == 12 else [])
 
 

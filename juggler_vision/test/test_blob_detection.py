@@ -71,10 +71,14 @@ def test_area_range_from_geometry():
     r_far, r_near = 600 * 0.02 / 3.0, 600 * 0.02 / 1.0
     assert cfg.min_area < np.pi * r_far**2 < np.pi * r_near**2 < cfg.max_area
     default = BlobConfig.from_geometry()
-    assert (default.min_area, default.max_area) == pytest.approx((BlobConfig().min_area, BlobConfig().max_area), abs=1.0)
+    assert (default.min_area, default.max_area) == pytest.approx(
+        (BlobConfig().min_area, BlobConfig().max_area), abs=1.0
+    )
 
 
-@pytest.mark.parametrize('bad', [np.zeros((480, 640), np.float32), np.zeros((480, 640, 3), np.uint8), [[0]]])
+@pytest.mark.parametrize(
+    "bad", [np.zeros((480, 640), np.float32), np.zeros((480, 640, 3), np.uint8), [[0]]]
+)
 def test_bad_image_rejected(bad):
     with pytest.raises(ValueError, match='mono8'):
         detect_full_frame(bad)

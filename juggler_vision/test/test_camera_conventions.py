@@ -10,8 +10,13 @@ import pytest
 from juggler_vision.ball_observer import BallTracker, Measurement
 from juggler_vision.blob_detection import detect_full_frame
 from juggler_vision.frame_pairing import FrameAssembler
-from juggler_vision.image_encoding import (BAYER_ENCODINGS, SUPPORTED_ENCODINGS,
-                                           UnsupportedEncoding, mosaic, to_mono8)
+from juggler_vision.image_encoding import (
+    BAYER_ENCODINGS,
+    SUPPORTED_ENCODINGS,
+    UnsupportedEncoding,
+    mosaic,
+    to_mono8,
+)
 from juggler_vision.lens_distortion import LensModel
 from juggler_vision.stereo_matching import StereoBallDetector
 from juggler_vision.synthetic import make_rig, render_discs

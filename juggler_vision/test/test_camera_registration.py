@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 import pytest
-from juggler_interfaces.conversions import pose_matrix
 
+from juggler_interfaces.conversions import pose_matrix
 from juggler_vision.camera_registration import pose_difference, pose_vector, register_stereo
 from juggler_vision.stereo_processor_node import DEFAULT_CAMERA_POSE
 from juggler_vision.synthetic import make_rig
@@ -41,8 +41,12 @@ def markers(n: int, seed: int) -> np.ndarray:
 def observe(p_left, p_right, truth, world, sigma, seed):
     inv = np.linalg.inv(truth)
     rng = np.random.default_rng(seed)
-    uv_l = np.array([project(p_left @ inv, x) for x in world]) + rng.normal(0, sigma, (len(world), 2))
-    uv_r = np.array([project(p_right @ inv, x) for x in world]) + rng.normal(0, sigma, (len(world), 2))
+    uv_l = np.array([project(p_left @ inv, x) for x in world]) + rng.normal(
+        0, sigma, (len(world), 2)
+    )
+    uv_r = np.array([project(p_right @ inv, x) for x in world]) + rng.normal(
+        0, sigma, (len(world), 2)
+    )
     return uv_l, uv_r
 
 
@@ -63,10 +67,14 @@ def test_moved_rig_is_registered_to_a_millimetre():
     # The nominal pose is 5 cm / 2 deg off; triangulation through the registered pose is not.
     assert pose_difference(nominal, truth)[0] == pytest.approx(0.05, abs=1e-9)
     rig = StereoRig(p_left, p_right, reg.camera_to_world)
-    errors = [np.linalg.norm(rig.triangulate(a, b).position - x) for a, b, x in zip(uv_l, uv_r, world)]
+    errors = [
+        np.linalg.norm(rig.triangulate(a, b).position - x) for a, b, x in zip(uv_l, uv_r, world)
+    ]
     assert np.sqrt(np.mean(np.square(errors))) < 0.01
     # The processor's camera_pose parameter round-trips.
-    assert pose_matrix(pose_vector(reg.camera_to_world)) == pytest.approx(reg.camera_to_world, abs=1e-9)
+    assert pose_matrix(pose_vector(reg.camera_to_world)) == pytest.approx(
+        reg.camera_to_world, abs=1e-9
+    )
 
 
 def test_noise_free_registration_is_exact():

@@ -1,10 +1,11 @@
-"""The batched Kalman steps use the shared flight and impact models (juggler_interfaces.ballistics)."""
+"""The batched Kalman steps use the shared flight and impact models
+(juggler_interfaces.ballistics)."""
 
 from __future__ import annotations
 
 import numpy as np
-from juggler_interfaces.ballistics import impact_velocity, predict_ball
 
+from juggler_interfaces.ballistics import impact_velocity, predict_ball
 from juggler_vision import flight_batch
 
 

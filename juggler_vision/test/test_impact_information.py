@@ -57,7 +57,8 @@ def _free_fit_rms(n: int) -> float:
 
 
 def _known_time_rms(n: int) -> float:
-    """RMS over a uniform impact phase of sigma / sqrt(sum (t_k - t_i)^2) (line through the impact point)."""
+    """RMS over a uniform impact phase of sigma / sqrt(sum (t_k - t_i)^2) (line through the impact
+    point)."""
     phases = (np.arange(200) + 0.5) / 200 / FPS
     var = [SIGMA**2 / np.sum((phase + np.arange(n) / FPS) ** 2) for phase in phases]
     return float(np.sqrt(np.mean(var)))
@@ -69,8 +70,11 @@ def test_post_impact_normal_speed_is_the_free_fit_bound():
         rms_z = float(np.sqrt(np.mean(e[:, 2] ** 2)))
         rms_h = float(np.sqrt(np.mean(np.sum(e[:, :2] ** 2, axis=1))))
         free, known = _free_fit_rms(n), _known_time_rms(n)
-        print(f'{n} frames: v_z RMS {1e2 * rms_z:.2f} cm/s; free fit {1e2 * free:.2f}, known t_i {1e2 * known:.2f}; '
-              f'tangential {1e2 * rms_h:.2f} cm/s (free fit {1e2 * free * np.sqrt(2):.2f})')
+        print(
+            f"{n} frames: v_z RMS {1e2 * rms_z:.2f} cm/s; free fit {1e2 * free:.2f}, known t_i "
+            f"{1e2 * known:.2f}; "
+            f"tangential {1e2 * rms_h:.2f} cm/s (free fit {1e2 * free * np.sqrt(2):.2f})"
+        )
         # the filter reaches the vision-only bound (within Monte-Carlo scatter, ~8 % here) ...
         assert 0.8 * free < rms_z < 1.2 * free
         # ... which a known impact time would roughly halve

@@ -6,8 +6,13 @@ import numpy as np
 import pytest
 
 from juggler_description.striker_surface import Surface, buehgler_paddle
-from juggler_vision.restitution_estimate import (JointTrack, estimate_impacts, face_velocity,
-                                                 fit_parabola, summarize)
+from juggler_vision.restitution_estimate import (
+    JointTrack,
+    estimate_impacts,
+    face_velocity,
+    fit_parabola,
+    summarize,
+)
 
 RADIUS = 0.02
 G = np.array([0.0, 0.0, -9.81])
@@ -59,8 +64,14 @@ def test_paddle_restitution_from_noisy_60hz_positions():
     seen = p[camera] + rng.normal(0.0, 0.001, (len(camera), 3))
     joints = np.arange(0, len(t), 20)   # 500 Hz joint states
     track = JointTrack(t[joints], q[joints], qd[joints])
-    impacts = estimate_impacts(t[camera], seen, track, moving=[('paddle', buehgler_paddle)], radius=RADIUS,
-                               contact_gap=0.03)
+    impacts = estimate_impacts(
+        t[camera],
+        seen,
+        track,
+        moving=[("paddle", buehgler_paddle)],
+        radius=RADIUS,
+        contact_gap=0.03,
+    )
     assert len(impacts) >= 5
     (summary,) = summarize(impacts)
     assert summary.surface == 'paddle' and summary.impacts == len(impacts)
@@ -90,4 +101,6 @@ def test_static_wall_restitution():
 
 def test_moving_faces_need_joint_states():
     with pytest.raises(ValueError, match='joint states'):
-        estimate_impacts(np.arange(10.0), np.zeros((10, 3)), None, moving=[('paddle', buehgler_paddle)])
+        estimate_impacts(
+            np.arange(10.0), np.zeros((10, 3)), None, moving=[("paddle", buehgler_paddle)]
+        )

@@ -12,7 +12,6 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from juggler_interfaces.ballistics import impact_velocity
 from test_striker_contact import (
     ALPHA,
     NORMAL,
@@ -23,6 +22,7 @@ from test_striker_contact import (
     struck_flight,
 )
 
+from juggler_interfaces.ballistics import impact_velocity
 from juggler_vision import flight_batch
 from juggler_vision.ball_filter import FilterConfig
 
@@ -70,7 +70,9 @@ def test_contact_face_speed():
     """The contact's face normal speed from the FK of the ticks around the touch is U."""
     rng = np.random.default_rng(1)
     times, pos, vel, _, _ = struck_flight(rng, 0.0)
-    c = paddle_finder(times[-1]).first_contact(np.concatenate([pos[0], vel[0]]), times[0], times[0], times[-1])
+    c = paddle_finder(times[-1]).first_contact(
+        np.concatenate([pos[0], vel[0]]), times[0], times[0], times[-1]
+    )
     assert c is not None and c.surface_speed == pytest.approx(U, abs=1e-9)
 
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from juggler_vision.stereo_matching import StereoBallDetector, StereoConfig, pair_blobs
 from juggler_vision.blob_detection import detect_full_frame
+from juggler_vision.stereo_matching import StereoBallDetector, StereoConfig, pair_blobs
 from juggler_vision.synthetic import make_rig, render_stereo
 
 
@@ -28,12 +28,15 @@ def test_window_miss_falls_back_to_full_frame():
     left, right = render_stereo(rig, [x])
     det = StereoBallDetector(rig)
     det.process(left, right)
-    f = det.process(left, right, priors=[(0, x + [0.0, 0.0, 0.3])])  # prior 30 cm off: a missed impact
+    f = det.process(
+        left, right, priors=[(0, x + [0.0, 0.0, 0.3])]
+    )  # prior 30 cm off: a missed impact
     assert f.full_frame and len(f.measurements) == 1 and f.measurements[0].id == -1
 
 
 def test_two_balls_same_row_resolved_by_priors():
-    """Two balls at one height: both pairings satisfy the row test; the priors pick the right one."""
+    """Two balls at one height: both pairings satisfy the row test; the priors pick the right
+    one."""
     rig = make_rig()[0]
     a, b = np.array([-0.05, 0.6, 0.5]), np.array([0.15, -0.3, 0.5])
     left, right = render_stereo(rig, [a, b])

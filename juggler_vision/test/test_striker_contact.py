@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+
 from juggler_description.robot_models import home_pose
 from juggler_description.striker_surface import buehgler_paddle, striker_model, wall
-
 from juggler_vision.ball_filter import DEFAULT_CONTACTS, BallFilter, FilterConfig, ImpactHypothesis
 from juggler_vision.striker_contact import BALL_RADIUS, JointHistory, StrikerContact
 
@@ -42,7 +42,9 @@ def moving_paddle(q) -> Plane:
     return Plane('paddle', q[0] * NORMAL, NORMAL, AXES, (0.2, 0.1))
 
 
-def struck_flight(rng, delay_max: float, frames_after: int = 5, first_frame_after: float | None = None):
+def struck_flight(
+    rng, delay_max: float, frames_after: int = 5, first_frame_after: float | None = None
+):
     """Frame times, true positions and velocities, and the turn time of one paddle impact.
 
     first_frame_after: the first post-impact frame this long (s) after the turn (else uniform).
@@ -55,7 +57,9 @@ def struck_flight(rng, delay_max: float, frames_after: int = 5, first_frame_afte
     t_i = t_touch + rng.uniform(0.0, delay_max)
     p_i, v_i = p0 + v0 * t_i + 0.5 * g * t_i**2, v0 + g * t_i
     v_plus = v_i + (1 + ALPHA) * NORMAL * (NORMAL @ (U * NORMAL - v_i))  # eq. (3)
-    phase = rng.uniform(0.0, 1.0 / FPS) if first_frame_after is None else 1.0 / FPS - first_frame_after
+    phase = (
+        rng.uniform(0.0, 1.0 / FPS) if first_frame_after is None else 1.0 / FPS - first_frame_after
+    )
     times = t_i - phase + np.arange(-39, frames_after + 1) / FPS
     times = times[times > 0.0]
     s = times - t_i
@@ -111,7 +115,9 @@ def test_contact_time_of_a_moving_paddle():
         np.testing.assert_allclose(c.normal, NORMAL)
         # the ball centre is one radius off the face; the gap closes at U + |n . v|
         assert abs(NORMAL @ c.position - U * c.time - BALL_RADIUS) < 1e-5
-        assert c.closing_speed == pytest.approx(U - NORMAL @ (vel[0] + np.array([0, 0, -G]) * (c.time - times[0])), abs=5e-3)
+        assert c.closing_speed == pytest.approx(
+            U - NORMAL @ (vel[0] + np.array([0, 0, -G]) * (c.time - times[0])), abs=5e-3
+        )
 
 
 def test_no_contact_beside_the_paddle_or_without_joint_states():
@@ -155,9 +161,13 @@ def test_joint_history_extrapolates_at_the_last_velocity():
     np.testing.assert_allclose(ts, 0.002 * np.arange(2, 10))      # ticks 2..5, then 6..9 ahead
     np.testing.assert_allclose(qs[:, 0], 3.0 * ts)
     np.testing.assert_allclose(qs[:, 1], 1.0)
-    assert h.span_ahead(0.004, 0.03, horizon=0.004)[0][-1] == pytest.approx(0.014)  # horizon caps it
-    np.testing.assert_allclose(h.span_ahead(0.004, 0.0175, horizon=0.0)[0], h.span(0.004, 0.0175)[0])
-    ts, qs = h.span_ahead(0.013, 0.0175, horizon=0.05)       # all of it past the newest tick (0.010)
+    assert h.span_ahead(0.004, 0.03, horizon=0.004)[0][-1] == pytest.approx(
+        0.014
+    )  # horizon caps it
+    np.testing.assert_allclose(
+        h.span_ahead(0.004, 0.0175, horizon=0.0)[0], h.span(0.004, 0.0175)[0]
+    )
+    ts, qs = h.span_ahead(0.013, 0.0175, horizon=0.05)  # all of it past the newest tick (0.010)
     np.testing.assert_allclose(ts, 0.002 * np.arange(5, 10))
     np.testing.assert_allclose(qs[:, 0], 3.0 * ts)
     assert len(h.span_ahead(0.013, 0.0175, horizon=0.002)[0]) == 0  # ends too long before lo
@@ -201,7 +211,9 @@ def test_striker_surfaces_from_the_controller_datasheets():
     assert m.joint_names == ('joint1', 'joint2', 'joint3', 'joint5', 'joint6')
     r = m.surface(np.array(home_pose('wall_arm')))  # the home keyframe: racket level
     assert r.normal[2] > 0.999 and r.half_size == pytest.approx((0.075, 0.075))
-    assert r.point[2] == pytest.approx(0.35 - BALL_RADIUS, abs=1e-3)  # a resting ball's centre at p_h
+    assert r.point[2] == pytest.approx(
+        0.35 - BALL_RADIUS, abs=1e-3
+    )  # a resting ball's centre at p_h
     assert [s.name for s in m.static] == ['wall']
     with pytest.raises(ValueError, match='unknown robot'):
         striker_model('nope')
@@ -233,8 +245,12 @@ def test_tangential_velocity_carries_through_the_contact():
     def tangential(e: np.ndarray) -> float:
         return rms(e - np.outer(e @ NORMAL, NORMAL))
 
-    wide = FilterConfig(contact_hypotheses=(
-        ImpactHypothesis('contact_e3', None, 0.0, 0.02, 0.4, restitution_law=True), *DEFAULT_CONTACTS[1:]))
+    wide = FilterConfig(
+        contact_hypotheses=(
+            ImpactHypothesis("contact_e3", None, 0.0, 0.02, 0.4, restitution_law=True),
+            *DEFAULT_CONTACTS[1:],
+        )
+    )
     tight, loose = post_impact_errors(11, 40, True), post_impact_errors(11, 40, True, cfg=wide)
     for n in (3, 5):
         assert tangential(tight[n]) < 0.7e-2           # m/s (0.47 / 0.41 cm/s measured)
@@ -278,7 +294,7 @@ def test_wrong_contact_falls_back_on_vision():
             finder.add_joint_state(float(t), [U * t])
         f = BallFilter(times[0], z[0], cov)
         for k in range(1, len(times)):
-            res = f.update(times[k], z[k], cov, finder)
+            f.update(times[k], z[k], cov, finder)
             if int(np.sum(times[: k + 1] > t_i)) == 5:
                 errs.append(f.x[3:] - vel[k])
         assert f.impacts and not f.impacts[-1].hypothesis.startswith('contact')

@@ -47,12 +47,17 @@ def test_covariance_matches_monte_carlo():
     uvl, uvr = rig.project(x)
     sigma = 0.5
     pts = np.array(
-        [rig.triangulate(uvl + rng.normal(0, sigma, 2), uvr + rng.normal(0, sigma, 2)).position for _ in range(4000)]
+        [
+            rig.triangulate(uvl + rng.normal(0, sigma, 2), uvr + rng.normal(0, sigma, 2)).position
+            for _ in range(4000)
+        ]
     )
     mc = np.cov(pts.T)
     cov = rig.triangulate(uvl, uvr, sigma).covariance
     np.testing.assert_allclose(np.sqrt(np.diag(mc)), np.sqrt(np.diag(cov)), rtol=0.06)
-    np.testing.assert_allclose(mc, cov, atol=0.06 * np.sqrt(np.outer(np.diag(cov), np.diag(cov))).max())
+    np.testing.assert_allclose(
+        mc, cov, atol=0.06 * np.sqrt(np.outer(np.diag(cov), np.diag(cov))).max()
+    )
     # Depth (world y) is the noisy axis: Z^2 sigma_d / (f B) with sigma_d = sqrt(2) sigma.
     assert np.sqrt(cov[1, 1]) == pytest.approx(2.1**2 * np.sqrt(2) * sigma / (600 * 0.4), rel=0.1)
 
@@ -62,7 +67,9 @@ def test_rig_pose_and_disparity():
     cam = StereoRig(p_left, p_right)  # camera frame, no pose
     x_world = np.array([0.1, 0.2, 0.7])
     x_cam = np.linalg.inv(pose) @ np.append(x_world, 1.0)
-    np.testing.assert_allclose(cam.triangulate(*rig.project(x_world)).position, x_cam[:3], atol=1e-9)
+    np.testing.assert_allclose(
+        cam.triangulate(*rig.project(x_world)).position, x_cam[:3], atol=1e-9
+    )
     uvl, uvr = rig.project(x_world)
     assert uvl[1] == pytest.approx(uvr[1])
     d_min, d_max = rig.disparity_range(1.0, 3.0)

@@ -29,12 +29,30 @@ from typing import Any, Sequence
 from ..scoring import BALL_RADIUS, STRIKERS, Apex, Impact, count_drops, struck_apexes
 from .observer import IMPACT_GUARD, ObserverError, flight_velocity, observer_errors
 from .per_ball import BallAnalysis, analyse_ball
-from .reading import (APEX_SET_POINT_KEY, IMPACTS_TOPIC, STATES_TOPIC, TRUTH_TOPIC,
-                      WALL_TARGET_KEY, parse_set_point, parse_wall_target, read_bag,
-                      read_joint_states, stamp_seconds)
-from .statistics import (ApexStats, KickOutcome, apex_errors, apex_levels, apex_stats,
-                         distinct_levels, flights_after, kick_outcome, orbit_period,
-                         settling_index)
+from .reading import (
+    APEX_SET_POINT_KEY,
+    IMPACTS_TOPIC,
+    STATES_TOPIC,
+    TRUTH_TOPIC,
+    WALL_TARGET_KEY,
+    parse_set_point,
+    parse_wall_target,
+    read_bag,
+    read_joint_states,
+    stamp_seconds,
+)
+from .statistics import (
+    ApexStats,
+    KickOutcome,
+    apex_errors,
+    apex_levels,
+    apex_stats,
+    distinct_levels,
+    flights_after,
+    kick_outcome,
+    orbit_period,
+    settling_index,
+)
 from .wall import PAPER_WALL_TARGET, WALL_SKIP, WallAnalysis, WallHit, format_wall, wall_analysis
 
 __all__ = [

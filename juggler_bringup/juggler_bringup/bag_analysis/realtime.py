@@ -212,11 +212,14 @@ def format_realtime(rt: RealtimeAnalysis) -> list[str]:
                      f'missing between their stamps')
     if rt.observer is not None:
         o = rt.observer
-        lines.append(f'observer, the state in use per tick (the newest burst\'s) vs truth: '
-                     f'position RMS {o.position_rms_mm:.2f} mm, velocity RMS '
-                     f'{o.velocity_rms_cm_s:.2f} cm/s over {o.states} ticks; in flight '
-                     f'(> {FLIGHT_MARGIN_S * 1e3:.0f} ms from an impact) {o.in_flight_position_rms_mm:.2f} mm, '
-                     f'{o.in_flight_velocity_rms_cm_s:.2f} cm/s ({o.in_flight_states} ticks)')
+        lines.append(
+            f"observer, the state in use per tick (the newest burst's) vs truth: "
+            f"position RMS {o.position_rms_mm:.2f} mm, velocity RMS "
+            f"{o.velocity_rms_cm_s:.2f} cm/s over {o.states} ticks; in flight "
+            f"(> {FLIGHT_MARGIN_S * 1e3:.0f} ms from an impact) {o.in_flight_position_rms_mm:.2f} "
+            f"mm, "
+            f"{o.in_flight_velocity_rms_cm_s:.2f} cm/s ({o.in_flight_states} ticks)"
+        )
     if rt.cpu_per_sim_s:
         cpu = ', '.join(f'{n} {v:.2f}' for n, v in sorted(rt.cpu_per_sim_s.items()))
         lines.append(f'CPU-s per sim-s: {cpu} (total {sum(rt.cpu_per_sim_s.values()):.2f})')

@@ -13,8 +13,16 @@ from typing import Sequence
 
 import numpy as np
 
-from ..scoring import (BALL_RADIUS, Impact, apex_between, count_drops, hit_point,
-                       longest_wall_run, wall_hit_flags, wall_runs)
+from ..scoring import (
+    BALL_RADIUS,
+    Impact,
+    apex_between,
+    count_drops,
+    hit_point,
+    longest_wall_run,
+    wall_hit_flags,
+    wall_runs,
+)
 from .statistics import rms
 
 PAPER_WALL_TARGET = (0.65, -0.25)

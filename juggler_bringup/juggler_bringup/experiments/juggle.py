@@ -12,6 +12,7 @@ from .harness import juggle_run
 from .report import SKIP_IMPACTS, cm
 from .set_point import ANNULUS, SetPoint, random_annulus_point
 
+
 def exp_juggle(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(args.seed)
     x, y = random_annulus_point(rng)

@@ -10,16 +10,17 @@ import signal
 import time
 
 import rclpy
-from juggler_interfaces import qos, topics
-from juggler_interfaces.stamps import to_ns
-from juggler_msgs.msg import BallStateArray, ImpactEvent
-from juggler_msgs.srv import PerturbBall, ResetBalls
 from rcl_interfaces.srv import SetParameters
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from juggler_bringup.run_monitor import MonitorThread
 from juggler_bringup.scoring import is_drop, is_strike
+from juggler_interfaces import qos, topics
+from juggler_interfaces.stamps import to_ns
+from juggler_msgs.msg import BallStateArray, ImpactEvent
+from juggler_msgs.srv import PerturbBall, ResetBalls
+
 
 class ExperimentError(RuntimeError):
     """A run that could not be carried out (a node died, a service did not answer)."""

@@ -5,8 +5,14 @@ from __future__ import annotations
 import argparse
 from typing import Iterable
 
-from juggler_bringup.bag_analysis import (Apex, apex_errors, apex_stats, flights_after,
-                                          settling_index, struck_apexes)
+from juggler_bringup.bag_analysis import (
+    Apex,
+    apex_errors,
+    apex_stats,
+    flights_after,
+    settling_index,
+    struck_apexes,
+)
 
 from .harness import GraphRun, juggle_run, seed_overrides
 from .report import SKIP_IMPACTS, STATS_HEADER, cm, ordinal, stats_line

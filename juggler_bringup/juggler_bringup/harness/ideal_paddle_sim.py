@@ -1,8 +1,8 @@
 """Closed loop (11) of the mirror law with an ideal paddle: pure numpy, for tests and gain studies.
 
-The paddle follows q(t) = m(w(t)) exactly (perfect tracking), the ball flies by eq. (2) and bounces by
-eq. (3) when its centre reaches the paddle plane lifted by one ball radius (n . (b - p) = r_ball).
-The return map is taken on the apex section (bdot_z = 0): state (x, y, z, xdot, ydot).
+The paddle follows q(t) = m(w(t)) exactly (perfect tracking), the ball flies by eq. (2) and bounces
+by eq. (3) when its centre reaches the paddle plane lifted by one ball radius (n . (b - p) =
+r_ball). The return map is taken on the apex section (bdot_z = 0): state (x, y, z, xdot, ydot).
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+
 from juggler_control.impact_model import impact_velocity, predict_ball
 from juggler_control.mirror_law import DEFAULT_ALPHA, MirrorLaw
 from juggler_description.buehgler_kinematics import (
@@ -33,7 +34,8 @@ class BallMissed(RuntimeError):
 
 @dataclass(frozen=True)
 class Impact:
-    """One impact: time, ball state before / after, paddle configuration, contact (s1, s2) on the paddle."""
+    """One impact: time, ball state before / after, paddle configuration, contact (s1, s2) on the
+    paddle."""
 
     t: float
     w_before: Array
@@ -52,7 +54,8 @@ def plane_distance(law: MirrorLaw, w: Array) -> float:
 
 
 def _refine(law: MirrorLaw, w: Array, t_lo: float, t_hi: float) -> float:
-    """Root of the plane distance between t_lo (above) and t_hi (below): Illinois regula falsi, 1e-13 s."""
+    """Root of the plane distance between t_lo (above) and t_hi (below): Illinois regula falsi,
+    1e-13 s."""
     f_lo = plane_distance(law, predict_ball(w, t_lo, law.gravity))
     f_hi = plane_distance(law, predict_ball(w, t_hi, law.gravity))
     side = 0
@@ -74,8 +77,11 @@ def _refine(law: MirrorLaw, w: Array, t_lo: float, t_hi: float) -> float:
     return t
 
 
-def next_impact(law: MirrorLaw, w: Array, alpha: float = DEFAULT_ALPHA, check_paddle: bool = True) -> Impact:
-    """Fly the ball from w (searching from its next apex on) to the paddle and apply eq. (3) there."""
+def next_impact(
+    law: MirrorLaw, w: Array, alpha: float = DEFAULT_ALPHA, check_paddle: bool = True
+) -> Impact:
+    """Fly the ball from w (searching from its next apex on) to the paddle and apply eq. (3)
+    there."""
     t = max(0.0, float(w[5]) / law.gravity)  # the ball rises first: no impact before the apex
     if plane_distance(law, predict_ball(w, t, law.gravity)) <= 0.0:
         raise BallMissed('ball below the paddle plane at its apex')
@@ -138,8 +144,10 @@ def return_map_jacobian(law: MirrorLaw, a: Array | None = None, alpha: float = D
     a = fixed_point(law) if a is None else np.asarray(a, dtype=float)
     cols = []
     for e in np.eye(5):
-        cols.append((apex_return_map(law, a + step * e, alpha) - apex_return_map(law, a - step * e, alpha))
-                    / (2 * step))
+        cols.append(
+            (apex_return_map(law, a + step * e, alpha) - apex_return_map(law, a - step * e, alpha))
+            / (2 * step)
+        )
     return np.column_stack(cols)
 
 
@@ -147,11 +155,18 @@ def spectral_radius(m: Array) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(m))))
 
 
-def apex_height_sweep(law: MirrorLaw, gain: str, values: Array, transient: int = 30, record: int = 8,
-                      alpha: float = DEFAULT_ALPHA, a0: Array | None = None) -> list[Array]:
+def apex_height_sweep(
+    law: MirrorLaw,
+    gain: str,
+    values: Array,
+    transient: int = 30,
+    record: int = 8,
+    alpha: float = DEFAULT_ALPHA,
+    a0: Array | None = None,
+) -> list[Array]:
     """Bifurcation data (Fig. 4): for each value of gain ``gain`` (a MirrorLawGains field name), the
-    apex heights of ``record`` bounces after ``transient`` ones, from a0 (default: 5 cm above the set
-    apex). A lost ball gives an empty array for that value.
+    apex heights of ``record`` bounces after ``transient`` ones, from a0 (default: 5 cm above the
+    set apex). A lost ball gives an empty array for that value.
     """
     a0 = fixed_point(law) + np.array([0.0, 0.0, 0.05, 0.0, 0.0]) if a0 is None else a0
     result = []

@@ -2,10 +2,10 @@
 
 The ball flies without drag (eqs. 5-6), rebounds from the smooth wall at x = l - r (eq. 7 without
 V_R) and from the racket by the full 3-D eq. (7). The racket follows eq. (11) perfectly on the
-*measured* ball, so it meets the ball on the hitting plane z = p_h with velocity (0, v_by, -k_h v_bz)
-(measured), its face set by the law's command. The law decides from one measurement per flight, taken
-``decision_lead`` seconds before the hit (after the wall rebound or before it, eq. 28's two cases);
-measurement noise is white Gaussian on position and velocity.
+*measured* ball, so it meets the ball on the hitting plane z = p_h with velocity (0, v_by, -k_h
+v_bz) (measured), its face set by the law's command. The law decides from one measurement per
+flight, taken ``decision_lead`` seconds before the hit (after the wall rebound or before it, eq.
+28's two cases); measurement noise is white Gaussian on position and velocity.
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+
 from juggler_control.impact_model import predict_ball
-from juggler_interfaces.ballistics import apex_height
 from juggler_control.wall_law import (
     HitCommand,
     HitPrediction,
@@ -30,6 +30,7 @@ from juggler_control.wall_law import (
     wall_rebound,
     x_bd_range,
 )
+from juggler_interfaces.ballistics import apex_height
 
 Array = np.ndarray
 
@@ -50,7 +51,8 @@ class WallSimConfig:
 
 @dataclass(frozen=True)
 class Hit:
-    """One racket hit: time, ball before / after, the command, whether the flight before met the wall."""
+    """One racket hit: time, ball before / after, the command, whether the flight before met the
+    wall."""
 
     time: float
     position: Array
@@ -122,7 +124,10 @@ def simulate(params: WallLawParams, w0: Array, hits: int, config: WallSimConfig 
         if law.wall_phase and t_wall is None and run.hits:
             run.failure = 'the ball fell before it reached the wall'
             return run
-        measured = _state_at(w, max(0.0, t_fall - cfg.decision_lead), t_wall, params) + rng.normal(size=6) * noise
+        measured = (
+            _state_at(w, max(0.0, t_fall - cfg.decision_lead), t_wall, params)
+            + rng.normal(size=6) * noise
+        )
         try:
             cmd = law.command(measured[:3], measured[3:])
         except Unreachable as err:
@@ -139,7 +144,17 @@ def simulate(params: WallLawParams, w0: Array, hits: int, config: WallSimConfig 
         v_racket = np.array([0.0, v_meas[1], -cmd.k_h * v_meas[2]])
         v_out = racket_rebound(before[3:], v_racket, racket_normal(cmd), params.e)
         t += t_fall
-        run.hits.append(Hit(t, before[:3].copy(), before[3:].copy(), v_out, cmd, t_wall is not None, law.wall_phase))
+        run.hits.append(
+            Hit(
+                t,
+                before[:3].copy(),
+                before[3:].copy(),
+                v_out,
+                cmd,
+                t_wall is not None,
+                law.wall_phase,
+            )
+        )
         if v_out[2] <= 0.0:
             run.failure = 'the ball left the racket downward'
             return run
@@ -160,7 +175,9 @@ def hit_point_map(x_b: float, v_in: Array, p: WallLawParams) -> tuple[float, Arr
     Returns x_b[i+1] and the next incoming velocity."""
     pred = HitPrediction(0.0, np.array([x_b, p.y_bd, p.p_h]), np.asarray(v_in, float), False)
     cmd = wall_hit_command(pred, p)
-    v_out = racket_rebound(pred.velocity, np.array([0.0, v_in[1], -cmd.k_h * v_in[2]]), racket_normal(cmd), p.e)
+    v_out = racket_rebound(
+        pred.velocity, np.array([0.0, v_in[1], -cmd.k_h * v_in[2]]), racket_normal(cmd), p.e
+    )
     w = np.concatenate([pred.position, v_out])
     t_fall, t_wall = _fly(w, p)
     if t_wall is None:
@@ -191,8 +208,13 @@ class SweepResult:
     converged: Array
 
 
-def sweep_x_bd(values: Array, params: WallLawParams | None = None, hits: int = 40, offset: float = 0.02,
-               config: WallSimConfig | None = None) -> SweepResult:
+def sweep_x_bd(
+    values: Array,
+    params: WallLawParams | None = None,
+    hits: int = 40,
+    offset: float = 0.02,
+    config: WallSimConfig | None = None,
+) -> SweepResult:
     """Closed-loop convergence across (and beyond) the eq. (24) range: start each run ``offset`` off
     its x_bd in the wall phase and record the hit-point errors."""
     base = WallLawParams() if params is None else params
@@ -208,7 +230,14 @@ def sweep_x_bd(values: Array, params: WallLawParams | None = None, hits: int = 4
         inr.append(lo < x_bd < hi)
         done.append(len(run.hits))
         conv.append(run.failure is None and abs(e[-1]) < 0.1 * abs(offset))
-    return SweepResult(np.asarray(values, float), np.array(mult), np.array(inr), errors, np.array(done), np.array(conv))
+    return SweepResult(
+        np.asarray(values, float),
+        np.array(mult),
+        np.array(inr),
+        errors,
+        np.array(done),
+        np.array(conv),
+    )
 
 
 __all__ = [

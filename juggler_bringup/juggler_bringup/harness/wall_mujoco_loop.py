@@ -1,20 +1,24 @@
-"""Wall juggling closed in MuJoCo without ROS: SimWorld + WallReference + TaskSpaceController (benchmark).
+"""Wall juggling closed in MuJoCo without ROS: SimWorld + WallReference + TaskSpaceController
+(benchmark).
 
 The same cores as the node graph, with the same timing (docs/architecture.md, lockstep): physics at
 1 kHz, control period h = 1 / control_rate; at tick t_k the controller computes the torque for
-[t_k, t_k + h) from the joint state at t_k and the joint reference stamped t_k, which the law computed
-one tick earlier from the ball estimate at t_{k-1} predicted by h (reference_delay). The controller
-converts the joint reference back to a racket-pose reference and applies eq. (8) with PD on the pose.
+[t_k, t_k + h) from the joint state at t_k and the joint reference stamped t_k, which the law
+computed one tick earlier from the ball estimate at t_{k-1} predicted by h (reference_delay). The
+controller converts the joint reference back to a racket-pose reference and applies eq. (8) with PD
+on the pose.
 
 Ball estimate (no rendering here; control never reads ground truth directly): camera frames at
 ``camera_rate`` (exposed at the tick nearest n / camera_rate), usable only ``vision_delay`` after
 exposure, so the estimate is stale by 10-20 ms through the impacts, as the real observer's is.
 
-* ``observer='stereo'`` (default): the true ball centre projected through the wall rig's CameraInfo P
+* ``observer='stereo'`` (default): the true ball centre projected through the wall rig's CameraInfo
+P
   (juggler_sim WALL_ARM.stereo), ``pixel_sigma`` Gaussian noise per image coordinate (the rig's
   jitter), triangulated with covariance (juggler_vision.triangulation) and fed to the observer core
-  (juggler_vision.ball_filter: Kalman filter with impact re-fits, plus a wall impact hypothesis along
-  x), predicted to the time the law needs. Not modelled: occlusion, blob segmentation, frame drops.
+  (juggler_vision.ball_filter: Kalman filter with impact re-fits, plus a wall impact hypothesis
+  along x), predicted to the time the law needs. Not modelled: occlusion, blob segmentation, frame
+  drops.
 * ``observer='noisy'``: each frame is the true state plus white noise (``noise_position``,
   ``noise_velocity``), predicted by the flight model (eqs. 5-6).
 
@@ -30,6 +34,7 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+
 from juggler_control.impact_model import predict_ball
 from juggler_control.racket_reference import JointReference, pose_reference
 from juggler_control.task_space_control import TaskSpaceController, TaskSpaceGains
@@ -49,8 +54,8 @@ class LoopConfig:
     duration: float = 30.0                 # s of sim time
     control_rate: float = 500.0            # Hz
     camera_rate: float = 120.0             # Hz
-    vision_delay: float = 0.01             # s from exposure until a frame may be used
-    observer: str = 'stereo'               # 'stereo' (pixel noise + triangulation + BallFilter) or 'noisy'
+    vision_delay: float = 0.01  # s from exposure until a frame may be used
+    observer: str = "stereo"  # 'stereo' (pixel noise + triangulation + BallFilter) or 'noisy'
     pixel_sigma: float = 0.5               # px per image coordinate ('stereo')
     noise_position: float = 0.002          # m ('noisy')
     noise_velocity: float = 0.03           # m/s ('noisy')
@@ -61,7 +66,8 @@ class LoopConfig:
 
 @dataclass
 class Impact:
-    """One ball impact from the simulator: time, category, ball centre at onset, ball velocities, the
+    """One ball impact from the simulator: time, category, ball centre at onset, ball velocities,
+    the
     contact normal and the hit body's velocity there, and the law's command in force."""
 
     time: float
@@ -86,17 +92,21 @@ class LoopResult:
 
     def racket_hits(self) -> list[tuple[Impact, bool]]:
         """Racket impacts, each with whether the ball came off the wall since the previous one."""
-        return [(self.impacts[k], wall) for k, wall in wall_hit_flags([ev.body for ev in self.impacts])]
+        return [
+            (self.impacts[k], wall) for k, wall in wall_hit_flags([ev.body for ev in self.impacts])
+        ]
 
     def dropped(self) -> bool:
         return any(ev.body in ('floor', 'arm') for ev in self.impacts)
 
     def consecutive_wall_hits(self) -> int:
-        """Longest run of racket hits each preceded by a wall rebound, with no floor / arm contact."""
+        """Longest run of racket hits each preceded by a wall rebound, with no floor / arm
+        contact."""
         return consecutive_wall_hits([ev.body for ev in self.impacts])
 
     def wall_hit_points(self, skip: int = 5) -> Array:
-        """(n, 2) (x, y) of the ball centre at the racket hits that ended a wall flight, minus the first
+        """(n, 2) (x, y) of the ball centre at the racket hits that ended a wall flight, minus the
+        first
         ``skip`` of them (the transient after the paddle phase)."""
         pts = [ev.centre[:2] for ev, after_wall in self.racket_hits() if after_wall]
         return np.array(pts[skip:]).reshape(-1, 2)
@@ -106,7 +116,8 @@ class LoopResult:
         return hit_point_errors(self.wall_hit_points(skip), [self.params.x_bd, self.params.y_bd])
 
     def apexes(self, skip: int = 5) -> Array:
-        """Apex heights of the ball centre after the wall-phase racket hits (ballistic from v_after)."""
+        """Apex heights of the ball centre after the wall-phase racket hits (ballistic from
+        v_after)."""
         hits = [ev for ev, after_wall in self.racket_hits() if after_wall][skip:]
         return np.array([apex_height(ev.centre[2], max(ev.v_after[2], 0.0), self.params.gravity)
                          for ev in hits])
@@ -115,15 +126,21 @@ class LoopResult:
         mean, rms = self.hit_point_errors()
         ap = self.apexes()
         target = 'off' if self.params.apex_height is None else f'{self.params.apex_height:.3f}'
-        return (f'x_bd {self.params.x_bd:.3f}: {self.sim_time:.1f} s sim in {self.wall_time:.0f} s wall, '
-                f'{len(self.racket_hits())} racket hits, {self.consecutive_wall_hits()} consecutive wall hits, '
-                f'dropped {self.dropped()}; hit point error mean {np.round(mean * 100, 2)} cm, '
-                f'RMS {np.round(rms * 100, 2)} cm; apex {np.mean(ap) if len(ap) else math.nan:.3f} '
-                f'+- {np.std(ap) if len(ap) else math.nan:.3f} m (target {target}); IK failures {self.ik_failures}')
+        return (
+            f"x_bd {self.params.x_bd:.3f}: {self.sim_time:.1f} s sim in {self.wall_time:.0f} s "
+            f"wall, "
+            f"{len(self.racket_hits())} racket hits, {self.consecutive_wall_hits()} consecutive "
+            f"wall hits, "
+            f"dropped {self.dropped()}; hit point error mean {np.round(mean * 100, 2)} cm, "
+            f"RMS {np.round(rms * 100, 2)} cm; apex {np.mean(ap) if len(ap) else math.nan:.3f} "
+            f"+- {np.std(ap) if len(ap) else math.nan:.3f} m (target {target}); IK failures "
+            f"{self.ik_failures}"
+        )
 
 
 class NoisyFrames:
-    """Camera frames of the ground truth plus noise, usable vision_delay after exposure (see module doc)."""
+    """Camera frames of the ground truth plus noise, usable vision_delay after exposure (see module
+    doc)."""
 
     def __init__(self, cfg: LoopConfig) -> None:
         self.cfg = cfg
@@ -139,7 +156,8 @@ class NoisyFrames:
             self.frames.append((t, np.concatenate([p, v]) + noise))
 
     def estimate(self, t: float) -> Array | None:
-        """The newest usable frame predicted to t by the flight model, or None before the first one."""
+        """The newest usable frame predicted to t by the flight model, or None before the first
+        one."""
         usable = [f for f in self.frames if f[0] <= t - self.cfg.vision_delay + 1e-9]
         if not usable:
             return None
@@ -149,7 +167,8 @@ class NoisyFrames:
 
 
 class StereoFilterFrames:
-    """Frames of the ball through the wall rig with pixel noise, triangulated, into BallFilter (module doc)."""
+    """Frames of the ball through the wall rig with pixel noise, triangulated, into BallFilter
+    (module doc)."""
 
     def __init__(self, cfg: LoopConfig) -> None:
         from juggler_sim.scene import WALL_ARM
@@ -192,8 +211,12 @@ class StereoFilterFrames:
         return self.filter.predict(t)[0]
 
 
-def run(params: WallLawParams | None = None, cfg: LoopConfig | None = None,
-        reference: ReferenceConfig | None = None, gains: TaskSpaceGains | None = None) -> LoopResult:
+def run(
+    params: WallLawParams | None = None,
+    cfg: LoopConfig | None = None,
+    reference: ReferenceConfig | None = None,
+    gains: TaskSpaceGains | None = None,
+) -> LoopResult:
     """Simulate wall juggling from a ball released above the racket (sec. 5) for cfg.duration."""
     from juggler_sim.scene import SceneOptions  # the simulator is only needed here
     from juggler_sim.world import SimWorld
@@ -201,8 +224,10 @@ def run(params: WallLawParams | None = None, cfg: LoopConfig | None = None,
     params = WallLawParams(ball_radius=0.02) if params is None else params
     cfg = LoopConfig() if cfg is None else cfg
     arm = default_wall_arm()
-    world = SimWorld(SceneOptions(robot='wall_arm', n_balls=1, alpha=params.e, wall_restitution=params.e_w),
-                     spawn_balls=False)
+    world = SimWorld(
+        SceneOptions(robot="wall_arm", n_balls=1, alpha=params.e, wall_restitution=params.e_w),
+        spawn_balls=False,
+    )
     world.spawn_ball(0, cfg.ball_start)
     law = WallReference(WallLaw(params), arm, reference)
     controller = TaskSpaceController(arm, gains)
@@ -223,15 +248,27 @@ def run(params: WallLawParams | None = None, cfg: LoopConfig | None = None,
         # the law, one tick ahead: the reference for t + h from the estimate at t predicted by h
         w = frames.estimate(t + h)
         try:
-            next_ref, _ = law.joint(t + h, None if w is None else w[:3], None if w is None else w[3:])
+            next_ref, _ = law.joint(
+                t + h, None if w is None else w[:3], None if w is None else w[3:]
+            )
         except ValueError:
             result.ik_failures += 1
             next_ref = JointReference(ref.q, np.zeros(5), np.zeros(5))
         tau = controller.torque(js.q, js.qd, *_pose_args(ref, arm))
         for ev in world.step(tau, steps):
             n = ev.normal
-            result.impacts.append(Impact(ev.time, ev.body, ev.point + 0.02 * n, ev.ball_velocity_before,
-                                         ev.ball_velocity_after, n, ev.body_velocity, law.command))
+            result.impacts.append(
+                Impact(
+                    ev.time,
+                    ev.body,
+                    ev.point + 0.02 * n,
+                    ev.ball_velocity_before,
+                    ev.ball_velocity_after,
+                    n,
+                    ev.body_velocity,
+                    law.command,
+                )
+            )
         ref = next_ref
         if cfg.stop_after_drop and result.dropped():
             break
@@ -255,16 +292,22 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument('--duration', type=float, default=LoopConfig.duration, help='sim seconds')
     ap.add_argument('--x-bd', type=float, default=0.65)
     ap.add_argument('--y-bd', type=float, default=-0.25)
-    ap.add_argument('--apex', type=float, default=0.80, help='height-loop apex (m); <= 0: paper k_h')
+    ap.add_argument(
+        "--apex", type=float, default=0.80, help="height-loop apex (m); <= 0: paper k_h"
+    )
     ap.add_argument('--observer', choices=('stereo', 'noisy'), default=LoopConfig.observer)
     ap.add_argument('--pixel-sigma', type=float, default=LoopConfig.pixel_sigma)
     ap.add_argument('--noise-position', type=float, default=LoopConfig.noise_position)
     ap.add_argument('--noise-velocity', type=float, default=LoopConfig.noise_velocity)
     ap.add_argument('--seed', type=int, default=0)
-    ap.add_argument('--sweep', type=float, nargs='*', help='x_bd values to sweep instead of one run')
+    ap.add_argument(
+        "--sweep", type=float, nargs="*", help="x_bd values to sweep instead of one run"
+    )
     ap.add_argument('--plot', help='sweep plot file (png)')
     a = ap.parse_args(argv)
-    params = WallLawParams(x_bd=a.x_bd, y_bd=a.y_bd, ball_radius=0.02, apex_height=a.apex if a.apex > 0 else None)
+    params = WallLawParams(
+        x_bd=a.x_bd, y_bd=a.y_bd, ball_radius=0.02, apex_height=a.apex if a.apex > 0 else None
+    )
     cfg = LoopConfig(duration=a.duration, observer=a.observer, pixel_sigma=a.pixel_sigma,
                      noise_position=a.noise_position, noise_velocity=a.noise_velocity, seed=a.seed)
     if not a.sweep:

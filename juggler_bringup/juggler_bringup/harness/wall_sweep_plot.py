@@ -1,8 +1,10 @@
-"""Plot of an x_bd sweep of the MuJoCo wall-juggling loop against the eq. (24) range (matplotlib, Agg).
+"""Plot of an x_bd sweep of the MuJoCo wall-juggling loop against the eq. (24) range (matplotlib,
+Agg).
 
-Left: x_b[i] - x_bd at the racket hits of the wall phase, one line per target (solid: inside eq. (24),
-dashed: outside). Right: wall hits reached (of the run's length) and the final hit-point error per target,
-with the eq. (24) boundary (1 + e_w)(l - r) / (2 + e_w) marked.
+Left: x_b[i] - x_bd at the racket hits of the wall phase, one line per target (solid: inside eq.
+(24),
+dashed: outside). Right: wall hits reached (of the run's length) and the final hit-point error per
+target, with the eq. (24) boundary (1 + e_w)(l - r) / (2 + e_w) marked.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
 from juggler_control.wall_law import x_bd_range  # noqa: E402
 
 
@@ -24,10 +27,19 @@ def plot_sweep(results: list, path: str) -> None:
     finals, counts = [], []
     for k, r in enumerate(results):
         x_bd = r.params.x_bd
-        e = r.wall_hit_points(skip=0)[:, 0] - x_bd if r.wall_hit_points(skip=0).size else np.zeros(0)
+        e = (
+            r.wall_hit_points(skip=0)[:, 0] - x_bd
+            if r.wall_hit_points(skip=0).size
+            else np.zeros(0)
+        )
         inside = x_bd > lo
-        ax.plot(np.arange(len(e)), 100 * e, '-' if inside else '--', color=cmap(k / max(1, len(results) - 1)),
-                label=f'x_bd {x_bd:.3f}{"" if inside else " (outside)"}')
+        ax.plot(
+            np.arange(len(e)),
+            100 * e,
+            "-" if inside else "--",
+            color=cmap(k / max(1, len(results) - 1)),
+            label=f"x_bd {x_bd:.3f}{'' if inside else ' (outside)'}",
+        )
         finals.append(100 * abs(e[-1]) if len(e) else np.nan)
         counts.append(r.consecutive_wall_hits())
     ax.axhline(0.0, color='k', lw=0.5)
