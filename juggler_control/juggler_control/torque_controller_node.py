@@ -176,6 +176,11 @@ class TorqueControllerNode(Node):
         stamp = to_ns(msg.header.stamp)
         if self._refused_stamp(stamp, 'reference', self.newest_commanded):
             return
+        if stamp in self.references:
+            # a second reference for a tick not yet commanded: the first one stands
+            self.diag.reject('repeated_reference', f'reference stamped {stamp * 1e-9:.4f} s '
+                             'arrived twice; expected one per tick (the first is kept)')
+            return
         self.references[stamp] = ref
         self.exposures[stamp] = to_ns(msg.source_exposure)
         self._try_command()
