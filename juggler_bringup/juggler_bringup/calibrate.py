@@ -27,9 +27,13 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
+
+if TYPE_CHECKING:
+    from juggler_control.arm_identification import MotionData
 
 ROBOTS = ('buehgler', 'wall_arm')
 
@@ -235,6 +239,18 @@ def live_excitation(robot: str, nominal, excitation, sim_params: dict | None = N
 # --- subcommands
 # -------------------------------------------------------------------------------------
 
+def _split_held_out(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray,
+                    held_out: float) -> tuple[MotionData, MotionData | None]:
+    """The first 1 - held_out of a recording to fit, the rest (None for 0) to check the fit on."""
+    from juggler_control.arm_identification import MotionData
+
+    split = int(len(t) * (1.0 - held_out))
+    fit_data = MotionData.from_states(t[:split], q[:split], qd[:split], tau[:split])
+    if held_out <= 0:
+        return fit_data, None
+    return fit_data, MotionData.from_states(t[split:], q[split:], qd[split:], tau[split:])
+
+
 def _perturb(args: argparse.Namespace) -> int:
     from juggler_control.arm_parameter_file import load_arm_model, write_parameter_file
     from juggler_control.arm_perturbation import perturbed_arm
@@ -297,13 +313,7 @@ def _arm(args: argparse.Namespace) -> int:
             return 0
     if args.bag:
         t, q, qd, tau = read_arm_bag(args.bag, nominal.names)
-        split = int(len(t) * (1.0 - args.held_out))
-        fit_data = MotionData.from_states(t[:split], q[:split], qd[:split], tau[:split])
-        held = (
-            MotionData.from_states(t[split:], q[split:], qd[split:], tau[split:])
-            if args.held_out > 0
-            else None
-        )
+        fit_data, held = _split_held_out(t, q, qd, tau, args.held_out)
         source = f'bag {args.bag}'
     elif args.live:
         exc, _ = design_excitation(nominal, duration=args.duration, seed=args.seed)
@@ -311,13 +321,7 @@ def _arm(args: argparse.Namespace) -> int:
         t, q, qd, tau = live_excitation(
             args.robot, nominal, exc, sim_params, datasheet=args.datasheet or ""
         )
-        split = int(len(t) * (1.0 - args.held_out))
-        fit_data = MotionData.from_states(t[:split], q[:split], qd[:split], tau[:split])
-        held = (
-            MotionData.from_states(t[split:], q[split:], qd[split:], tau[split:])
-            if args.held_out > 0
-            else None
-        )
+        fit_data, held = _split_held_out(t, q, qd, tau, args.held_out)
         source = f'the simulator and torque controller processes (arm {args.sim_arm or "nominal"})'
     elif args.simulate:
         from juggler_sim.scene import SceneOptions
