@@ -59,13 +59,24 @@ class DrawnCameraNode(Node):
         self.create_subscription(BallStateArray, topics.SIM_EXPOSURE_BALL_TRUTH, self._on_truth,
                                  qos.SENSOR)
         self.last_exposed = -1
+        self.last_frame: list[tuple] = []   # the newest frame's messages, (publisher, message)
 
     def _on_truth(self, msg: BallStateArray) -> None:
         stamp = to_ns(msg.header.stamp)
-        if stamp <= self.last_exposed:  # a lockstep resend of a stalled tick: drawn already
-            self.diag.count('repeated_trigger')
+        if stamp == self.last_exposed:
+            # The lockstep simulator's resend of a stalled tick: a reader that matched late may
+            # have lost this frame, and the chain waits for it, so it goes out again as it was
+            # (not drawn again: that would draw its noise again). Ignoring it stalled a run.
+            for pub, out in self.last_frame:
+                pub.publish(out)
+            self.diag.count('frames_resent')
+            return
+        if stamp < self.last_exposed:
+            self.diag.reject('repeated_trigger', f'trigger stamped {stamp * 1e-9:.4f} s: that '
+                             f'frame is drawn (newest {self.last_exposed * 1e-9:.4f} s)')
             return
         self.last_exposed = stamp
+        frame = []
         states = [np.concatenate([conv.xyz(b.position), conv.xyz(b.velocity)]) for b in msg.balls]
         for index, delay_ns in ((0, 0), (1, self.offset_ns)):
             positions = np.array([predict_ball(s, delay_ns * 1e-9)[:3] for s in states]
@@ -81,8 +92,10 @@ class DrawnCameraNode(Node):
                         step=image.shape[1], data=image.tobytes())
             img.header.stamp = info.header.stamp = from_ns(t)
             img.header.frame_id = info.header.frame_id = fields['frame_id']
-            self.info_pubs[index].publish(info)
-            self.image_pubs[index].publish(img)
+            frame += [(self.info_pubs[index], info), (self.image_pubs[index], img)]
+        self.last_frame = frame
+        for pub, out in frame:
+            pub.publish(out)
         self.diag.count('frames')
 
 
