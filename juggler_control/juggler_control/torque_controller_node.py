@@ -176,13 +176,21 @@ class TorqueControllerNode(Node):
         stamp = to_ns(msg.header.stamp)
         if self._refused_stamp(stamp, 'reference', self.newest_commanded):
             return
+        exposure = to_ns(msg.source_exposure)
         if stamp in self.references:
-            # a second reference for a tick not yet commanded: the first one stands
-            self.diag.reject('repeated_reference', f'reference stamped {stamp * 1e-9:.4f} s '
-                             'arrived twice; expected one per tick (the first is kept)')
-            return
+            if not self.lockstep and exposure > self.exposures[stamp]:
+                # Real time: each frame's burst covers the ticks ahead, so a tick's reference
+                # comes again from a newer frame, and that one is the better prediction.
+                self.diag.count('superseded_reference')
+            else:
+                # Lockstep has one reference per tick; a second one (or, in real time, one from
+                # no newer frame) is a repeat: the first one stands.
+                self.diag.reject('repeated_reference', f'reference stamped {stamp * 1e-9:.4f} s '
+                                 'arrived twice; expected one per tick, or in real time one from '
+                                 'a newer frame (the first is kept)')
+                return
         self.references[stamp] = ref
-        self.exposures[stamp] = to_ns(msg.source_exposure)
+        self.exposures[stamp] = exposure
         self._try_command()
 
     def _refused_stamp(self, stamp: int, what: str, after: int) -> bool:
