@@ -27,7 +27,7 @@ is_done() { [ -f "$stamps/$1" ] && [ "$(cat "$stamps/$1")" = "$2" ]; }
 mark_done() { mkdir -p "$stamps"; echo "$2" > "$stamps/$1"; }
 
 # --- 1. Debian packages ------------------------------------------------------------------
-debs=(cmake make g++ libegl1 libegl-mesa0 libgl1-mesa-dri)
+debs=(cmake make g++ libegl1 libegl-mesa0 libgl1-mesa-dri iproute2 nftables)
 missing=()
 for p in "${debs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -97,8 +97,9 @@ def test_link_cuts_pause_the_run_and_change_nothing(one_host: tuple[Path, str], 
     out: list[str] = []
     for at, host, seconds in ((0.5, 1, 0.5), (1.0, 2, 3.0)):
         sim_time_reached(run, at, out)
-        cut = subprocess.run([sys.executable, '-m', 'juggler_bringup.link_fault', str(run.pid),
-                              str(host), str(seconds)], capture_output=True, text=True)
+        cut = subprocess.run([sys.executable, '-m', 'juggler_bringup.link_fault', 'cut',
+                              str(run.pid), str(host), str(seconds)],
+                             capture_output=True, text=True)
         assert cut.returncode == 0, cut.stderr
         print(cut.stdout.strip())
     rest, _ = run.communicate(timeout=900)

@@ -2,7 +2,7 @@
 
     juggler run SCENARIO [--duration S] [--seed N] [--record BAG_DIR [--record-topics T ...]]
                          [--param NODE.NAME=VALUE] [--realtime] [--composed]
-                         [--cameras mujoco|drawn]
+                         [--cameras mujoco|drawn] [--respawn] [--hosts SPEC [--only N]]
     juggler node PACKAGE EXECUTABLE [--ros-args ...]
     juggler record BAG_DIR [TOPICS... | --all]
     juggler replay BAG_DIR [--rate R] [--clock] [--topics ...] [--list]
@@ -96,7 +96,7 @@ def _run(args: argparse.Namespace) -> int:
                     drain_quiet=RECORDER_DRAIN_QUIET_S, use_sim_time=not args.realtime))
             dead = launcher.watch(
                 graph, done=lambda: monitor.node.sim_time >= args.duration,
-                progress=monitor.node.progress)
+                progress=monitor.node.progress, respawn=args.respawn)
             if args.record and not dead:
                 # first the recorder, which takes what is still in flight for stamps up to
                 # the end (the graph holds there in lockstep), then the graph
@@ -108,6 +108,9 @@ def _run(args: argparse.Namespace) -> int:
         monitor.close()
     wall = time.monotonic() - wall0
     print(f'done after {wall:.1f} s wall: {summary}')
+    again = [f'{p.name} {p.respawns}x' for p in graph.processes if p.respawns]
+    if again:
+        print(f'respawned after dying: {", ".join(again)}', file=sys.stderr)
     if dead:
         for p in dead:
             print(f'node {p.name} died (exit code {p.process.returncode}); last lines of '
@@ -368,6 +371,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--log-dir', help='where node logs and the params file go')
     run.add_argument('--hosts', metavar='"A,B;C,D;..."',
                      help='node groups on separate hosts (network namespaces of the run)')
+    run.add_argument('--respawn', action='store_true',
+                     help='start a node that died again (the recorder excepted; at most '
+                          f'{launcher.MAX_RESPAWNS} times per node) instead of stopping the run')
     run.add_argument('--only', type=int, metavar='GROUP',
                      help='with --hosts: start only host GROUP (1-based), on this machine')
 

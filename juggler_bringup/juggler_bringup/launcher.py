@@ -2,7 +2,9 @@
 
 The thin stand-in for ``ros2 launch`` (not on PyPI): one process per node (or all node classes
 in one process with ``composed``), each started through the ament index like ``ros2 run``
-with ``--ros-args --params-file``. If any node dies the whole run is stopped and reported;
+with ``--ros-args --params-file``. If any node dies the whole run is stopped and reported, or,
+with a restart policy (``respawn``, as ``ros2 launch``'s ``respawn=True``), the node is started
+again with the same command, reported, up to ``MAX_RESPAWNS`` times per node;
 Ctrl-C stops every process (SIGINT, then SIGTERM, then SIGKILL) so nothing is left behind.
 """
 
@@ -94,12 +96,20 @@ class NodeProcess:
     process: subprocess.Popen
     log_path: Path
 
+    #: how many times this node was started again after it died
+    respawns: int = 0
+
     def tail(self, lines: int = 15) -> str:
         try:
             return ''.join(self.log_path.read_text(errors='replace').splitlines(True)[-lines:])
         except OSError:
             return ''
 
+
+#: a node that died this many times is not started again (a crash loop ends the run)
+MAX_RESPAWNS = 10
+#: processes never respawned: a new recorder would start the bag over
+NOT_RESPAWNED = ('recorder',)
 
 #: with ``rt_priority``, these nodes (the hardware's cycle and its controller) run one above
 TORQUE_LOOP_EXECUTABLES = ('sim', 'torque_controller')
@@ -147,9 +157,10 @@ class GraphProcesses:
             return 0
         return self.rt_priority + (node.executable in TORQUE_LOOP_EXECUTABLES)
 
-    def _start(self, name: str, command: list[str], rt_priority: int = 0, nice: int = 0) -> None:
+    def _start(self, name: str, command: list[str], rt_priority: int = 0, nice: int = 0,
+               replaces: NodeProcess | None = None) -> None:
         log_path = self.log_dir / f'{name}.log'
-        log = open(log_path, 'wb')
+        log = open(log_path, 'ab' if replaces else 'wb')   # a respawn's log goes on the first
 
         def before_exec() -> None:
             die_with_parent()
@@ -162,7 +173,12 @@ class GraphProcesses:
         proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=self.env,
                                 start_new_session=True, preexec_fn=before_exec)
         log.close()
-        self.processes.append(NodeProcess(name, command, proc, log_path))
+        started = NodeProcess(name, command, proc, log_path)
+        if replaces is None:
+            self.processes.append(started)
+        else:
+            started.respawns = replaces.respawns + 1
+            self.processes[self.processes.index(replaces)] = started
         with open(self.log_dir / PROCESSES_FILE, 'a') as table:
             table.write(f'{name}\t{proc.pid}\t{shlex.join(command)}\n')
 
@@ -178,6 +194,18 @@ class GraphProcesses:
 
     def dead(self) -> list[NodeProcess]:
         return [p for p in self.processes if p.process.poll() is not None]
+
+    def respawn(self, dead: NodeProcess) -> NodeProcess | None:
+        """Start a dead node again with its command, scheduling and log; the new process, or
+        None when it may not be (the recorder, or ``MAX_RESPAWNS`` reached)."""
+        if dead.name in NOT_RESPAWNED or dead.respawns >= MAX_RESPAWNS:
+            return None
+        node = next((n for n in self.scenario.nodes if n.name == dead.name), None)
+        priority = self.rt_priority if node is None else self._priority_of(node)
+        # what the dead node left in its process group (its helpers) goes first
+        self.stop(grace_s=1.0, only=(dead.name,))
+        self._start(dead.name, dead.command, priority, replaces=dead)
+        return next(p for p in self.processes if p.name == dead.name)
 
     def stop(self, grace_s: float = 5.0, only: tuple[str, ...] = ()) -> None:
         """SIGINT every process group (or those of the processes named ``only``), then
@@ -254,14 +282,18 @@ def node_command(node: NodeSpec, params_file: Path, extra_ros_args: list[str] | 
 
 
 def watch(graph: GraphProcesses, done: Callable[[], bool], progress: Callable[[], str] | None,
-          period_s: float = 1.0) -> list[NodeProcess]:
+          period_s: float = 1.0, respawn: bool = False) -> list[NodeProcess]:
     """Block until ``done()`` or a process dies; print ``progress()`` each period.
 
-    Returns the processes that died (empty on a normal end).
+    With ``respawn`` a dead node is reported on stderr and started again
+    (:meth:`GraphProcesses.respawn`); the watch ends only for one that may not be.
+    Returns the processes that died and were not started again (empty on a normal end).
     """
     last = 0.0
     while True:
         dead = graph.dead()
+        if respawn and dead:
+            dead = [p for p in dead if not _respawned(graph, p)]
         if dead or done():
             if progress is not None and sys.stdout.isatty():
                 print()
@@ -275,6 +307,16 @@ def watch(graph: GraphProcesses, done: Callable[[], bool], progress: Callable[[]
                 print(line, flush=True)
             last = now
         time.sleep(0.05)
+
+
+def _respawned(graph: GraphProcesses, dead: NodeProcess) -> bool:
+    again = graph.respawn(dead)
+    if again is None:
+        return False
+    print(f'\nnode {dead.name} died (exit code {dead.process.returncode}); started it again '
+          f'(respawn {again.respawns} of at most {MAX_RESPAWNS}, pid {again.process.pid}) at '
+          f'{time.time():.3f} (wall clock)', file=sys.stderr, flush=True)
+    return True
 
 
 def default_log_dir(scenario: str) -> Path:

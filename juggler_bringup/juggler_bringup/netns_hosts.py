@@ -7,8 +7,8 @@ run's bridge ``jgb<pid>``, one address per host (``10.213.<k>.<i+2>/24``; the br
 launcher's monitor and the recorder talk from, is ``.1``), loopback up, a multicast route on the
 veth and no other route: nothing leaves this machine. DDS then discovers across real network
 interfaces: discovery range SUBNET, every host's address a static peer (works without multicast
-too), and UDP only (Fast DDS's shared-memory transport would otherwise connect the namespaces
-through /dev/shm, which they share).
+too), and UDP only (juggler_interfaces.dds_profile: Fast DDS's shared-memory transport would
+otherwise connect the namespaces through /dev/shm, which they share).
 
 Removal: the launcher removes everything on exit; a watcher process of its own session removes
 it when the launcher dies without a word (SIGKILL: its pipe closes); and every start removes
@@ -24,45 +24,14 @@ import os
 import re
 import subprocess
 import sys
-import tempfile
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Callable
 
-__all__ = ['NetnsHosts', 'UDP_PROFILE_XML', 'parse_hosts', 'remove_stale', 'udp_only_profile']
+from juggler_interfaces.dds_profile import PROFILE_ENV, RECOVERY_ENV, write_fastdds_profile
+
+__all__ = ['NetnsHosts', 'parse_hosts', 'remove_stale']
 
 _NS = re.compile(r'^jg(\d+)h(\d+)$')
-
-UDP_PROFILE_XML = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors>
-    <transport_descriptor>
-      <transport_id>juggler_udp_only</transport_id>
-      <type>UDPv4</type>
-      <sendBufferSize>4194304</sendBufferSize>
-      <receiveBufferSize>4194304</receiveBufferSize>
-    </transport_descriptor>
-  </transport_descriptors>
-  <participant profile_name="juggler_hosts_participant" is_default_profile="true">
-    <rtps>
-      <userTransports>
-        <transport_id>juggler_udp_only</transport_id>
-      </userTransports>
-      <useBuiltinTransports>false</useBuiltinTransports>
-    </rtps>
-  </participant>
-</profiles>
-"""
-
-
-def udp_only_profile() -> Path:
-    path = Path(tempfile.gettempdir()) / f'juggler_fastdds_udp_{os.getuid()}.xml'
-    if not path.is_file() or path.read_text() != UDP_PROFILE_XML:
-        tmp = path.with_suffix(f'.{os.getpid()}.tmp')
-        tmp.write_text(UDP_PROFILE_XML)
-        tmp.replace(path)
-    return path
-
 
 def parse_hosts(spec: str, node_names: list[str]) -> list[list[str]]:
     """``"a,b;c;d,e"`` -> ``[['a', 'b'], ['c'], ['d', 'e']]``: every node placed exactly once."""
@@ -133,6 +102,10 @@ class NetnsHosts:
     def namespace(self, host: int) -> str:
         return f'jg{self.run_id}h{host}'
 
+    def veth(self, host: int) -> str:
+        """The bridge side of the host's link (its end in the namespace is ``eth0``)."""
+        return f'jgv{self.run_id}h{host}'
+
     def address(self, host: int) -> str:
         return f'{self.subnet}.{host + 2}'
 
@@ -155,7 +128,7 @@ class NetnsHosts:
             _ip('addr', 'add', f'{self.subnet}.1/24', 'dev', self.bridge)
             _ip('link', 'set', self.bridge, 'up')
             for i in range(self.n_hosts):
-                ns, veth = self.namespace(i), f'jgv{self.run_id}h{i}'
+                ns, veth = self.namespace(i), self.veth(i)
                 _ip('netns', 'add', ns)
                 _ip('link', 'add', veth, 'type', 'veth', 'peer', 'name', 'eth0', 'netns', ns)
                 _ip('link', 'set', veth, 'master', self.bridge)
@@ -189,7 +162,8 @@ class NetnsHosts:
         out = dict(env)
         out['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SUBNET'
         out['ROS_STATIC_PEERS'] = ';'.join(self.peers)
-        out['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(udp_only_profile())
+        out[PROFILE_ENV] = str(write_fastdds_profile(udp_only=True,
+                                                     recovery=env.get(RECOVERY_ENV)))
         return out
 
 

@@ -21,7 +21,12 @@ publishes each frame's states ahead on the tick grid, and a newer frame's refere
 tick replaces the older), else the newest one before it; one older than ``reference_timeout`` is
 replaced by a hold of the current position (a safe stop); a joint state older than ``state_timeout``
 (checked by a steady-clock watchdog) stops publishing, so the driver's own command timeout
-zeroes the torque.
+zeroes the torque. A joint state already older than ``state_timeout`` when it arrives (by its
+stamp against this node's clock: the driver's and this host's clocks must agree, as every
+real-time stamp comparison here assumes) is taken but not commanded (counted
+``stale_joint_state_skipped``): after a cut link the reliable stream delivers its backlog (up to
+the SENSOR depth, 2 s), and commanding each of those states, every command already too old for
+the driver, kept the arm stopped for seconds after the link was back (docs/results.md).
 """
 
 from __future__ import annotations
@@ -76,6 +81,7 @@ class TorqueControllerNode(Node):
             'reference_timeout', 0.05, _d('real time: older reference -> hold, s')).value)
         self.state_timeout = p('state_timeout', 0.05,
                                _d('real time: no joint state for this long -> stop, s')).value
+        self.state_timeout_ns = sec_to_ns(self.state_timeout)
         if self.source not in ('topic', 'hold'):
             raise ValueError(f'reference_source must be "topic" or "hold", got {self.source!r}')
 
@@ -160,6 +166,10 @@ class TorqueControllerNode(Node):
         if self._refused_stamp(stamp, 'joint state', self.newest_state):
             return
         self.newest_state = stamp
+        if not self.lockstep and \
+                self.get_clock().now().nanoseconds - stamp > self.state_timeout_ns:
+            self.diag.count('stale_joint_state_skipped')
+            return
         self._last_state_wall = time.monotonic()
         self.stopped = False
         if self.start_q is None:
@@ -253,6 +263,9 @@ class TorqueControllerNode(Node):
         cmd = conv.torque_command(stamp, self.joint_names, tau, exposure)
         cmd.header.frame_id = self.commander_id   # the hardware boundary's commander check
         self.cmd_pub.publish(cmd)
+        if not self.diag.counts['commands']:   # a (re)started controller says it is in charge
+            self.get_logger().info(f'commanding: first torque command, for the joint state '
+                                   f'stamped {stamp * 1e-9:.4f} s')
         self.diag.count('commands')
         # References before this stamp are consumed.
         for old in [s for s in self.references if s < stamp]:

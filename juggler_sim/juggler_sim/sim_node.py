@@ -24,7 +24,10 @@ there is no ``/clock``. A steady-clock timer serves the newest due tick: a tick 
 before the timer woke is a *missed cycle* (physics runs through it with the command valid then,
 its state is never published, it is counted as ``missed_cycles`` on /diagnostics; nothing waits
 for it: juggler_sim.tick_pacer). Each tick applies the newest command unless it is older than
-``command_timeout`` (zero torque, counted as ``stale_command_zero_torque``).
+``command_timeout`` (zero torque, counted as ``stale_command_zero_torque``). Each such stop is
+timed from this side (juggler_sim.command_watchdog: wall time from taking the last command to
+deciding the zero torque, and the command's age at the tick), logged when it starts and when a
+fresh command ends it, and the newest one is on /diagnostics (``stops``, ``last_stop/*``).
 
 One commander: a command whose commander id (``header.frame_id``) is not the commander's (the
 ``commander`` parameter, or the first id seen) is refused and counted (``second_commander``),
@@ -39,6 +42,7 @@ without holding it up).
 from __future__ import annotations
 
 import time
+from typing import Callable
 
 import numpy as np
 from rclpy.clock import Clock as RosClock
@@ -56,6 +60,7 @@ from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray, ImpactEvent, JointTorqueCommand
 from juggler_msgs.srv import PerturbBall, ResetBalls, SpawnBall
 from juggler_sim.ball_release import ScheduledRelease
+from juggler_sim.command_watchdog import CommandWatchdog, Stop
 from juggler_sim.commander_gate import CommanderGate, Endpoint
 from juggler_sim.scene import SceneOptions, get_robot
 from juggler_sim.tick_pacer import TickPacer
@@ -203,7 +208,15 @@ class SimNode(Node):
 
         self.k = 0                        # index of the tick whose command we await
         self._last_sent: dict[object, object] = {}   # publisher -> its newest tick message
-        self.latest_cmd: tuple[int, np.ndarray] | None = None
+        self.watchdog = CommandWatchdog(sec_to_ns(self.command_timeout), len(self.joint_names))
+        self._logged_starts = self._logged_ends = 0
+        if not self.lockstep:
+            self.diag.add_gauge('stops', lambda: str(len(self.watchdog.stops)))
+            for key, read in (('last_stop/at_s', lambda s: (s.tick_ns - self.t0_wall_ns) * 1e-9),
+                              ('last_stop/since_command_taken_s', lambda s: s.since_taken_s),
+                              ('last_stop/command_age_s', lambda s: s.command_age_s),
+                              ('last_stop/duration_s', lambda s: s.duration_s)):
+                self.diag.add_gauge(key, self._stop_gauge(read))
         self._waiting_since = time.monotonic()
         self._steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._report_intruders, clock=self._steady)
@@ -322,10 +335,7 @@ class SimNode(Node):
             self.diag.reject('bad_command', f'{exc}; applying dynamic braking')
             tau = None
         if not self.lockstep:
-            if tau is not None:
-                self.latest_cmd = (stamp, tau)
-            else:
-                self.latest_cmd = (stamp, self._braking())
+            self.watchdog.take(stamp, tau if tau is not None else self._braking(), time.time_ns())
             return
         if stamp < self.now_ns:
             self.diag.reject('late_command', f'command stamped {stamp * 1e-9:.4f} s arrived '
@@ -389,16 +399,41 @@ class SimNode(Node):
         self._publish_tick()
         self.create_timer(self.tick_ns * 1e-9, self._realtime_tick, clock=self._steady)
 
-    def _realtime_torque(self) -> np.ndarray:
+    def _realtime_torque(self, wall_ns: int) -> np.ndarray:
         """The torque of the period starting at the current tick: the newest fresh command."""
-        if self.latest_cmd is None:
+        if self.watchdog.newest is None:
             self.diag.count('no_command_zero_torque')
-            return np.zeros(len(self.joint_names))
-        stamp, cmd = self.latest_cmd
-        if (self.stamp_ns - stamp) * 1e-9 > self.command_timeout:
+        elif not self.watchdog.fresh(self.stamp_ns):
             self.diag.count('stale_command_zero_torque')
-            return np.zeros(len(self.joint_names))
-        return cmd
+        return self.watchdog.torque(self.stamp_ns, wall_ns)
+
+    def _stop_gauge(self, read: Callable[[Stop], float | None]) -> Callable[[], str]:
+        def gauge() -> str:
+            stop = self.watchdog.last_stop
+            value = None if stop is None else read(stop)
+            return '' if value is None else f'{value:.4f}'
+        return gauge
+
+    def _log_stops(self) -> None:
+        """One line when a stop starts and one when it ends (a fresh command), in order."""
+        stops = self.watchdog.stops
+        for i in range(self._logged_ends, len(stops)):
+            stop = stops[i]
+            if i >= self._logged_starts:
+                self.get_logger().warn(self._stop_text(stop))
+                self._logged_starts = i + 1
+            if stop.resumed_tick_ns is None:
+                break
+            self.get_logger().info(
+                f'resumed at t = {(stop.resumed_tick_ns - self.t0_wall_ns) * 1e-9:.3f} s: '
+                f'zero torque for {stop.duration_s:.3f} s')
+            self._logged_ends = i + 1
+
+    def _stop_text(self, stop: Stop) -> str:
+        return (f'zero torque from t = {(stop.tick_ns - self.t0_wall_ns) * 1e-9:.3f} s: '
+                f'{stop.since_taken_s * 1e3:.1f} ms after taking the last command, which was '
+                f'{stop.command_age_s * 1e3:.1f} ms old at that tick (command_timeout '
+                f'{self.command_timeout * 1e3:g} ms)')
 
     def _take_commands(self) -> None:
         """Every command received since the last tick, in order (the newest wins)."""
@@ -413,9 +448,12 @@ class SimNode(Node):
             return
         self._take_commands()
         impacts: list[Impact] = []
+        wall_ns = time.time_ns()
         for _ in range(ticks):   # the world does not wait: physics runs through missed ticks
-            impacts += self.world.step(self._realtime_torque(), self.steps_per_tick)
+            impacts += self.world.step(self._realtime_torque(wall_ns), self.steps_per_tick)
             self.k += 1
+        if self.watchdog.stops:
+            self._log_stops()
         self.diag.count('cycles')
         if missed:
             self.diag.count('missed_cycles', missed)

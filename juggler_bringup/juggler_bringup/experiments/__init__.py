@@ -9,6 +9,7 @@
     observer    [--duration S] [--param N.P=V]  observer errors; 10 % dropped frames: tracks kept?
     wall        [--hits N] [--seed S]      wall juggling (``wall`` scenario): N wall hits in a row?
     realtime    [--duration S]             hardware-like real time (realtime_experiment)
+    faults      [--trials cuts kills]      real time: link cuts, loss, node kills (fault_experiment)
     all         [--quick] [--seed S]       every one in turn; each figure beside docs/results.md's
 
 Every run is the ``one_ball`` scenario's six processes (launcher.GraphProcesses) in their own

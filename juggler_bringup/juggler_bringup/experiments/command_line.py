@@ -32,6 +32,7 @@ QUICK = {
     'wall': {'hits': 20},
     'realtime': {'duration': 30.0},
     'two_ball': {'releases': 4, 'strikes': 6},
+    'faults': {'cuts': [0.5], 'loss': 0.0, 'kill': ['torque_controller']},
 }
 
 
@@ -98,6 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     from juggler_bringup.two_ball_experiments import add_parser as add_two_ball
     add_two_ball(add)
+
+    from juggler_bringup.fault_experiment import add_parser as add_faults
+    add_faults(add)
 
     p = sub.add_parser('all', help='every experiment in turn, its figures beside the documented')
     p.set_defaults(handler=None)
