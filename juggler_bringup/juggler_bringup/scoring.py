@@ -58,6 +58,8 @@ class Impact:
     velocity_after: tuple[float, float, float]
     #: unit contact normal from the body toward the ball
     normal: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    #: velocity of the struck body's contact point (m/s)
+    body_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)

@@ -80,7 +80,7 @@ def trial(
 
     def attempt():
         with GraphRun(name, overrides, out_dir, scenario=SCENARIO) as run:
-            run.until(lambda: run.probe.drops > 0, max_sim=max_sim)
+            run.until(lambda: run.probe.drops + run.probe.other_drops > 0, max_sim=max_sim)
             return run.finish(None)
 
     result = run_retrying(attempt)
@@ -109,7 +109,8 @@ def exp_two_ball(args: argparse.Namespace) -> int:
 
         def attempt():
             with GraphRun(name, overrides, args.out, scenario=SCENARIO) as run:
-                run.until(lambda: run.probe.drops > 0 or run.probe.strikes >= strikes + 4,
+                run.until(lambda: run.probe.drops + run.probe.other_drops > 0
+                          or run.probe.strikes >= strikes + 4,
                           max_sim=RELEASE_BY + (2 * strikes + 10) * PERIOD / 2 + 5.0,
                           max_wall=args.max_wall * 60.0 if args.max_wall else None)
                 return run.finish(None)

@@ -15,15 +15,23 @@ with phase regulation (``phase_gain``, 0 = the pure eqs. 15-16 law;
 :mod:`juggler_control.two_juggle`). Each track id keeps its set point
 (:mod:`juggler_control.juggle_slots`); a ball that falls past the paddle or leaves reach is let go
 and the other juggled as a one-juggle, which /diagnostics says (``mode``, ``let_go/<id>``).
+
+Apex trim (:mod:`juggler_control.apex_trim`): each set point's law aims at the set point plus an
+integral of the apex errors the observer's states showed (``apex_trim_gain``, 0 = off), which
+removes the constant bias of the real impact from the ideal one of eq. (14); ``apex_trim/<slot>``
+on /diagnostics is the offset (mm).
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from juggler_control.apex_trim import ApexTrim
 from juggler_control.impact_model import predict_ball
 from juggler_control.juggle_slots import JuggleSlots
 from juggler_control.mirror_law import MirrorLaw, MirrorLawGains
@@ -40,6 +48,7 @@ from juggler_msgs.msg import BallState, BallStateArray, JointReference
 _GAIN_NAMES = ('kappa0', 'kappa1', 'kappa00', 'kappa01', 'kappa10', 'kappa11')
 _TWO_BALL_NAMES = ('second_apex_position', 'phase_gain', 'phase_max_trim', 'switch_ka', 'switch_kb',
                    'switch_kc')
+_TRIM_NAMES = ('apex_trim_gain', 'apex_trim_gate', 'apex_trim_max')
 
 
 class MirrorLawNode(Node):
@@ -72,12 +81,19 @@ class MirrorLawNode(Node):
                 float(getattr(SwitchGains(), name)),
                 _d(f"urgency sigma shape {name}"),
             )
+        trim = ApexTrim()
+        p('apex_trim_gain', trim.gain, _d('apex trim gain k of (T1) per flight (0 = off)'))
+        p('apex_trim_gate', trim.gate, _d('apex errors larger than this are not integrated, m'))
+        p('apex_trim_max', trim.max_trim, _d('largest apex trim per axis, m'))
         sheet = load_arm_datasheet(datasheet or None)
         self.geometry = sheet.geometry
         self.joint_names = list(sheet.joints.names)
         self.law = self._make_law({})
         self.two_law = self._make_two_law({})
         self.slots = self._make_slots()
+        self.trims = self._make_trims({})
+        self.previous: dict[int, np.ndarray] = {}   # track id -> its state of the tick before
+        self._aim()
         self.mode = ''
         self.add_on_set_parameters_callback(self._on_parameters)
 
@@ -86,6 +102,8 @@ class MirrorLawNode(Node):
             'ball states stamped further ahead of this node\'s clock are refused, s')).value)
         self.diag = NodeDiagnostics(self)
         self.diag.add_gauge('mode', lambda: self.mode)
+        for slot in range(2):
+            self.diag.add_gauge(f'apex_trim/{slot}', lambda slot=slot: self._trim_text(slot))
         self.ref_pub = self.create_publisher(JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
         self.create_subscription(BallStateArray, topics.BALL_STATES, self._on_balls, qos.SENSOR)
 
@@ -133,8 +151,62 @@ class MirrorLawNode(Node):
             slots.slot_of, slots.let_go = old.slot_of, old.let_go
         return slots
 
+    def _make_trims(self, changed: dict[str, object]) -> list[ApexTrim]:
+        """One trim per set point; a set point's learnt offset is kept across changes (the bias
+        is a property of the rig, nearly the same over the annulus)."""
+        def get(name: str):
+            return changed[name] if name in changed else self.get_parameter(name).value
+        old = getattr(self, 'trims', [])
+        trims = []
+        for slot in range(len(self.slots.apex_positions)):
+            trim = ApexTrim(gain=float(get('apex_trim_gain')), gate=float(get('apex_trim_gate')),
+                            max_trim=float(get('apex_trim_max')))
+            if slot < len(old):
+                trim.offset, trim.flights, trim.gated = old[slot].offset, old[slot].flights, \
+                    old[slot].gated
+            trims.append(trim)
+        return trims
+
+    def _set_point_laws(self) -> tuple[MirrorLaw, ...]:
+        return (self.law,) if self.two_law is None else self.two_law.laws
+
+    def _aim(self) -> None:
+        """The laws the reference comes from: each set point's law aimed at set point + trim."""
+        aimed = []
+        for law, trim in zip(self._set_point_laws(), self.trims):
+            x, y, z = trim.aim([*law.apex_position, law.apex_height])
+            aimed.append(MirrorLaw(apex_height=z, apex_position=(x, y), gains=law.gains,
+                                   geom=self.geometry))
+        self.aimed = tuple(aimed)
+        self.aimed_two = (None if self.two_law is None
+                          else replace(self.two_law, laws=self.aimed))
+
+    def _learn(self, in_play: dict[int, int], states: dict[int, np.ndarray]) -> None:
+        """(T1) for each ball in play that passed its apex since the tick before."""
+        moved = False
+        for slot, tid in in_play.items():
+            if tid not in self.previous:
+                continue
+            law = self._set_point_laws()[slot]
+            before = self.trims[slot].gated
+            if self.trims[slot].update([*law.apex_position, law.apex_height],
+                                       self.previous[tid], states[tid]) is not None:
+                moved = True
+                self.diag.count('apex_trim_flights')
+            elif self.trims[slot].gated > before:
+                self.diag.count('apex_trim_gated')
+        self.previous = states
+        if moved:
+            self._aim()
+
+    def _trim_text(self, slot: int) -> str:
+        if slot >= len(self.trims):
+            return '-'
+        u = self.trims[slot].offset * 1e3
+        return f'{u[0]:+.1f} {u[1]:+.1f} {u[2]:+.1f} mm ({self.trims[slot].flights} flights)'
+
     def _on_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        watched = {'apex_height', 'apex_position', *_GAIN_NAMES, *_TWO_BALL_NAMES}
+        watched = {'apex_height', 'apex_position', *_GAIN_NAMES, *_TWO_BALL_NAMES, *_TRIM_NAMES}
         changed = {p.name: p.value for p in params if p.name in watched}
         if not changed:
             return SetParametersResult(successful=True)
@@ -142,6 +214,8 @@ class MirrorLawNode(Node):
             law, two_law = self._make_law(changed), self._make_two_law(changed)
             self.law, self.two_law = law, two_law
             self.slots = self._make_slots()
+            self.trims = self._make_trims(changed)
+            self._aim()
         except (ValueError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self.get_logger().info(f'set point now apex {self.law.apex_height:.3f} m at '
@@ -181,6 +255,7 @@ class MirrorLawNode(Node):
             self.diag.add_gauge(f'let_go/{tid}', lambda why=why: why)
             self.get_logger().warning(f'ball {tid} let go: {why}')
         self._set_mode(in_play)
+        self._learn(in_play, states)
         # the frame behind the reference (latency is measured from it): the newest of the balls used
         exposure = max(
             (b.last_measurement_ns for b in balls if b.id in in_play.values()), default=0
@@ -210,10 +285,9 @@ class MirrorLawNode(Node):
         """m_II of eq. (15) for two balls in play, else the one-juggle of the ball's own set
         point."""
         if len(in_play) == 2:
-            return self.two_law.reference(states[in_play[0]], states[in_play[1]])
+            return self.aimed_two.reference(states[in_play[0]], states[in_play[1]])
         (slot, tid), = in_play.items()
-        law = self.law if self.two_law is None else self.two_law.laws[slot]
-        return law.reference(states[tid])
+        return self.aimed[slot].reference(states[tid])
 
     def _set_mode(self, in_play: dict[int, int]) -> None:
         if not in_play:

@@ -87,7 +87,8 @@ def read_bag(bag: Path) -> BagContents:
             if conn.topic == IMPACTS_TOPIC:
                 impacts.append(Impact(stamp_seconds(msg.header), int(msg.ball_id), str(msg.body),
                                       _xyz(msg.position), _xyz(msg.ball_velocity_before),
-                                      _xyz(msg.ball_velocity_after), _xyz(msg.normal)))
+                                      _xyz(msg.ball_velocity_after), _xyz(msg.normal),
+                                      _xyz(msg.body_velocity)))
                 continue
             target = truth if conn.topic == TRUTH_TOPIC else states
             t = stamp_seconds(msg.header)

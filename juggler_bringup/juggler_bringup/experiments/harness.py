@@ -121,7 +121,7 @@ class GraphRun:
         return (f'[{self.name}] sim {self.monitor.node.sim_time:7.1f} s | wall '
                 f'{time.monotonic() - self._wall0:6.0f} s | RTF '
                 f'{self.monitor.node.real_time_factor():4.2f} | strikes {p.strikes} | '
-                f'drops {p.drops}')
+                f'drops {p.drops}' + (f' (respawned {p.respawns})' if p.respawns else ''))
 
     def until(self, done: Callable[[], bool], max_sim: float | None = None,
               max_wall: float | None = None, period_s: float = 15.0) -> bool:
@@ -132,6 +132,12 @@ class GraphRun:
 
         def finished() -> bool:
             if done():
+                return True
+            if self.probe.ended:     # whatever ``done`` waits for cannot come any more
+                print(f'[{self.name}] ball lost ({self.probe.drops} drops, {self.probe.lost} '
+                      f'without a floor bounce, {self.probe.respawns} respawns): run ended',
+                      flush=True)
+                limited['hit'] = True
                 return True
             now, sim = time.monotonic(), self.monitor.node.sim_time
             if sim != last['sim']:

@@ -26,6 +26,9 @@ def exp_kicks(args: argparse.Namespace) -> int:
             dv = (args.speed * math.cos(angle), args.speed * math.sin(angle), 0.0)
             run.probe.arm_kick(dv)
             run.until(lambda: not run.probe.kick_pending)
+            if run.probe.ended:     # respawned MAX_RESPAWNS times: the rest cannot be run
+                print(f'[kicks] run ended before trial {trial + 1}', flush=True)
+                break
             strikes = run.probe.strikes
             print(f'[kicks] trial {trial + 1}: kick ({dv[0]:+.3f}, {dv[1]:+.3f}) m/s at sim '
                   f'{run.probe.kick_times[-1]:.3f} s, after strike {strikes}', flush=True)
@@ -46,7 +49,8 @@ def exp_kicks(args: argparse.Namespace) -> int:
               f'{"-" if o.flights_to_recover is None else o.flights_to_recover + 1:>15}  '
               f'{"yes" if o.dropped else "no":>4}  '
               f'{"yes" if o.recovered else ("INCOMPLETE" if not o.complete else "no"):>9}')
-    print(f'  recovered {sum(o.recovered for o in outcomes)}/{len(outcomes)}')
+    print(f'  recovered {sum(o.recovered for o in outcomes)}/{len(outcomes)}; ball respawned '
+          f'{run.probe.respawns} times ({run.probe.lost} lost without a floor bounce)')
     args.figures.update({
         'kicks.recovered': f'{sum(o.recovered for o in outcomes)}/{len(outcomes)}',
         'kicks.dropped': f'{sum(o.dropped for o in outcomes)}/{len(outcomes)}'})

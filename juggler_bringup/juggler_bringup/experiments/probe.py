@@ -34,6 +34,12 @@ class RunStalled(ExperimentError):
 KICK_RISE_FRACTION = 1.0 / math.sqrt(2.0)
 #: the node whose set point the set-point experiment changes
 LAW_NODE = '/mirror_law'
+#: ball 0 with no strike for this long (sim s) is lost even without a floor bounce (it came to
+#: rest on the arm, or rolls): counted as a drop (and respawned), so no experiment waits for ever
+#: for a strike that cannot come. Longer than any flight here (<= 1.3 s) plus the first fall.
+LOST_AFTER_S = 4.0
+#: a run whose ball was respawned more often than this ends (the law cannot catch it)
+MAX_RESPAWNS = 5
 
 
 class ExperimentProbe(Node):
@@ -44,8 +50,14 @@ class ExperimentProbe(Node):
         super().__init__('juggler_experiment', context=context)
         self.respawn_on_drop = respawn_on_drop
         self.strikes = self.drops = 0
+        self.lost = 0           # drops without a floor bounce: LOST_AFTER_S without a strike
+        self.respawns = 0
+        self.other_drops = 0    # floor bounces of the other balls (the two-juggle's ball 1, ...)
         self.kick_times: list[float] = []
         self._last_body: str | None = None
+        self._other_last: dict[int, str] = {}
+        self._last_strike_t: float | None = None   # sim time of the last strike (or of the start)
+        self._counted_lost = False
         self._rise_speed: float | None = None   # vz after the last paddle impact
         self._kick: tuple[float, float, float] | None = None
         self.create_subscription(ImpactEvent, topics.SIM_IMPACTS, self._on_impact, qos.EVENTS)
@@ -65,20 +77,47 @@ class ExperimentProbe(Node):
             raise ExperimentError(f'no service {topics.SIM_PERTURB_BALL}')
         self._kick = delta_velocity
 
+    @property
+    def ended(self) -> bool:
+        """The run cannot go on: ball 0 lost for good (no respawn, or too many of them)."""
+        return ((self.drops > 0 and not self.respawn_on_drop)
+                or self.respawns > MAX_RESPAWNS)
+
     def _on_impact(self, msg: ImpactEvent) -> None:
         if msg.ball_id != 0:
+            if is_drop(self._other_last.get(msg.ball_id), msg.body):
+                self.other_drops += 1
+            self._other_last[msg.ball_id] = msg.body
             return
+        t = to_ns(msg.header.stamp) * 1e-9
+        previous, self._last_body = self._last_body, msg.body
         if is_strike(msg.body):
             self.strikes += 1
             self._rise_speed = float(msg.ball_velocity_after.z)
-        elif is_drop(self._last_body, msg.body):
-            self.drops += 1
-            self._rise_speed = None
-            if self.respawn_on_drop:
-                self.reset.call_async(ResetBalls.Request(respawn=True))
-        self._last_body = msg.body
+            self._last_strike_t, self._counted_lost = t, False
+        elif is_drop(previous, msg.body) and not self._counted_lost:
+            self._dropped(t)
+
+    def _dropped(self, t: float) -> None:
+        """Ball 0 is down (a floor bounce, or lost): count it once, respawn if asked."""
+        self.drops += 1
+        self._counted_lost = True
+        self._rise_speed = None
+        if self.respawn_on_drop:
+            self.respawns += 1
+            # the respawned ball gets its own LOST_AFTER_S; the floor bounces before the reset
+            # lands are not drops (floor after floor), a respawned ball never struck is lost
+            self._last_strike_t = t
+            self._counted_lost = False
+            self.reset.call_async(ResetBalls.Request(respawn=True))
 
     def _on_truth(self, msg: BallStateArray) -> None:
+        t = to_ns(msg.header.stamp) * 1e-9
+        if self._last_strike_t is None:
+            self._last_strike_t = t
+        elif not self._counted_lost and t - self._last_strike_t > LOST_AFTER_S:
+            self.lost += 1
+            self._dropped(t)
         if self._kick is None or not self._rise_speed:
             return
         ball = next((b for b in msg.balls if b.id == 0), None)
