@@ -9,8 +9,9 @@ the observer reports it lost, or once it is ``drop_margin`` below the impact hei
 the paddle), or outside ``max_radius`` of its apex horizontally (kicked out of reach) -- for
 ``let_go_after`` seconds on end: an observer state that runs a few frames through the paddle
 before the first post-impact measurement corrects it (a missed impact prediction, measured: 16 ms
-at 0.02 m below the paddle) must not cost the ball. With one slot nothing is let go (there is no
-other ball to turn to): that is the one-ball law as it was.
+at 0.02 m below the paddle) must not cost the ball. With one slot the same holds: a lost ball is
+let go and the slot goes to the next track (a ball dropped in anew), so the paddle leaves the
+old ball on the floor and waits under the apex point for the new one.
 """
 
 from __future__ import annotations
@@ -76,8 +77,6 @@ class JuggleSlots:
                         w[0] - self.apex_positions[s][0], w[1] - self.apex_positions[s][1]
                     ),
                 )
-            if len(self.apex_positions) < 2:
-                continue
             why = self._out_of_play(balls[tid], self.slot_of[tid])
             if why is None:
                 self.out_since.pop(tid, None)

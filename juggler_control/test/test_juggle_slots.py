@@ -34,8 +34,13 @@ def test_ids_keep_their_set_point_and_a_fallen_ball_is_let_go() -> None:
     assert in_play == {} and 'out of reach' in let_go[0][1]
 
 
-def test_one_set_point_never_lets_go() -> None:
+def test_one_set_point_lets_a_lost_ball_go_for_the_next() -> None:
+    """One ball on the floor (its track still coasting) and a new one dropped in: the slot goes
+    to the new one once the old has been out of play for let_go_after (it held it before)."""
     slots = JuggleSlots(APEXES[:1], impact_height=0.07)
-    in_play, let_go = slots.assign({0: ball(0.0, 0.0, -0.5), 1: ball(0.03, 0.35, 0.5)}, 0.0)
-    in_play, let_go = slots.assign({0: ball(0.0, 0.0, -0.5), 1: ball(0.03, 0.35, 0.5)}, 1.0)
-    assert in_play == {0: 0} and not let_go         # the lowest id, as the one-ball law did
+    in_play, let_go = slots.assign({0: ball(0.0, 0.3, -0.5), 1: ball(0.03, 0.35, 0.5)}, 0.0)
+    assert in_play == {0: 0} and not let_go
+    in_play, let_go = slots.assign({0: ball(0.0, 0.3, -0.5), 1: ball(0.03, 0.35, 0.5)}, 0.2)
+    assert in_play == {0: 1} and [tid for tid, _ in let_go] == [0] and 'below' in let_go[0][1]
+    in_play, let_go = slots.assign({1: ball(0.03, 0.35, 0.2, -2.0)}, 0.3)
+    assert in_play == {0: 1} and not let_go
