@@ -3,10 +3,10 @@
     M(q) qdd + C(q, qd) qd + g(q) + D qd + Fc sign(qd) = tau
 
 integrated by semi-implicit Euler in steps of at most ``max_step`` per control period (the torque is
-held, as a driver holds it). sign is smoothed to tanh(qd / COULOMB_SMOOTHING): the friction's slope
-Fc / smoothing over the joint's inertia must stay well below 1 / step, or the explicit friction
-oscillates about zero speed. Used by tests and by the adaptive calibration's comparison runs; the
-MuJoCo simulator is the other plant.
+held, as a driver holds it). sign is smoothed to tanh(qd / COULOMB_SMOOTHING)
+(``coulomb_friction``): the friction's slope Fc / smoothing over the joint's inertia must stay well
+below 1 / step, or the explicit friction oscillates about zero speed. Used by tests and by the
+adaptive calibration's comparison runs; the MuJoCo simulator is the other plant.
 """
 
 from __future__ import annotations
@@ -14,12 +14,13 @@ from __future__ import annotations
 import numpy as np
 
 from juggler_control.arm_parameter_file import ArmModel
+from juggler_control.coulomb_friction import DEFAULT_COULOMB_SMOOTHING, coulomb_torque
 from juggler_control.serial_chain_dynamics import SerialChainDynamics
 
 Array = np.ndarray
 
 #: rad/s: below this speed Coulomb friction ramps (tanh) through zero.
-COULOMB_SMOOTHING = 0.05
+COULOMB_SMOOTHING = DEFAULT_COULOMB_SMOOTHING
 
 
 class ArmPlant:
@@ -40,7 +41,7 @@ class ArmPlant:
         substeps = max(1, int(np.ceil(dt / self.max_step - 1e-9)))
         h = dt / substeps
         for _ in range(substeps):
-            friction = self.coulomb * np.tanh(self.qd / COULOMB_SMOOTHING)
+            friction = coulomb_torque(self.coulomb, self.qd, COULOMB_SMOOTHING)
             qdd = self.dynamics.forward_dynamics(self.q, self.qd, tau - friction)
             self.qd = self.qd + h * qdd
             self.q = self.q + h * self.qd

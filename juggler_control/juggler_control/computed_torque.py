@@ -8,14 +8,17 @@ mirror-law trajectory; the two-juggle needed "an inverse dynamics scheme that ma
 model of the robot's Lagrangian dynamics". Both are here:
 
     computed torque:  tau = M(q) (qdd_ref + Kp (q_ref - q) + Kd (qd_ref - qd)) + C(q, qd) qd + g(q)
-    + D qd
+    + D qd + Fc tanh(qd_ref / v_s)
     pd_only:          tau = Kp_t (q_ref - q) + Kd_t (qd_ref - qd) + g(q)
 
 With an exact model, computed torque makes every joint's error obey e'' + Kd e' + Kp e = 0
-(decoupled, independent of the configuration). pd_only keeps gravity compensation (only g(q), the
-best-known part of the model: without it the paddle rod sags by g/Kp) and uses fixed torque gains
-Kp_t = m_jj Kp, Kd_t = m_jj Kd with m_jj the diagonal of M at the nominal pose (default the
-Buehgler's paddle level, q = (0, -pi/2, 0)), so both modes have the same bandwidth there.
+(decoupled, independent of the configuration). The Coulomb friction Fc of the parameter file
+(identified by ``juggler calibrate arm``; zero in the nominal datasheets) is a feedforward at the
+reference velocity, smoothed over v_s (``coulomb_friction`` argues both choices). pd_only keeps
+gravity compensation (only g(q), the best-known part of the model: without it the paddle rod sags
+by g/Kp) and uses fixed torque gains Kp_t = m_jj Kp, Kd_t = m_jj Kd with m_jj the diagonal of M
+at the nominal pose (default the Buehgler's paddle level, q = (0, -pi/2, 0)), so both modes have
+the same bandwidth there.
 
 Reference safety: q_ref is clamped into [min + margin, max - margin] of the datasheet's joint range;
 on a clamped joint qd_ref and qdd_ref are zeroed, so the reference is a consistent "stop at the
@@ -32,6 +35,7 @@ from typing import Protocol
 import numpy as np
 
 from juggler_control.arm_dynamics import ArmDynamics
+from juggler_control.coulomb_friction import DEFAULT_COULOMB_SMOOTHING, coulomb_torque
 from juggler_description.buehgler_kinematics import default_datasheet
 
 Array = np.ndarray
@@ -111,7 +115,9 @@ class ComputedTorqueController:
     """tau(q, qd, reference): computed torque, or PD + gravity with ``pd_only``.
 
     ``model`` and ``joints`` default to the packaged Buehgler datasheet; ``nominal_pose`` is where
-    pd_only's torque gains are matched (default the Buehgler's paddle-level pose).
+    pd_only's torque gains are matched (default the Buehgler's paddle-level pose). ``coulomb``
+    (N m per joint, default none) is compensated at the reference velocity, smoothed over
+    ``coulomb_smoothing`` (rad/s), in computed-torque mode.
     """
 
     model: ArmModel | None = None
@@ -120,6 +126,8 @@ class ComputedTorqueController:
     pd_only: bool = False
     joint_margin: float = DEFAULT_JOINT_MARGIN
     nominal_pose: Array = field(default_factory=lambda: NOMINAL_POSE.copy())
+    coulomb: Array | None = None
+    coulomb_smoothing: float = DEFAULT_COULOMB_SMOOTHING
 
     def __post_init__(self) -> None:
         self.model = ArmDynamics() if self.model is None else self.model
@@ -130,8 +138,9 @@ class ComputedTorqueController:
         self.kp = np.asarray(self.gains.kp, dtype=float)
         self.kd = np.asarray(self.gains.kd, dtype=float)
         dof = len(self.q_min)
+        self.fc = np.zeros(dof) if self.coulomb is None else np.asarray(self.coulomb, dtype=float)
         for name, v in (('kp', self.kp), ('kd', self.kd), ('torque_max', self.tau_max),
-                        ('nominal_pose', np.asarray(self.nominal_pose))):
+                        ('nominal_pose', np.asarray(self.nominal_pose)), ('coulomb', self.fc)):
             if v.shape != (dof,):
                 raise ValueError(f'{name} needs {dof} values (one per actuated joint), '
                                  f'got {v.tolist()}')
@@ -166,6 +175,8 @@ class ComputedTorqueController:
             # M(q) acc + C qd + g + D qd in one recursive Newton-Euler pass (half the cost of
             # building M and the bias separately).
             tau = self.model.inverse_dynamics(q, qd, qdd_ref + self.kp * e + self.kd * ed)
+            if self.fc.any():
+                tau = tau + coulomb_torque(self.fc, qd_ref, self.coulomb_smoothing)
         clipped = np.clip(tau, -self.tau_max, self.tau_max)
         return TorqueCommand(
             tau=clipped, tau_unclipped=tau, saturated=clipped != tau, reference_clamped=clamped

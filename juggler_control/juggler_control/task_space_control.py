@@ -10,8 +10,10 @@ Eq. (8): tau = J_R^T (M_R u_R + C_R xdot_R + N_R), with the task-space model of 
 
 and turns eq. (4) into xdd_R = u_R (eqs. 9-10). The new input is a PD on the racket pose:
 u_R = xdd_d + Kp (x_d - x_R) + Kd (xd_d - xd_R), the angle errors wrapped. The datasheet's viscous
-joint friction D qd is compensated too (eq. 1 has none; the simulated arm does). Torques clip at the
-datasheet limits.
+joint friction D qd is compensated too (eq. 1 has none; the simulated arm does), and so is the
+datasheet's Coulomb friction Fc (identified by ``juggler calibrate arm``), as the joint controller
+does it: Fc tanh(qd_d / v_s) at the reference's joint velocity qd_d = J_R^-1 xd_d
+(``coulomb_friction``). Torques clip at the datasheet limits.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from juggler_control.coulomb_friction import DEFAULT_COULOMB_SMOOTHING, coulomb_torque
 from juggler_control.serial_chain_dynamics import SerialChainDynamics
 from juggler_description.wall_arm_kinematics import (
     WallArm,
@@ -56,9 +59,11 @@ class TaskSpaceController:
     """Eqs. (8)-(10): racket-pose reference (x_d, xd_d, xdd_d) and joint state in, joint torques
     out."""
 
-    def __init__(self, arm: WallArm | None = None, gains: TaskSpaceGains | None = None) -> None:
+    def __init__(self, arm: WallArm | None = None, gains: TaskSpaceGains | None = None,
+                 coulomb_smoothing: float = DEFAULT_COULOMB_SMOOTHING) -> None:
         self.arm = default_wall_arm() if arm is None else arm
         self.gains = TaskSpaceGains() if gains is None else gains
+        self.coulomb_smoothing = coulomb_smoothing
         self.dynamics = wall_arm_dynamics(self.arm)
 
     def pd_input(self, x_d: Array, xd_d: Array, xdd_d: Array, x: Array, xd: Array) -> Array:
@@ -75,8 +80,12 @@ class TaskSpaceController:
     def torque(self, q: Array, qd: Array, x_d: Array, xd_d: Array, xdd_d: Array) -> Array:
         """The clipped joint torques that make the racket track the reference."""
         x = racket_pose(q, self.arm)
-        xd = racket_jacobian(q, self.arm) @ np.asarray(qd, float)
+        j = racket_jacobian(q, self.arm)
+        xd = j @ np.asarray(qd, float)
         tau = self.compensator(q, qd, self.pd_input(x_d, xd_d, xdd_d, x, xd))
+        if self.arm.coulomb.any():
+            qd_d = np.linalg.solve(j, np.asarray(xd_d, float))
+            tau = tau + coulomb_torque(self.arm.coulomb, qd_d, self.coulomb_smoothing)
         return np.clip(tau, -self.arm.torque_max, self.arm.torque_max)
 
     def task_space_model(self, q: Array, qd: Array) -> tuple[Array, Array, Array]:

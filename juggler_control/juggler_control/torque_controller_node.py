@@ -1,5 +1,8 @@
 """torque_controller: tracks ``joint_reference`` with inverse dynamics + PD (section 2.4).
 
+The datasheet's ``coulomb`` friction (N m per joint, from ``juggler calibrate arm``) is compensated
+as a feedforward Fc tanh(qd_ref / coulomb_smoothing) in every mode but ``pd_only``.
+
 Subscribes ``joint_states`` and ``joint_reference``, publishes ``joint_torque_cmd`` stamped
 with the joint-state time it is for. The dynamic model is the controller's own
 (``config/buehgler_arm.yaml``, ``config/wall_arm.yaml``), never the simulator's internals.
@@ -44,6 +47,7 @@ from juggler_control.computed_torque import (
     ComputedTorqueController,
     TrackingGains,
 )
+from juggler_control.coulomb_friction import DEFAULT_COULOMB_SMOOTHING
 from juggler_control.frame_latency import FrameLatency
 from juggler_control.racket_reference import JointReference as JointRef
 from juggler_control.racket_reference import pose_reference
@@ -82,6 +86,9 @@ class TorqueControllerNode(Node):
         self.state_timeout = p('state_timeout', 0.05,
                                _d('real time: no joint state for this long -> stop, s')).value
         self.state_timeout_ns = sec_to_ns(self.state_timeout)
+        self.coulomb_smoothing = p('coulomb_smoothing', DEFAULT_COULOMB_SMOOTHING, _d(
+            'the datasheet\'s Coulomb friction Fc is compensated as Fc tanh(qd_ref / this), '
+            'rad/s')).value
         if self.source not in ('topic', 'hold'):
             raise ValueError(f'reference_source must be "topic" or "hold", got {self.source!r}')
 
@@ -94,7 +101,8 @@ class TorqueControllerNode(Node):
             sheet = load_arm_datasheet(datasheet or None)
             self.joint_names = list(sheet.joints.names)
             self.controller = ComputedTorqueController(
-                ArmDynamics(sheet), sheet.joints, TrackingGains(kp=tuple(kp), kd=tuple(kd)))
+                ArmDynamics(sheet), sheet.joints, TrackingGains(kp=tuple(kp), kd=tuple(kd)),
+                coulomb=np.array(sheet.joints.coulomb), coulomb_smoothing=self.coulomb_smoothing)
             self._torque = lambda q, qd, ref: self.controller.torque(q, qd, *ref,
                                                                      pd_only=self.pd_only)
         else:
@@ -137,7 +145,8 @@ class TorqueControllerNode(Node):
             kp = p('kp', list(defaults.kp), _d('racket pose gains [x y z thRx thRy], 1/s^2')).value
             kd = p('kd', list(defaults.kd), _d('racket pose gains [x y z thRx thRy], 1/s')).value
             self.controller = TaskSpaceController(arm, TaskSpaceGains(np.asarray(kp, float),
-                                                                      np.asarray(kd, float)))
+                                                                      np.asarray(kd, float)),
+                                                  self.coulomb_smoothing)
 
             def torque(q: np.ndarray, qd: np.ndarray, ref: tuple) -> np.ndarray:
                 pose = pose_reference(JointRef(*ref), arm)
@@ -149,7 +158,8 @@ class TorqueControllerNode(Node):
             kd = p('kd', [2.0 * w] * 5, _d('velocity gains, 1/s (per joint)')).value
             self.controller = ComputedTorqueController(
                 wall_arm_dynamics(arm), arm, TrackingGains(kp=tuple(kp), kd=tuple(kd)),
-                nominal_pose=np.array(home_pose('wall_arm')))
+                nominal_pose=np.array(home_pose('wall_arm')), coulomb=arm.coulomb,
+                coulomb_smoothing=self.coulomb_smoothing)
             self._torque = lambda q, qd, ref: self.controller.torque(q, qd, *ref,
                                                                      pd_only=self.pd_only)
         else:

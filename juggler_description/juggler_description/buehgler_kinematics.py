@@ -51,13 +51,15 @@ class LinkInertia:
 
 @dataclass(frozen=True)
 class JointLimits:
-    """Joint names, position range (rad), torque limits (N m) and viscous damping (N m s / rad)."""
+    """Joint names, position range (rad), torque limits (N m), viscous damping (N m s / rad) and
+    Coulomb friction (N m; optional ``coulomb`` in the datasheet, written by identification)."""
 
     names: tuple[str, str, str]
     position_min: tuple[float, float, float]
     position_max: tuple[float, float, float]
     torque_max: tuple[float, float, float]
     damping: tuple[float, float, float]
+    coulomb: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -97,6 +99,7 @@ def load_arm_datasheet(path: str | Path | None = None) -> ArmDatasheet:
         position_max=_triple(j['position_max']),
         torque_max=_triple(j['torque_max']),
         damping=_triple(j['damping']),
+        coulomb=_triple(j.get('coulomb', [0.0, 0.0, 0.0])),
     )
     return ArmDatasheet(geometry=geometry, links=links, joints=joints)  # type: ignore[arg-type]
 

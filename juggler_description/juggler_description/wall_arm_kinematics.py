@@ -17,7 +17,7 @@ k_yp, k_ytheta > 0 stabilises (see wall_law.py). Geometry: config/wall_arm.yaml.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
@@ -54,6 +54,9 @@ class WallArm:
     position_max: Array
     torque_max: Array
     damping: Array
+    #: Coulomb friction per actuator, N m (optional ``coulomb`` in the datasheet; identification
+    #: writes it)
+    coulomb: Array = field(default_factory=lambda: np.zeros(5))
 
 
 def rigid_body(raw: dict) -> RigidBody:
@@ -101,6 +104,7 @@ def load_wall_arm(path: str | Path | None = None) -> WallArm:
             np.array(act[k], dtype=float)
             for k in ("position_min", "position_max", "torque_max", "damping")
         ),
+        np.array(act.get("coulomb", [0.0] * len(names)), dtype=float),
     )
 
 
