@@ -5,7 +5,8 @@
     juggler calibrate arm --robot R --output FILE.yaml (--bag BAG | --live | --simulate) [--sim-arm
     FILE]
                           [--duration S] [--max-condition C] [--held-out F] [--write-excitation F]
-    juggler calibrate cameras --points FILE.yaml --output FILE.yaml
+    juggler calibrate cameras (--points F.yaml | --simulate --robot R [--sim-overrides F])
+                              --output FILE.yaml
     juggler calibrate restitution BAG --robot R [--output FILE.yaml]
 
 ``perturb`` writes a deliberately wrong rig for the simulator (the arm file for ``juggler_sim``'s
@@ -371,9 +372,51 @@ def _arm(args: argparse.Namespace) -> int:
     return 0
 
 
+def read_sim_overrides(path: str | Path | None) -> dict[str, str]:
+    """``perturb``'s sim_overrides.txt (NODE.NAME=VALUE lines) as a dict; {} for None."""
+    if not path:
+        return {}
+    out = {}
+    for line in Path(path).read_text(encoding='utf-8').splitlines():
+        if '=' in line:
+            key, value = line.split('=', 1)
+            out[key.strip()] = value.strip()
+    return out
+
+
+def _simulated_rig(robot: str, overrides: dict[str, str]):
+    """The simulated hardware of a calibration run: the MuJoCo arm (the overrides' arm_parameters)
+    and the camera pair (their position / target), as the simulator and camera nodes take them."""
+    from dataclasses import replace
+
+    from juggler_sim.scene import SceneOptions, get_robot
+    from juggler_sim.world import SimWorld
+
+    stereo = get_robot(robot).stereo
+    for name in ('position', 'target'):
+        value = overrides.get(f'stereo_camera.{name}')
+        if value is not None:
+            stereo = replace(stereo, **{name: tuple(yaml.safe_load(value))})
+    world = SimWorld(SceneOptions(robot=robot, n_balls=1, cameras=False),
+                     arm_parameters=overrides.get('juggler_sim.arm_parameters', ''))
+    return world, SceneOptions(robot=robot, n_balls=1, stereo=stereo)
+
+
+def _write_camera_pose(output: str | Path, pose: list[float], comment: str) -> None:
+    Path(output).write_text(
+        f'# juggler calibrate cameras: {comment}\n'
+        + yaml.safe_dump({'stereo_processor': {'ros__parameters': {'camera_pose': pose}}},
+                         default_flow_style=None), encoding='utf-8')
+
+
 def _cameras(args: argparse.Namespace) -> int:
     from juggler_vision.camera_registration import pose_vector, register_stereo
 
+    if args.simulate:
+        return _cameras_simulated(args)
+    if not args.points:
+        print('juggler calibrate cameras: give --points FILE or --simulate', file=sys.stderr)
+        return 2
     raw = yaml.safe_load(Path(args.points).read_text(encoding='utf-8'))
     try:
         reg = register_stereo(np.array(raw['world']), np.array(raw['left']), np.array(raw['right']),
@@ -382,10 +425,8 @@ def _cameras(args: argparse.Namespace) -> int:
         print(f'juggler calibrate cameras: {exc}', file=sys.stderr)
         return 3
     pose = pose_vector(reg.camera_to_world)
-    Path(args.output).write_text(
-        f'# juggler calibrate cameras: {reg.points} markers, reprojection RMS {reg.rms_px:.3f} px\n'
-        + yaml.safe_dump({'stereo_processor': {'ros__parameters': {'camera_pose': pose}}},
-                         default_flow_style=None), encoding='utf-8')
+    _write_camera_pose(args.output, pose,
+                       f'{reg.points} markers, reprojection RMS {reg.rms_px:.3f} px')
     print(
         f"camera_pose {np.round(pose, 6).tolist()} (reprojection RMS {reg.rms_px:.3f} px), wrote "
         f"{args.output}"
@@ -393,8 +434,65 @@ def _cameras(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cameras_simulated(args: argparse.Namespace) -> int:
+    """The marker tour on the simulated rig (juggler_bringup.marker_calibration)."""
+    from juggler_bringup.marker_calibration import (
+        PoseTour,
+        marker_observations,
+        plan_marker_poses,
+        triangulation_rms,
+    )
+    from juggler_control.arm_parameter_file import load_arm_model
+    from juggler_sim.stereo_geometry import StereoGeometry
+    from juggler_sim.stereo_rig import StereoRenderer
+    from juggler_vision.camera_registration import pose_difference, pose_vector, register_stereo
+
+    started = time.process_time()
+    overrides = read_sim_overrides(args.sim_overrides)
+    world, scene = _simulated_rig(args.robot, overrides)
+    model = load_arm_model(args.robot, args.datasheet or None)
+    # hold: 0.3 s to settle, then the frames at the cameras' 60 Hz
+    tour = PoseTour.through(plan_marker_poses(args.robot, args.poses, seed=args.seed),
+                            hold=0.3 + args.frames / 60.0)
+    t, q, _, _ = simulate_excitation(world, model, tour)
+    with StereoRenderer(scene, seed=args.seed, marker=True) as renderer:
+        obs = marker_observations(args.robot, tour, t, q, renderer, frames=args.frames)
+    try:
+        reg = register_stereo(obs.world, obs.left, obs.right, obs.p_left, obs.p_right)
+    except ValueError as exc:
+        print(f'juggler calibrate cameras: {exc}', file=sys.stderr)
+        return 3
+    nominal = _camera_to_world(StereoGeometry(scene.robot_description.stereo))
+    lines = [f'{len(obs.world)} of {args.poses} marker poses ({args.frames} frames each; left '
+             f'out: {obs.left_out}), reprojection RMS {reg.rms_px:.3f} px',
+             f'marker triangulation RMS vs forward kinematics: nominal pose '
+             f'{1000 * triangulation_rms(obs, nominal):.2f} mm -> registered '
+             f'{1000 * triangulation_rms(obs, reg.camera_to_world):.2f} mm']
+    if 'stereo_camera.position' in overrides:
+        # the report's check only: the simulated rig's true left optical frame
+        truth = _camera_to_world(StereoGeometry(scene.stereo_config))
+        for label, pose in (('nominal', nominal), ('left PnP', reg.pnp_left),
+                            ('right PnP', reg.pnp_right_as_left),
+                            ('registered', reg.camera_to_world)):
+            d, a = pose_difference(pose, truth)
+            lines.append(f'{label} pose vs the simulated rig: {1000 * d:.3f} mm, {a:.4f} deg')
+    pose = pose_vector(reg.camera_to_world)
+    _write_camera_pose(args.output, pose, '; '.join(lines))
+    print('\n'.join(lines))
+    print(f'camera_pose {np.round(pose, 6).tolist()}; wrote {args.output} '
+          f'({time.process_time() - started:.0f} s CPU, {tour.duration:.0f} s of tour)')
+    return 0
+
+
+def _camera_to_world(geometry) -> np.ndarray:
+    left = geometry.cameras[0]
+    out = np.eye(4)
+    out[:3, :3], out[:3, 3] = left.R_world_optical, left.position
+    return out
+
+
 def _restitution(args: argparse.Namespace) -> int:
-    from juggler_control.striker_surface import striker_model
+    from juggler_description.striker_surface import striker_model
     from juggler_vision.restitution_estimate import estimate_impacts, summarize
 
     model = striker_model(args.robot)
@@ -472,8 +570,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     c = sub.add_parser('cameras', help='register the stereo pair from marker correspondences')
     c.add_argument(
-        "--points", required=True, help="YAML: world (N,3), left, right (N,2), p_left, p_right"
+        "--points", help="YAML: world (N,3), left, right (N,2), p_left, p_right"
     )
+    c.add_argument('--simulate', action='store_true',
+                   help='carry the striker marker through poses on the simulated rig, render')
+    c.add_argument('--robot', choices=ROBOTS, default='buehgler')
+    c.add_argument('--sim-overrides', help='with --simulate: the rig (perturb: sim_overrides.txt)')
+    c.add_argument('--datasheet', help='with --simulate: the controller\'s arm file')
+    c.add_argument('--poses', type=int, default=120, help='marker poses (120)')
+    c.add_argument('--frames', type=int, default=30, help='frames averaged per pose (30)')
+    c.add_argument('--seed', type=int, default=0)
     c.add_argument('--output', required=True)
     r = sub.add_parser('restitution', help='each striker\'s restitution from a juggle bag')
     r.add_argument('bag')

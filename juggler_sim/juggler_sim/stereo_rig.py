@@ -112,6 +112,8 @@ class StereoFrame:
 
 #: geom group the renderer does not draw
 _HIDDEN_GROUP = 5
+#: site group of the camera-calibration marker (juggler_description.calibration_marker)
+_MARKER_SITE_GROUP = 3
 
 
 class StereoRenderer:
@@ -125,9 +127,12 @@ class StereoRenderer:
             overrides the noise.
         seed: seed of the noise RNG.
         noise: overrides the config's noise model (``NO_NOISE`` for exact geometry).
+        marker: also draw the camera-calibration marker on the striker (the robot files' site
+            ``calibration_marker``, site group 3; a real rig's LED switched on).
     """
 
-    def __init__(self, options=None, seed: int = 0, noise: CameraNoise | None = None):
+    def __init__(self, options=None, seed: int = 0, noise: CameraNoise | None = None,
+                 marker: bool = False):
         import mujoco
 
         from .scene import SceneOptions, build_model  # (import cycle: scene imports this module)
@@ -162,12 +167,19 @@ class StereoRenderer:
             if name is not None:
                 m.geom_group[m.geom(name).id] = _HIDDEN_GROUP
         self._vopt.geomgroup[_HIDDEN_GROUP] = 0
+        # sites stay hidden (the robot files' frames are group 4) but for the marker's group
+        self._vopt.sitegroup[:] = 0
+        self.show_marker(marker)
         scn = self._renderer.scene
         for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,
                      mujoco.mjtRndFlag.mjRND_SKYBOX, mujoco.mjtRndFlag.mjRND_FOG,
                      mujoco.mjtRndFlag.mjRND_HAZE):
             scn.flags[flag] = 0
         self._rgb = np.empty((self.config.height, self.config.width, 3), np.uint8)
+
+    def show_marker(self, visible: bool) -> None:
+        """Draw the camera-calibration marker from the next render on (or stop drawing it)."""
+        self._vopt.sitegroup[_MARKER_SITE_GROUP] = int(visible)
 
     def close(self) -> None:
         """Release the OpenGL context."""

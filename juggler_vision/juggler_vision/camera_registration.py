@@ -4,7 +4,8 @@ imports.
 A bright marker rigid on the striker is carried through a set of arm poses; forward kinematics gives
 its world position X_k at each, and each camera sees it at pixel u_k. The unknown is the
 ``camera_pose`` the stereo processor uses: T_wL, the left optical frame in the world (the right
-camera is fixed to it by its CameraInfo P, a rectified pair: P_right = K [I | -b e_x]).
+camera is fixed to it by its CameraInfo P, a rectified pair: P_right = K_right [I | -b e_x], whose
+principal point may differ from the left one's, as in the simulated off-axis pair).
 
 1. Per camera, PnP (``cv2.solvePnP``, iterative, on the intrinsics K from camera_info and no
    distortion, as published) gives the world -> camera pose independently; the right camera's pose
@@ -111,14 +112,16 @@ def register_stereo(world: Array, uv_left: Array, uv_right: Array, p_left: Array
         np.asarray(p_left, float).reshape(3, 4),
         np.asarray(p_right, float).reshape(3, 4),
     )
-    k = p_left[:, :3]
-    if not np.allclose(p_right[:, :3], k) or not np.allclose(p_left[:, 3], 0.0):
+    k_left, k_right = p_left[:, :3], p_right[:, :3]
+    if not np.allclose(p_left[:, 3], 0.0):
         raise ValueError(
-            "expected a rectified pair: P_left = K [I | 0], P_right = K [I | t] (ROS stereo)"
+            "expected the left camera's P = K_left [I | 0] and the right one's P = K_right [I | t] "
+            "(ROS stereo: both in the left optical frame)"
         )
-    offset = np.linalg.solve(k, p_right[:, 3])   # right camera coordinates = left + offset
-    left = pnp_camera_pose(world, uv_left, k)
-    right = pnp_camera_pose(world, uv_right, k)
+    # right camera coordinates = left + offset; the principal points may differ (off-axis pair)
+    offset = np.linalg.solve(k_right, p_right[:, 3])
+    left = pnp_camera_pose(world, uv_left, k_left)
+    right = pnp_camera_pose(world, uv_right, k_right)
     shift = np.eye(4)
     shift[:3, 3] = offset                     # left optical frame expressed in the right one
     right_as_left = right @ shift

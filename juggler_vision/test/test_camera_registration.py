@@ -96,3 +96,20 @@ def test_markers_on_a_line_are_refused():
         register_stereo(world[:4], np.zeros((4, 2)), np.zeros((4, 2)), p_left, p_right)
     with pytest.raises(ValueError, match='matching'):
         register_stereo(markers(10, 0), np.zeros((9, 2)), np.zeros((10, 2)), p_left, p_right)
+
+
+def test_off_axis_pair_with_different_principal_points_is_exact():
+    """The simulated pairs are off-axis: each camera's principal point is shifted (CameraInfo K
+    differs between left and right). The registration takes each camera's own K."""
+    _, p_left, p_right, _ = make_rig()
+    p_left, p_right = p_left.copy(), p_right.copy()
+    p_left[0, 2] -= 60.0
+    shifted = np.linalg.solve(p_right[:, :3], p_right[:, 3])   # the right camera's offset
+    p_right[0, 2] += 60.0
+    p_right[:, 3] = p_right[:, :3] @ shifted
+    truth = moved(pose_matrix(DEFAULT_CAMERA_POSE), 0.05, 2.0, seed=6)
+    world = markers(20, seed=7)
+    reg = register_stereo(world, *observe(p_left, p_right, truth, world, 0.0, 0), p_left, p_right)
+    dist, angle = pose_difference(reg.camera_to_world, truth)
+    assert dist < 1e-6 and angle < 1e-5
+    assert pose_difference(reg.pnp_right_as_left, truth)[0] < 1e-6

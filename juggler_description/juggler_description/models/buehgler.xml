@@ -30,6 +30,9 @@
 
   <asset>
     <material name="black" rgba="0 0 0 1" specular="0" shininess="0" reflectance="0" emission="0"/>
+    <!-- the camera-calibration marker (a white LED ball): self-luminous like the balls -->
+    <material name="marker_white" rgba="1 1 1 1" specular="0" shininess="0" reflectance="0"
+              emission="1"/>
   </asset>
 
   <default>
@@ -82,6 +85,11 @@
           <geom name="paddle" class="paddle" pos="0.045 0 0.45" size="0.005 0.10 0.20"/>
           <!-- paddle surface centre: p(q, s2 = 0.45) of eq. (5) -->
           <site name="paddle_center" pos="0.05 0 0.45"/>
+          <!-- camera-calibration marker (juggler_description/calibration_marker.py): a 15 mm
+               sphere resting on the face centre, dg + radius along the normal. A site: no mass,
+               no contact; site group 3, drawn only by a renderer asked for the marker -->
+          <site name="calibration_marker" type="sphere" size="0.015" pos="0.065 0 0.45"
+                group="3" material="marker_white" rgba="1 1 1 1"/>
         </body>
       </body>
     </body>

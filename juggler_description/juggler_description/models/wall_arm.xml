@@ -41,6 +41,9 @@
 
   <asset>
     <material name="black" rgba="0 0 0 1" specular="0" shininess="0" reflectance="0" emission="0"/>
+    <!-- the camera-calibration marker (a white LED ball): self-luminous like the balls -->
+    <material name="marker_white" rgba="1 1 1 1" specular="0" shininess="0" reflectance="0"
+              emission="1"/>
   </asset>
 
   <default>
@@ -117,6 +120,11 @@
                   <geom name="racket" class="racket" pos="0 0 0" size="0.075 0.075 0.0015"/>
                   <site name="racket_center" pos="0 0 0"/>
                   <site name="racket_surface" pos="0 0 0.0015"/>
+                  <!-- camera-calibration marker (juggler_description/calibration_marker.py): a
+                       15 mm sphere resting on the face centre; site group 3, drawn only by a
+                       renderer asked for the marker -->
+                  <site name="calibration_marker" type="sphere" size="0.015" pos="0 0 0.0165"
+                        group="3" material="marker_white" rgba="1 1 1 1"/>
                 </body>
               </body>
             </body>
