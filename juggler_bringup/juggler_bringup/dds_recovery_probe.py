@@ -4,7 +4,8 @@
 
 Two hosts (network namespaces, :mod:`netns_hosts`): a publisher of ``/joint_states`` at 500 Hz
 (the graph's SENSOR QoS: reliable, keep-last 1000) on one, a subscriber on the other. The
-subscriber's link is cut for ``--cut`` seconds; then, from the instant the link is back: the
+subscriber's link is cut for ``--cut`` seconds (``--method link``: the veth down;
+``drop``: every packet dropped, the interface up); then, from the instant the link is back: the
 first sample delivered at all, and the first *fresh* one (stamped less than ``FRESH_S`` before
 it arrived: what a driver with a 20 ms command timeout could use). Each trial runs once with
 ``JUGGLER_DDS_RECOVERY=fast`` (juggler_interfaces.dds_profile) and once with ``default``
@@ -22,7 +23,7 @@ import sys
 import time
 
 from juggler_bringup.launcher import free_domain_id, isolated_ros_env
-from juggler_bringup.link_fault import cut
+from juggler_bringup.link_fault import cut, loss
 from juggler_bringup.netns_hosts import NetnsHosts
 from juggler_interfaces.dds_profile import RECOVERY_ENV
 
@@ -70,8 +71,8 @@ def _subscribe(seconds: float) -> int:
     return 0
 
 
-def trial(recovery: str, cut_s: float, before_s: float = 4.0, after_s: float = 8.0
-          ) -> tuple[float | None, float | None]:
+def trial(recovery: str, cut_s: float, method: str = 'link', before_s: float = 4.0,
+          after_s: float = 8.0) -> tuple[float | None, float | None]:
     """(first sample, first fresh sample) after the link is back, s; None: none came."""
     seconds = before_s + cut_s + after_s
     with NetnsHosts(2) as hosts:
@@ -81,7 +82,10 @@ def trial(recovery: str, cut_s: float, before_s: float = 4.0, after_s: float = 8
                                stdout=subprocess.PIPE, text=True)
         pub = subprocess.Popen(hosts.wrap(0, [*me, '--publish', str(seconds + 2)]), env=env)
         time.sleep(before_s)
-        _, up = cut(hosts.run_id, 1, cut_s)
+        if method == 'link':
+            _, up = cut(hosts.run_id, 1, cut_s)
+        else:   # every packet dropped, the interface left up
+            _, up, _ = loss(hosts.run_id, 1, 100.0, cut_s)
         out, _ = sub.communicate(timeout=seconds + 60)
         pub.wait(timeout=60)
     samples = [tuple(map(float, line.split())) for line in out.splitlines() if line]
@@ -96,6 +100,9 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--cut', type=float, default=3.0, help='seconds (3)')
     parser.add_argument('--trials', type=int, default=3)
+    parser.add_argument('--method', choices=['link', 'drop'], default='link',
+                        help='link: the veth down (link_fault cut); drop: every packet dropped '
+                             'by nftables, the interface up (link_fault loss 100)')
     parser.add_argument('--publish', type=float, help=argparse.SUPPRESS)
     parser.add_argument('--subscribe', type=float, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -107,9 +114,10 @@ def main(argv: list[str] | None = None) -> int:
     for i in range(args.trials):
         for recovery in ('fast', 'default') if i % 2 == 0 else ('default', 'fast'):
             load = os.getloadavg()[0]
-            first, fresh = trial(recovery, args.cut)
+            first, fresh = trial(recovery, args.cut, args.method)
             results[recovery].append((first, fresh))
-            print(f'trial {i + 1} {recovery:7s}: after a {args.cut:g} s cut, first sample '
+            print(f'trial {i + 1} {recovery:7s}: after a {args.cut:g} s cut ({args.method}), '
+                  f'first sample '
                   f'{_s(first)}, first fresh (< {FRESH_S * 1e3:g} ms old) {_s(fresh)} after the '
                   f'link was back; load average {load:.1f}', flush=True)
     for recovery, rows in results.items():

@@ -31,6 +31,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from juggler_bringup import link_fault
 from juggler_bringup.launcher import isolated_ros_env, started_processes
 from juggler_bringup.netns_hosts import NetnsHosts
 
@@ -244,7 +245,12 @@ def _load() -> str:
 
 
 def _stop_lines(stops: list[SimStop], start: float, end: float) -> tuple[SimStop | None, str]:
-    """The first stop of the simulator that began in [start, end], described."""
+    """The simulator's stop in progress at ``start`` or the first begun in [start, end]."""
+    going = next((s for s in stops if s.at < start and (s.resumed is None or s.resumed > start)),
+                 None)
+    if going is not None:
+        return None, (f'the arm was already at zero torque (late commands) since '
+                      f'{(start - going.at) * 1e3:.0f} ms before')
     stop = next((s for s in stops if start <= s.at <= end), None)
     if stop is None:
         return None, 'no zero-torque stop in the window'
@@ -273,11 +279,10 @@ def trial_cuts(args: argparse.Namespace) -> int:
             # cut while the arm is commanded: a stop already going on (a loaded machine's
             # late commands) would leave nothing to time
             commanded = wait_commanded(logs / 'juggler_sim.log')
-            out = _link_fault('cut', str(run.proc.pid), str(CONTROL_HOST), str(seconds))
-            m = re.search(r'down at ([\d.]+), up at ([\d.]+)', out)
+            down, up = link_fault.cut(run.proc.pid, CONTROL_HOST, seconds)   # no start-up lag
             time.sleep(RESET_AFTER_S)
             faults.append((f'cut {seconds:g} s' + ('' if commanded else ' (arm stopped before)'),
-                           float(m.group(1)), float(m.group(2)), resetter.reset()))
+                           down, up, resetter.reset()))
             at = run.sim_time + FAULT_SPACING_S
         if args.loss:
             run.wait_sim(at)
@@ -341,7 +346,7 @@ def _domain_of(run: JugglerRun) -> int:
 def trial_kill(args: argparse.Namespace, node: str, respawn: bool) -> int:
     name = f'kill-{node}-{"respawn" if respawn else "no-respawn"}'
     bag, logs = args.out / name, args.out / f'{name}_logs'
-    duration = FAULT_AT_S + (FAULT_SPACING_S + 4.0 if respawn else 6.0)
+    duration = 600.0   # stopped once measured (or, without respawn, by the death itself)
     print(f'== {name}: kill -9 {node} at sim {FAULT_AT_S:g} s; {_load()}', flush=True)
     run = JugglerRun(['one_ball', '--realtime', '--duration', str(duration), '--seed',
                       str(args.seed), '--record', str(bag), '--record-topics', *RECORDED,
@@ -350,7 +355,7 @@ def trial_kill(args: argparse.Namespace, node: str, respawn: bool) -> int:
     try:
         resetter = BallResetter(isolated_ros_env(_domain_of(run)))
         run.wait_sim(FAULT_AT_S)
-        wait_commanded(logs / 'juggler_sim.log')
+        wait_commanded(logs / 'juggler_sim.log', timeout=5.0)
         pid = run.pid_of(node)
         os.kill(pid, signal.SIGKILL)
         killed = time.time()
@@ -362,13 +367,14 @@ def trial_kill(args: argparse.Namespace, node: str, respawn: bool) -> int:
             back = float(m.group(1)) if m else None
             time.sleep(2.0)   # the new process starts its node and discovers the graph
             reset = resetter.reset()
+            run.wait_sim(run.sim_time + SETTLE_S + 4.0)
     finally:
         if resetter is not None:
             resetter.close()
-        rc = run.finish()
+        rc = run.stop() if respawn else run.finish()
         (args.out / f'{name}.out').write_text(run.text())
     out = run.text()
-    named = f'node {node} died' in out
+    named = f'node {node} died (exit code -9)' in out
     print(f'  juggler run exited {rc}; it named the dead node: {named}; {_load()}')
     stops, times = sim_stops(logs / 'juggler_sim.log'), bag_times(bag)
     stop, text = _stop_lines(stops, killed, killed + 5.0)
@@ -381,7 +387,8 @@ def trial_kill(args: argparse.Namespace, node: str, respawn: bool) -> int:
               f'{_ms(reset and reset - killed)} after it; next paddle strike '
               f'{_ms((s := _first_after(times.strikes, reset or killed)) and s - killed)} after '
               f'the kill')
-    return 0 if (rc != 0) == (not respawn) and (respawn or named) else 1
+    # with respawn the run is stopped by Ctrl-C (130); without, the death ends it (1)
+    return 0 if rc == (130 if respawn else 1) and named else 1
 
 
 def _truth(bag: Path) -> tuple:
@@ -420,12 +427,14 @@ def trial_lockstep_loss(args: argparse.Namespace) -> int:
                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             rc = run.finish(timeout=1800)
         finally:
+            dropped = ''
             if fault is not None:
-                fault.send_signal(signal.SIGINT)   # its finally deletes the rules (if any left)
-                fault.wait(timeout=30)
+                fault.send_signal(signal.SIGINT)   # it deletes the rules (if any are left)
+                dropped = fault.communicate(timeout=30)[0].strip()
             (args.out / f'{name}.out').write_text(run.text())
         runs[name] = (rc, run.text(), _truth(bag) if rc == 0 else None)
-        print(f'  {name}: exited {rc}, real-time factor {_rtf(run.text()):.3f}; {_load()}')
+        print(f'  {name}: exited {rc}, real-time factor {_rtf(run.text()):.3f}; {_load()}'
+              + (f'\n    {dropped}' if dropped else ''))
     (rc_a, _, a), (rc_b, _, b) = runs.values()
     same = a is not None and b is not None and a[0] == b[0] and np.array_equal(a[1], b[1])
     print(f'  ground truth identical: {same}'

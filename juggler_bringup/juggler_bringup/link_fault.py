@@ -53,7 +53,8 @@ def loss_rules(percent: float) -> str:
     if not 0 < percent <= 100:
         raise ValueError(f'loss percent must be in (0, 100], got {percent}')
     per_mille = int(round(percent * 10))
-    rule = f'numgen random mod 1000 < {per_mille} counter drop'
+    rule = ('counter drop' if per_mille >= 1000 else
+            f'numgen random mod 1000 < {per_mille} counter drop')
     return (f'table inet {LOSS_TABLE} {{\n'
             f'  chain in {{ type filter hook input priority -10; iifname "eth0" {rule}; }}\n'
             f'  chain out {{ type filter hook output priority -10; oifname "eth0" {rule}; }}\n'
@@ -70,6 +71,8 @@ def loss(run_id: int, host: int, percent: float, seconds: float) -> tuple[float,
     start = time.time()
     try:
         time.sleep(seconds)
+    except KeyboardInterrupt:   # Ctrl-C ends the loss early, reported as any other end
+        pass
     finally:
         counters = subprocess.run([*nft, 'list', 'table', 'inet', LOSS_TABLE],
                                   capture_output=True, text=True).stdout

@@ -27,7 +27,9 @@ shorter than it (so a cut is repaired, not rediscovered) and drops a killed one 
 ``ANNOUNCEMENT_S`` lets a respawned node and the graph find each other within it. Deadline and
 liveliness QoS are not used: a stale command or state is caught by the nodes' own watchdogs on
 their stamps (juggler_sim.command_watchdog, the torque controller's ``state_timeout``), which
-do not depend on when a listener callback runs. docs/results.md measures both settings.
+do not depend on when a listener callback runs. docs/results.md measures both settings: the
+short heartbeat halves the repair after lost packets; a link that goes down and up again Fast
+DDS recovers slowly with either (it binds to the interfaces it found at start).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ __all__ = ['PROFILE_ENV', 'RECOVERY_ENV', 'ensure_fastdds_profile', 'profile_xml
 
 PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
 RECOVERY_ENV = 'JUGGLER_DDS_RECOVERY'
+HEARTBEAT_ENV = 'JUGGLER_DDS_HEARTBEAT_S'
 RECOVERY_CHOICES = ('fast', 'default')
 SEGMENT_SIZE = 32 * 1024 * 1024
 UDP_BUFFER = 4 * 1024 * 1024
@@ -55,7 +58,8 @@ def _duration(tag: str, seconds: float) -> str:
             f'</{tag}>')
 
 
-def profile_xml(udp_only: bool = False, recovery: str = 'fast') -> str:
+def profile_xml(udp_only: bool = False, recovery: str = 'fast',
+                heartbeat_s: float = HEARTBEAT_PERIOD_S) -> str:
     """The profile file's text: transports (shared memory + UDP, or UDP only) and timing."""
     if recovery not in RECOVERY_CHOICES:
         raise ValueError(f'{RECOVERY_ENV}={recovery!r}: expected one of {RECOVERY_CHOICES}')
@@ -85,7 +89,7 @@ def profile_xml(udp_only: bool = False, recovery: str = 'fast') -> str:
 """ if fast else '')
     endpoints = (f"""  <data_writer profile_name="juggler_writer" is_default_profile="true">
     <times>
-      {_duration('heartbeatPeriod', HEARTBEAT_PERIOD_S)}
+      {_duration('heartbeatPeriod', heartbeat_s)}
     </times>
   </data_writer>
 """ if fast else '')
@@ -111,8 +115,10 @@ def write_fastdds_profile(udp_only: bool = False, recovery: str | None = None,
     ``recovery`` None: from ``JUGGLER_DDS_RECOVERY`` (default ``fast``).
     """
     recovery = recovery or os.environ.get(RECOVERY_ENV) or 'fast'
-    text = profile_xml(udp_only, recovery)
-    variant = f"{'udp' if udp_only else 'shm'}_{recovery}"
+    # JUGGLER_DDS_HEARTBEAT_S: the fast profile's heartbeat period, for measuring others
+    heartbeat = float(os.environ.get(HEARTBEAT_ENV) or HEARTBEAT_PERIOD_S)
+    text = profile_xml(udp_only, recovery, heartbeat)
+    variant = f"{'udp' if udp_only else 'shm'}_{recovery}_{heartbeat:g}"
     target = Path(path) if path is not None else \
         Path(tempfile.gettempdir()) / f'juggler_fastdds_{variant}_{os.getuid()}.xml'
     if not target.is_file() or target.read_text(encoding='utf-8') != text:
