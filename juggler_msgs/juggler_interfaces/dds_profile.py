@@ -118,7 +118,8 @@ def write_fastdds_profile(udp_only: bool = False, recovery: str | None = None,
     # JUGGLER_DDS_HEARTBEAT_S: the fast profile's heartbeat period, for measuring others
     heartbeat = float(os.environ.get(HEARTBEAT_ENV) or HEARTBEAT_PERIOD_S)
     text = profile_xml(udp_only, recovery, heartbeat)
-    variant = f"{'udp' if udp_only else 'shm'}_{recovery}_{heartbeat:g}"
+    variant = f"{'udp' if udp_only else 'shm'}_{recovery}" + \
+        (f'_{heartbeat:g}' if recovery == 'fast' else '')
     target = Path(path) if path is not None else \
         Path(tempfile.gettempdir()) / f'juggler_fastdds_{variant}_{os.getuid()}.xml'
     if not target.is_file() or target.read_text(encoding='utf-8') != text:
