@@ -8,6 +8,7 @@
     juggler calibrate cameras (--points F.yaml | --simulate --robot R [--sim-overrides F])
                               --output FILE.yaml
     juggler calibrate restitution BAG --robot R [--output FILE.yaml]
+    juggler calibrate proof [--out DIR] [--robot R ...] [--strikes N]   (calibration_proof)
 
 ``perturb`` writes a deliberately wrong rig for the simulator (the arm file for ``juggler_sim``'s
 ``arm_parameters``, camera ``position``/``target`` and ``restitution`` overrides), never for the
@@ -589,7 +590,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ['proof']:
+        from juggler_bringup.calibration_proof import main as proof
+        return proof(argv[1:])
+    args = build_parser().parse_args(argv)
     handlers = {'perturb': _perturb, 'arm': _arm, 'cameras': _cameras, 'restitution': _restitution}
     return handlers[args.what](args)
 
