@@ -93,7 +93,10 @@ def _run(args: argparse.Namespace) -> int:
                 graph.add('recorder', recorder_command(
                     Path(args.record), run_custom_data(sc), args.record_topics,
                     end_time=0.0 if args.realtime else args.duration,
-                    drain_quiet=RECORDER_DRAIN_QUIET_S, use_sim_time=not args.realtime))
+                    # real time never goes quiet (nothing holds at an end tick): the bag ends
+                    # when the run does, not a drain's 30 s later
+                    drain_quiet=0.0 if args.realtime else RECORDER_DRAIN_QUIET_S,
+                    use_sim_time=not args.realtime))
             dead = launcher.watch(
                 graph, done=lambda: monitor.node.sim_time >= args.duration,
                 progress=monitor.node.progress, respawn=args.respawn)

@@ -5,6 +5,10 @@ Subscribes ``ball/states`` (the observer's estimate, never ground truth) and pub
 computed from the ball state stamped t, predicted forward along the flight model: the law runs
 one period ahead of the torque loop, so the two run in parallel (docs/architecture.md).
 
+Real time: the states queued when a message is taken are taken with it, and only the newest
+burst among them (juggler_interfaces.pending.newest_burst) is computed; the older states are
+superseded or past (counted ``stale_ball_states_skipped``).
+
 Set points ``apex_height`` (m, world z of the ball centre at the apex) and ``apex_position``
 ([x, y] m) can be changed while juggling (``ros2 param set`` or a parameter event). With no ball
 tracked the paddle waits level under the apex position.
@@ -42,6 +46,7 @@ from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
+from juggler_interfaces.pending import newest_burst, take_pending
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallState, BallStateArray, JointReference
 
@@ -104,8 +109,12 @@ class MirrorLawNode(Node):
         self.diag.add_gauge('mode', lambda: self.mode)
         for slot in range(2):
             self.diag.add_gauge(f'apex_trim/{slot}', lambda slot=slot: self._trim_text(slot))
+        # real time: where the frames' latency accumulates (in, and out with the reference)
+        self.ages = (None if self.lockstep else
+                     (self.diag.frame_age('ball_states'), self.diag.frame_age('published')))
         self.ref_pub = self.create_publisher(JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
-        self.create_subscription(BallStateArray, topics.BALL_STATES, self._on_balls, qos.SENSOR)
+        self._balls_sub = self.create_subscription(BallStateArray, topics.BALL_STATES,
+                                                   self._on_states, qos.SENSOR)
 
     # --- set points ---------------------------------------------------------------------
     def _make_law(self, changed: dict[str, object]) -> MirrorLaw:
@@ -229,6 +238,21 @@ class MirrorLawNode(Node):
         q1, q2, _ = inverse_kinematics(np.array([x, y, self.geometry.dg]), 0.0, self.geometry)
         return np.array([q1, q2, 0.0])
 
+    def _on_states(self, msg: BallStateArray) -> None:
+        self.diag.count('in/ball_states')
+        if self.lockstep:
+            self._on_balls(msg)
+            return
+        # Real time: take what else is queued and compute only the newest burst's references
+        # (a later frame's burst supersedes the states of the same ticks, and the ticks before
+        # it are past): a backlog left by a busy moment is skipped, not worked through.
+        batch = [msg, *take_pending(self._balls_sub)]
+        self.diag.count('in/ball_states', len(batch) - 1)
+        newest = newest_burst([to_ns(m.header.stamp) for m in batch])
+        self.diag.count('stale_ball_states_skipped', newest)
+        for m in batch[newest:]:
+            self._on_balls(m)
+
     def _on_balls(self, msg: BallStateArray) -> None:
         stamp = to_ns(msg.header.stamp)
         lead = stamp - self.get_clock().now().nanoseconds
@@ -260,6 +284,8 @@ class MirrorLawNode(Node):
         exposure = max(
             (b.last_measurement_ns for b in balls if b.id in in_play.values()), default=0
         )
+        if self.ages is not None and self.ages[0].is_new(exposure):
+            self.ages[0].at(self.get_clock().now().nanoseconds, exposure)
         if in_play:
             try:
                 q, qd, qdd = self._reference(in_play, states)
@@ -279,6 +305,8 @@ class MirrorLawNode(Node):
             self.diag.count('references_waiting')
         self.ref_pub.publish(conv.joint_reference(stamp + self.delay_ns, self.joint_names,
                                                   q, qd, qdd, exposure))
+        if self.ages is not None and self.ages[1].is_new(exposure):
+            self.ages[1].at(self.get_clock().now().nanoseconds, exposure)
 
 
     def _reference(self, in_play: dict[int, int], states: dict[int, np.ndarray]):

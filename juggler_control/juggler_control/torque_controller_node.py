@@ -21,9 +21,13 @@ holds ``hold_position`` for good (bring-up, the drop scenario).
 
 Real time: the reference stamped with the joint state's time if there is one (the observer
 publishes each frame's states ahead on the tick grid, and a newer frame's reference of the same
-tick replaces the older), else the newest one before it; one older than ``reference_timeout`` is
-replaced by a hold of the current position (a safe stop); a joint state older than ``state_timeout``
-(checked by a steady-clock watchdog) stops publishing, so the driver's own command timeout
+tick replaces the older), else the newest one before it. The references are taken in bulk at
+each joint state from a reader no executor spins (no wake-up per reference; one for a tick
+already commanded is counted ``late_reference``), and of the joint states queued when one is
+taken only the newest is commanded (the rest counted ``joint_state_backlog_skipped``). A
+reference older than ``reference_timeout`` is replaced by a hold of the current position (a
+safe stop); a joint state older than ``state_timeout`` (checked by a steady-clock watchdog)
+stops publishing, so the driver's own command timeout
 zeroes the torque. A joint state already older than ``state_timeout`` when it arrives (by its
 stamp against this node's clock: the driver's and this host's clocks must agree, as every
 real-time stamp comparison here assumes) is taken but not commanded (counted
@@ -48,7 +52,6 @@ from juggler_control.computed_torque import (
     TrackingGains,
 )
 from juggler_control.coulomb_friction import DEFAULT_COULOMB_SMOOTHING
-from juggler_control.frame_latency import FrameLatency
 from juggler_control.racket_reference import JointReference as JointRef
 from juggler_control.racket_reference import pose_reference
 from juggler_control.task_space_control import (
@@ -62,8 +65,10 @@ from juggler_description.wall_arm_kinematics import load_wall_arm
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
+from juggler_interfaces.frame_age import FrameAge
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
+from juggler_interfaces.pending import take_pending, unspun_reader
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import JointReference, JointTorqueCommand
 
@@ -113,16 +118,27 @@ class TorqueControllerNode(Node):
                              f'got {self.hold.size}')
 
         self.diag = NodeDiagnostics(self)
-        self.diag.add_gauge('exposure_to_torque_ms', lambda: self.latency.summary())
+        self.latency = FrameAge()      # the first command of each frame: the latency
+        self.diag.add_gauge('exposure_to_torque_ms', self.latency.summary)
+        # real time: where the frames' latency accumulates, up to here
+        self.reference_age = None if self.lockstep else self.diag.frame_age('reference')
         self.commander_id = self.get_fully_qualified_name()
         self.cmd_pub = self.create_publisher(JointTorqueCommand, topics.JOINT_TORQUE_CMD,
                                              qos.COMMAND)
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, qos.SENSOR)
-        self.create_subscription(JointReference, topics.JOINT_REFERENCE, self._on_reference,
-                                 qos.COMMAND)
+        self._state_sub = self.create_subscription(JointState, topics.JOINT_STATES,
+                                                   self._on_state, qos.SENSOR)
+        self._reference_node: Node | None = None
+        if self.lockstep:   # the command for a tick may wait for its reference: it must wake us
+            self.create_subscription(JointReference, topics.JOINT_REFERENCE, self._on_reference,
+                                     qos.COMMAND)
+        else:
+            # Real time: a reference is needed only at the next control tick, so they are taken
+            # in bulk at each joint state from a reader no executor spins: no wake-up for each
+            # of the observer bursts' references.
+            self._reference_node, self._reference_sub = unspun_reader(
+                self, 'references', JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
         self.references: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.exposures: dict[int, int] = {}      # reference stamp -> its source_exposure (ns)
-        self.latency = FrameLatency()
         self.pending: tuple[int, np.ndarray, np.ndarray] | None = None
         self.start_q: np.ndarray | None = None
         self._last_state_wall = time.monotonic()
@@ -167,6 +183,17 @@ class TorqueControllerNode(Node):
 
     # --- inputs -------------------------------------------------------------------------
     def _on_state(self, msg: JointState) -> None:
+        self.diag.count('in/joint_states')
+        if not self.lockstep:
+            # Real time: only the newest joint state is commanded (a command for an older tick
+            # would come too late to matter); the backlog a busy moment left is skipped.
+            backlog = take_pending(self._state_sub)
+            if backlog:
+                self.diag.count('in/joint_states', len(backlog))
+                self.diag.count('joint_state_backlog_skipped', len(backlog))
+                msg = backlog[-1]
+            for ref in take_pending(self._reference_sub):
+                self._on_reference(ref)
         try:
             q, qd = conv.joint_state_from_msg(msg, self.joint_names)
         except ValueError as exc:
@@ -188,15 +215,24 @@ class TorqueControllerNode(Node):
         self._try_command()
 
     def _on_reference(self, msg: JointReference) -> None:
+        self.diag.count('in/joint_reference')
         try:
             ref = conv.reference_from_msg(msg, self.joint_names)
         except ValueError as exc:
             self.diag.reject('bad_reference', str(exc))
             return
         stamp = to_ns(msg.header.stamp)
+        if not self.lockstep and 0 <= self.newest_commanded - stamp <= self.reference_timeout_ns:
+            # Real time: an observer burst starts a tick before its frame's arrival, so its
+            # first references are for ticks already commanded when they are taken: expected,
+            # counted, not an error. (Older ones are refused as in lockstep.)
+            self.diag.count('late_reference')
+            return
         if self._refused_stamp(stamp, 'reference', self.newest_commanded):
             return
         exposure = to_ns(msg.source_exposure)
+        if self.reference_age is not None and self.reference_age.is_new(exposure):
+            self.reference_age.at(self.get_clock().now().nanoseconds, exposure)
         if stamp in self.references:
             if not self.lockstep and exposure > self.exposures[stamp]:
                 # Real time: each frame's burst covers the ticks ahead, so a tick's reference
@@ -211,7 +247,8 @@ class TorqueControllerNode(Node):
                 return
         self.references[stamp] = ref
         self.exposures[stamp] = exposure
-        self._try_command()
+        if self.lockstep:   # real time commands at its joint states only
+            self._try_command()
 
     def _refused_stamp(self, stamp: int, what: str, after: int) -> bool:
         """Refuse (count) an input stamped at or before ``after`` (a repeat, out of order, far
@@ -269,7 +306,7 @@ class TorqueControllerNode(Node):
         self.newest_commanded = stamp
         tau = self._torque(q, qd, ref)
         exposure = self.exposures.get(ref_stamp, 0)
-        self.latency.command(stamp, exposure)
+        self.latency.at(stamp, exposure)
         cmd = conv.torque_command(stamp, self.joint_names, tau, exposure)
         cmd.header.frame_id = self.commander_id   # the hardware boundary's commander check
         self.cmd_pub.publish(cmd)
@@ -281,6 +318,11 @@ class TorqueControllerNode(Node):
         for old in [s for s in self.references if s < stamp]:
             del self.references[old]
             del self.exposures[old]
+
+    def destroy_node(self) -> None:
+        if self._reference_node is not None:
+            self._reference_node.destroy_node()
+        super().destroy_node()
 
     def _watchdog(self) -> None:
         if time.monotonic() - self._last_state_wall > self.state_timeout and not self.stopped:

@@ -56,6 +56,7 @@ from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _describe
+from juggler_interfaces.pending import take_pending, unspun_reader
 from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray, ImpactEvent, JointTorqueCommand
 from juggler_msgs.srv import PerturbBall, ResetBalls, SpawnBall
@@ -195,13 +196,9 @@ class SimNode(Node):
         else:
             # Real time: a driver reads the newest command at its cycle, so commands are taken
             # in bulk at each tick from a reader no executor spins (a helper node): no wake-up
-            # per command, half the simulator's wake-ups. Its own __node remap (a command
-            # line's `-r __node:=...` would otherwise name both nodes alike).
-            name = f'{self.get_name()}_commands'
-            self._command_node = Node(name, namespace=self.get_namespace(), context=self.context,
-                                      cli_args=['--ros-args', '-r', f'__node:={name}'])
-            self._command_sub = self._command_node.create_subscription(
-                JointTorqueCommand, topics.JOINT_TORQUE_CMD, lambda _msg: None, qos.COMMAND)
+            # per command, half the simulator's wake-ups.
+            self._command_node, self._command_sub = unspun_reader(
+                self, 'commands', JointTorqueCommand, topics.JOINT_TORQUE_CMD, qos.COMMAND)
         self.create_service(SpawnBall, topics.SIM_SPAWN_BALL, self._spawn)
         self.create_service(PerturbBall, topics.SIM_PERTURB_BALL, self._perturb)
         self.create_service(ResetBalls, topics.SIM_RESET_BALLS, self._reset)
@@ -437,10 +434,8 @@ class SimNode(Node):
 
     def _take_commands(self) -> None:
         """Every command received since the last tick, in order (the newest wins)."""
-        handle = self._command_sub.handle
-        with handle:
-            while (taken := handle.take_message(JointTorqueCommand, False)) is not None:
-                self._on_command(taken[0])
+        for msg in take_pending(self._command_sub):
+            self._on_command(msg)
 
     def _realtime_tick(self) -> None:
         ticks, missed = self.pacer.serve(time.monotonic_ns())

@@ -96,6 +96,9 @@ class StereoCameraNode(Node):
         self.cameras = self.renderer.geometry.cameras
 
         self.diag = NodeDiagnostics(self)
+        # real time: where the frames' latency accumulates (trigger taken, frame published)
+        self.ages = (None if self.lockstep else
+                     (self.diag.frame_age('trigger'), self.diag.frame_age('published')))
         self.info_pubs = [self.create_publisher(CameraInfo, t, qos.SENSOR)
                           for t in (topics.LEFT_CAMERA_INFO, topics.RIGHT_CAMERA_INFO)]
         self.image_pubs = [self.create_publisher(Image, t, qos.IMAGE)
@@ -170,12 +173,17 @@ class StereoCameraNode(Node):
         for stamp in sorted(set(self.joints) & set(self.truth)):
             q, truth = self.joints.pop(stamp), self.truth.pop(stamp)
             self.last_exposed = stamp
-            if not self.lockstep and self.get_clock().now().nanoseconds - stamp > self.max_age_ns:
-                self.diag.count('frames_skipped_late')
-                continue
+            if not self.lockstep:
+                now = self.get_clock().now().nanoseconds
+                self.ages[0].at(now, stamp)
+                if now - stamp > self.max_age_ns:
+                    self.diag.count('frames_skipped_late')
+                    continue
             self.last_frame = self._expose(stamp, q, truth)
             for pub, msg in self.last_frame:
                 pub.publish(msg)
+            if self.ages is not None:
+                self.ages[1].at(self.get_clock().now().nanoseconds, stamp)
         # A trigger whose partner never comes (a lost message) must not pile up.
         for buffer in (self.joints, self.truth):
             for old in sorted(buffer)[:-50]:

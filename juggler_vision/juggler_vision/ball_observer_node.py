@@ -18,6 +18,8 @@ tick back) to ``realtime_horizon`` ahead, on the simulator's tick grid (the phas
 joint state; the epoch's grid without joint states); a later frame's burst supersedes the earlier
 one's states of the same ticks. No timer: the graph downstream wakes once a frame, not once a
 tick, exactly as in lockstep. The horizon must cover a frame period plus the frame's latency.
+Frames queued when one is taken (the node fell behind) are all fed to the tracker and one burst
+is published, from the newest (counted ``frames_without_burst``).
 
 Striker impact time (``striker_impact_time``, default on): the joint states are read in bulk
 once a frame (a subscription on a helper node that no executor spins, drained with
@@ -48,6 +50,7 @@ from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
+from juggler_interfaces.pending import take_pending, unspun_reader
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
 from juggler_vision.ball_filter import FilterConfig
@@ -116,18 +119,16 @@ class BallObserverNode(Node):
                 model.surface, len(model.joint_names), model.static, radius
             )
             # Not spun by any executor: its reader's history (2 s) is drained once a frame.
-            # Its own __node remap: a command line's global `-r __node:=ball_observer` would
-            # otherwise give both nodes one name (topic remaps still apply to it).
-            name = f'{self.get_name()}_joints'
-            self._joints_node = Node(name, namespace=self.get_namespace(), context=self.context,
-                                     cli_args=['--ros-args', '-r', f'__node:={name}'])
-            self._joints_sub = self._joints_node.create_subscription(
-                JointState, topics.JOINT_STATES, lambda _msg: None, qos.SENSOR)
+            self._joints_node, self._joints_sub = unspun_reader(
+                self, 'joints', JointState, topics.JOINT_STATES, qos.SENSOR)
 
         self.diag = NodeDiagnostics(self)
+        # real time: where the frames' latency accumulates (in, and out with the burst)
+        self.ages = (None if self.lockstep else
+                     (self.diag.frame_age('measurements'), self.diag.frame_age('published')))
         self.pub = self.create_publisher(BallStateArray, topics.BALL_STATES, qos.SENSOR)
-        self.create_subscription(BallMeasurementArray, topics.BALL_MEASUREMENTS,
-                                 self._on_measurements, qos.SENSOR)
+        self._measurements_sub = self.create_subscription(
+            BallMeasurementArray, topics.BALL_MEASUREMENTS, self._on_measurements, qos.SENSOR)
         self.frames: deque[BallMeasurementArray] = deque()
         self._joints_pending: deque[JointState] = deque()  # taken, not yet in the history
         self.watermark = -1           # newest frame stamp received (ns)
@@ -136,29 +137,49 @@ class BallObserverNode(Node):
 
     # --- inputs -------------------------------------------------------------------------
     def _on_measurements(self, msg: BallMeasurementArray) -> None:
+        if self.lockstep:
+            if not self._accept(msg):
+                return
+            # Every tick t < stamp + vision_delay is decided now: this frame proves that all
+            # frames up to t - vision_delay are in (no frame can exist before time 0).
+            stamp = to_ns(msg.header.stamp)
+            while self.next_tick < stamp + self.delay_ns:
+                self._feed(self.next_tick - self.delay_ns)
+                self._publish(self.next_tick)
+                self.next_tick += self.tick_ns
+            return
+        # Real time: every frame queued is fed to the tracker, and one burst is published,
+        # from the newest (a backlog's older bursts would be superseded before they count).
+        now = self.get_clock().now().nanoseconds
+        accepted = [m for m in (msg, *take_pending(self._measurements_sub)) if self._accept(m)]
+        if not accepted:
+            return
+        for m in accepted:
+            self.ages[0].at(now, to_ns(m.header.stamp))
+        self.diag.count('frames_without_burst', len(accepted) - 1)
+        stamp = to_ns(accepted[-1].header.stamp)
+        self._feed(stamp)
+        self._publish_burst(self.get_clock().now().nanoseconds)
+        self.ages[1].at(self.get_clock().now().nanoseconds, stamp)
+
+    def _accept(self, msg: BallMeasurementArray) -> bool:
+        """Count a frame in and buffer it, or refuse it (far ahead of the clock, or not after
+        the newest frame)."""
+        self.diag.count('in/ball_measurements')
         stamp = to_ns(msg.header.stamp)
         now = self.get_clock().now().nanoseconds
         if stamp > now + self.max_lead_ns:
             self.diag.reject('future_frame', f'frame stamped {stamp * 1e-9:.4f} s, '
                              f'{(stamp - now) * 1e-9:.3g} s ahead of the clock; expected at most '
                              f'{self.max_lead_ns * 1e-9:g} s ahead')
-            return
+            return False
         if stamp <= self.watermark:
             self.diag.reject('out_of_order_frame', f'frame {stamp * 1e-9:.4f} s after frame '
                              f'{self.watermark * 1e-9:.4f} s; expected increasing stamps')
-            return
+            return False
         self.watermark = stamp
         self.frames.append(msg)
-        if self.lockstep:
-            # Every tick t < stamp + vision_delay is decided now: this frame proves that all
-            # frames up to t - vision_delay are in (no frame can exist before time 0).
-            while self.next_tick < stamp + self.delay_ns:
-                self._feed(self.next_tick - self.delay_ns)
-                self._publish(self.next_tick)
-                self.next_tick += self.tick_ns
-        else:
-            self._feed(stamp)
-            self._publish_burst(self.get_clock().now().nanoseconds)
+        return True
 
     # --- real time ---------------------------------------------------------------------
     def _publish_burst(self, now_ns: int) -> None:
@@ -181,17 +202,15 @@ class BallObserverNode(Node):
         depend on how many. Up to the frame's own stamp they are in: they are one hop from
         the simulator, the frame three (camera, processor).
         """
-        sub = self._joints_sub
-        with sub.handle:
-            while (taken := sub.handle.take_message(JointState, False)) is not None:
-                stamp = to_ns(taken[0].header.stamp)
-                if stamp > self.get_clock().now().nanoseconds + self.max_lead_ns:
-                    # refused here: queued, it would hold every later joint state back
-                    self.diag.reject('future_joint_state', f'joint state stamped '
-                                     f'{stamp * 1e-9:.4f} s, more than {self.max_lead_ns * 1e-9:g}'
-                                     f' s ahead of the clock')
-                    continue
-                self._joints_pending.append(taken[0])
+        for msg in take_pending(self._joints_sub):
+            stamp = to_ns(msg.header.stamp)
+            if stamp > self.get_clock().now().nanoseconds + self.max_lead_ns:
+                # refused here: queued, it would hold every later joint state back
+                self.diag.reject('future_joint_state', f'joint state stamped '
+                                 f'{stamp * 1e-9:.4f} s, more than {self.max_lead_ns * 1e-9:g}'
+                                 f' s ahead of the clock')
+                continue
+            self._joints_pending.append(msg)
         pending = self._joints_pending
         while pending and (until_ns is None or to_ns(pending[0].header.stamp) <= until_ns):
             self._store_joints(pending.popleft())

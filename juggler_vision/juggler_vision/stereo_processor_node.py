@@ -18,7 +18,8 @@ One node for the pair rather than one per camera: a measurement needs both image
 so splitting would only add a hop and a second pairing step; the CYCLOPS split was forced by
 Transputer compute, and one process handles a pair well within a frame (docs/results.md).
 
-Priors for the windows come from the observer's ``ball/states`` predicted to the exposure time.
+Priors for the windows come from the observer's ``ball/states`` predicted to the exposure time,
+read in bulk at each frame from a reader no executor spins (the newest wins; each is checked).
 They only choose where to look: a blob cut by the window border falls back to the full frame,
 so the measurement does not depend on when the prior arrived (lockstep stays deterministic).
 
@@ -44,6 +45,7 @@ from juggler_interfaces.ballistics import predict_ball
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
+from juggler_interfaces.pending import take_pending, unspun_reader
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
 from juggler_vision.blob_detection import BlobConfig
@@ -67,6 +69,7 @@ class StereoProcessorNode(Node):
         p = self.declare_parameter
         pose = p('camera_pose', DEFAULT_CAMERA_POSE,
                  _d('left optical frame in world: x y z (m) qx qy qz qw')).value
+        lockstep = p('lockstep', True, _d('deterministic time (false: real time)')).value
         self.sigma_px = p('pixel_sigma', 0.5, _d('centroid noise per coordinate, px')).value
         threshold = p('threshold', 128, _d('mono8 grey level of a ball pixel')).value
         distance = p('distance_range', [1.0, 5.0], _d('ball distances from the cameras, m')).value
@@ -90,6 +93,9 @@ class StereoProcessorNode(Node):
             'an image, camera_info or ball state stamped further ahead of this node\'s clock is '
             'refused, s (a far-future frame would make every real frame after it late)')).value)
         self.diag = NodeDiagnostics(self)
+        # real time: where the frames' latency accumulates (complete, and measured)
+        self.ages = (None if lockstep else
+                     (self.diag.frame_age('frame'), self.diag.frame_age('published')))
         self.assembler = FrameAssembler(self._on_frame, self.diag.reject,
                                         int(round(float(tolerance) * 1e9)))
         self.pub = self.create_publisher(BallMeasurementArray, topics.BALL_MEASUREMENTS,
@@ -102,8 +108,10 @@ class StereoProcessorNode(Node):
             self.create_subscription(CameraInfo, info_topic,
                                      lambda m, s=side: self._take(s, 'info', m),
                                      qos.SENSOR)
-        self.create_subscription(BallStateArray, topics.BALL_STATES, self._on_states,
-                                 qos.SENSOR)
+        # The priors are needed once a frame: read in bulk then from a reader no executor
+        # spins, instead of a wake-up for every state of the observer's bursts.
+        self._priors_node, self._priors_sub = unspun_reader(
+            self, 'priors', BallStateArray, topics.BALL_STATES, qos.SENSOR)
 
     def _ahead(self, msg, what: str) -> bool:
         lead = to_ns(msg.header.stamp) - self.get_clock().now().nanoseconds
@@ -115,6 +123,7 @@ class StereoProcessorNode(Node):
         return True
 
     def _take(self, side: str, kind: str, msg) -> None:
+        self.diag.count(f'in/{kind}')
         if not self._ahead(msg, f'{side} {kind}'):
             self.assembler.add(side, kind, msg)
 
@@ -150,7 +159,15 @@ class StereoProcessorNode(Node):
             self._rig_key = key
         return self.detector
 
+    def destroy_node(self) -> None:
+        self._priors_node.destroy_node()
+        super().destroy_node()
+
     def _priors_at(self, stamp_ns: int) -> list[tuple[int, np.ndarray]]:
+        pending = take_pending(self._priors_sub)
+        self.diag.count('in/ball_states', len(pending))
+        for msg in pending:    # each is checked (and counted when refused); the newest wins
+            self._on_states(msg)
         if self.priors is None:
             return []
         dt = (stamp_ns - to_ns(self.priors.header.stamp)) * 1e-9
@@ -161,6 +178,8 @@ class StereoProcessorNode(Node):
     def _on_frame(self, frame: StereoInputs) -> None:
         """A complete frame (both images and both camera_info with one stamp), in stamp order."""
         stamp = frame.stamp_ns
+        if self.ages is not None:
+            self.ages[0].at(self.get_clock().now().nanoseconds, stamp)
         stamps = {'left_stamp_ns': frame.left_stamp_ns, 'right_stamp_ns': frame.right_stamp_ns}
         if frame.dropped:
             self.diag.count('frames_dropped')
@@ -190,6 +209,8 @@ class StereoProcessorNode(Node):
             detector.rig.velocity_sensitivity(m.position, dt_left, dt_right) if offset else None)
             for m in result.measurements]
         self.pub.publish(conv.measurement_array(stamp, measurements, **stamps))
+        if self.ages is not None:
+            self.ages[1].at(self.get_clock().now().nanoseconds, stamp)
 
 
 NODE_CLASS = StereoProcessorNode

@@ -15,6 +15,11 @@
   one grid), over all ticks and over those more than ``FLIGHT_MARGIN_S`` from an impact.
 * **CPU per node**: every node's /diagnostics carries ``cpu_s`` (its process's CPU seconds);
   the growth over the run divided by the simulated seconds in between is CPU-s per sim-s.
+* **Where the latency accumulates**: each node of the chain counts how old a frame is where it
+  first reaches it and where its output for it leaves (``age_ms/<point>`` gauges,
+  juggler_interfaces.frame_age); the last value of each, in the chain's order.
+* **Message rates**: every node's input and output counters (``in/<topic>``, the observer's
+  ``states_published``, ...) per sim second, from their growth over the run.
 """
 
 from __future__ import annotations
@@ -36,6 +41,11 @@ TRUTH_TOPIC = '/sim/ball_truth'
 IMPACTS_TOPIC = '/sim/impacts'
 #: "in flight": states further than this from every impact (s)
 FLIGHT_MARGIN_S = 0.02
+#: the chain's nodes in the order a frame passes them (for the hop-by-hop ages)
+CHAIN = ('stereo_camera', 'stereo_processor', 'ball_observer', 'mirror_law', 'wall_law',
+         'torque_controller')
+#: the counters reported as rates (per sim second): inputs (``in/...``) and these outputs
+RATE_COUNTERS = ('cycles', 'missed_cycles', 'frames', 'states_published', 'commands')
 
 
 def _ns(stamp: Any) -> int:
@@ -94,6 +104,10 @@ class RealtimeAnalysis:
     observer: ObserverInUse | None = None
     #: the torque controller's own count (its /diagnostics), lossless whatever the recorder kept
     controller_latency: str = ''
+    #: (node, point, 'p50 .. p99 .. max .. n ..') in the chain's order: a frame's age (ms)
+    hop_ages: list[tuple[str, str, str]] = field(default_factory=list)
+    #: node -> counter -> per sim second
+    rates: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -141,6 +155,8 @@ def analyze_realtime(bag: str | Path) -> RealtimeAnalysis:
     truth: dict[tuple[int, int], tuple] = {}
     impacts: list[int] = []
     controller_latency = ''
+    ages: dict[tuple[str, str], str] = {}
+    counters: dict[tuple[str, str], list[tuple[float, float]]] = defaultdict(list)
     with AnyReader([Path(bag)]) as reader:
         wanted = [c for c in reader.connections
                   if c.topic in (COMMAND_TOPIC, JOINT_STATES_TOPIC, DIAGNOSTICS_TOPIC,
@@ -173,6 +189,11 @@ def analyze_realtime(bag: str | Path) -> RealtimeAnalysis:
                         cpu[node].append((t, float(values['cpu_s'])))
                     if values.get('exposure_to_torque_ms'):
                         controller_latency = values['exposure_to_torque_ms']
+                    for key, value in values.items():
+                        if key.startswith('age_ms/') and value:
+                            ages[(node, key[len('age_ms/'):])] = value
+                        elif key.startswith('in/') or key in RATE_COUNTERS:
+                            counters[(node, key)].append((t * 1e-9, float(value)))
                     if node == SIM_NODE:
                         for key in ('missed_cycles', 'cycles'):
                             if key in values:
@@ -189,9 +210,18 @@ def analyze_realtime(bag: str | Path) -> RealtimeAnalysis:
         per_1000 = 1000.0 * (missed_cycles or 0) / (cycles + (missed_cycles or 0))
     else:
         per_1000 = 1000.0 * missing / total if total else float('nan')
+    order = {n: i for i, n in enumerate(CHAIN)}
+    hop_ages = [(node, point, v) for (node, point), v in
+                sorted(ages.items(), key=lambda kv: order.get(kv[0][0], len(CHAIN)))]
+    rates: dict[str, dict[str, float]] = defaultdict(dict)
+    for (node, key), pairs in counters.items():
+        rate = cpu_per_sim_second({key: pairs})   # the same growth per sim second
+        if key in rate:
+            rates[node][key] = rate[key]
     return RealtimeAnalysis(latency_stats(commands), seen, missing, per_1000, missed_cycles,
                             cycles, cpu_per_sim_second(samples),
-                            observer_in_use(states, truth, impacts), controller_latency)
+                            observer_in_use(states, truth, impacts), controller_latency,
+                            hop_ages, dict(rates))
 
 
 def format_realtime(rt: RealtimeAnalysis) -> list[str]:
@@ -220,6 +250,13 @@ def format_realtime(rt: RealtimeAnalysis) -> list[str]:
             f"mm, "
             f"{o.in_flight_velocity_rms_cm_s:.2f} cm/s ({o.in_flight_states} ticks)"
         )
+    if rt.hop_ages:
+        lines.append('a frame\'s age where it is (ms after exposure; p50 p99 max n):')
+        lines += [f'  {node} {point}: {value}' for node, point, value in rt.hop_ages]
+    if rt.rates:
+        lines.append('messages per sim-s: ' + '; '.join(
+            f'{node} ' + ', '.join(f'{k} {v:.0f}' for k, v in sorted(r.items()))
+            for node, r in sorted(rt.rates.items(), key=lambda kv: kv[0])))
     if rt.cpu_per_sim_s:
         cpu = ', '.join(f'{n} {v:.2f}' for n, v in sorted(rt.cpu_per_sim_s.items()))
         lines.append(f'CPU-s per sim-s: {cpu} (total {sum(rt.cpu_per_sim_s.values()):.2f})')

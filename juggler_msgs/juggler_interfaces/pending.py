@@ -1,0 +1,59 @@
+"""Take what a subscription has received and not yet delivered, at once (a bulk read).
+
+Two uses, both without a wake-up per message:
+
+* a reader that no executor spins (a subscription on a helper node), drained when its owner
+  needs it: a driver reads the newest command at its cycle, the observer the joint states once a
+  frame, the real-time controller its references at each control tick;
+* in real time, a subscriber that takes the rest of its queue inside the callback of the first
+  message, so it can act on the newest data only (latest-data-wins) instead of working through
+  a backlog of stale messages in order (the reliable keep-last queues hold up to 2 s of them).
+
+A message taken here is not delivered to the subscription's callback again (rclpy's executors
+take before they call, and find nothing).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.subscription import Subscription
+
+
+def take_pending(subscription: Subscription) -> list[Any]:
+    """Every message ``subscription`` holds, oldest first (empty when there is none)."""
+    out = []
+    handle = subscription.handle
+    with handle:
+        while (taken := handle.take_message(subscription.msg_type, False)) is not None:
+            out.append(taken[0])
+    return out
+
+
+def unspun_reader(owner: Node, suffix: str, msg_type: type, topic: str,
+                  qos: QoSProfile) -> tuple[Node, Subscription]:
+    """A subscription on a helper node named ``<owner>_<suffix>`` that no executor spins.
+
+    It is read with :func:`take_pending`; the owner destroys the helper node with itself. The
+    helper gets its own ``__node`` remap: a command line's ``-r __node:=NAME`` would otherwise
+    give both nodes one name (topic remaps still apply to it).
+    """
+    name = f'{owner.get_name()}_{suffix}'
+    helper = Node(name, namespace=owner.get_namespace(), context=owner.context,
+                  cli_args=['--ros-args', '-r', f'__node:={name}'])
+    return helper, helper.create_subscription(msg_type, topic, lambda _msg: None, qos)
+
+
+def newest_burst(stamps: list[int]) -> int:
+    """Where the newest burst starts in messages taken in arrival order (their stamps).
+
+    A burst (the observer's states of one frame, the ticks it covers in increasing order)
+    supersedes an earlier burst's states of the same ticks, and the ticks before its first one
+    are past when it is published: in a backlog only the last strictly increasing run counts.
+    """
+    start = len(stamps) - 1
+    while start > 0 and stamps[start - 1] < stamps[start]:
+        start -= 1
+    return max(start, 0)

@@ -1,0 +1,114 @@
+"""Real time takes the newest data: the torque controller and the mirror law as real processes,
+driven by a test client over DDS.
+
+A real-time node that falls behind (here: frozen with SIGSTOP while its input queues up) must
+act on the newest input, not work through the reliable queue's backlog in order: each stale
+message costs CPU and its output is too late to matter, so a busy moment would turn into a
+latency that never recovers. And a tick's reference from a newer frame replaces the one an
+earlier frame's burst gave it.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+
+import pytest
+from graph_helpers import spin_until
+from sensor_msgs.msg import JointState
+
+from juggler_description.buehgler_kinematics import load_arm_datasheet
+from juggler_interfaces import conversions as conv
+from juggler_interfaces import qos
+from juggler_interfaces.stamps import to_ns
+from juggler_msgs.msg import BallStateArray, JointReference, JointTorqueCommand
+
+pytestmark = pytest.mark.integration
+
+REALTIME = {'lockstep': False, 'use_sim_time': False}
+MS = 1_000_000
+BACKLOG = 40          # messages queued while the node is frozen
+
+
+def _matched(node, pubs, sub_topic: str, timeout: float = 30.0) -> None:
+    assert spin_until(node, lambda: all(p.get_subscription_count() >= 1 for p in pubs)
+                      and node.count_publishers(sub_topic) >= 1, timeout), 'not matched'
+    spin_until(node, lambda: False, 1.0)     # the reverse direction's match settles
+
+
+def _frozen(proc, publish) -> None:
+    """Publish while the node's process is stopped: it finds everything queued on waking."""
+    os.kill(proc.pid, signal.SIGSTOP)
+    try:
+        time.sleep(0.1)
+        publish()
+        time.sleep(0.2)
+    finally:
+        os.kill(proc.pid, signal.SIGCONT)
+
+
+def test_controller_uses_the_newer_frames_reference_and_skips_a_backlog(start_node,
+                                                                        rclpy_node):
+    proc = start_node('juggler_control', 'torque_controller', 'torque_controller', REALTIME)
+    node = rclpy_node
+    names = list(load_arm_datasheet().joints.names)
+    state_pub = node.create_publisher(JointState, 'joint_states', qos.SENSOR)
+    ref_pub = node.create_publisher(JointReference, 'joint_reference', qos.COMMAND)
+    commands: list[JointTorqueCommand] = []
+    node.create_subscription(JointTorqueCommand, 'joint_torque_cmd', commands.append,
+                             qos.COMMAND)
+    _matched(node, [state_pub, ref_pub], 'joint_torque_cmd')
+    q = [0.0, -1.5708, 0.0]
+    zero = [0.0, 0.0, 0.0]
+
+    # A tick ahead of the clock (the observer's bursts cover ticks ahead), two frames' references
+    tick = node.get_clock().now().nanoseconds + 500 * MS
+    older, newer = tick - 40 * MS, tick - 23 * MS          # the two frames' exposures
+    ref_pub.publish(conv.joint_reference(tick, names, q, zero, zero, older))
+    ref_pub.publish(conv.joint_reference(tick, names, [0.1, -1.5, 0.05], zero, zero, newer))
+    spin_until(node, lambda: False, 0.5)
+    state_pub.publish(conv.joint_state(tick, names, q, zero, zero))
+    assert spin_until(node, lambda: bool(commands), 20), 'no torque command'
+    assert to_ns(commands[0].header.stamp) == tick
+    assert to_ns(commands[0].source_exposure) == newer, 'the older frame\'s reference was used'
+
+    # A backlog of joint states (ahead of the clock: none is too old to command when taken):
+    # only the newest is commanded.
+    start = node.get_clock().now().nanoseconds + 500 * MS
+    stamps = [start + k * 2 * MS for k in range(BACKLOG)]
+    _frozen(proc, lambda: [state_pub.publish(conv.joint_state(s, names, q, zero, zero))
+                           for s in stamps])
+    assert spin_until(node, lambda: any(to_ns(c.header.stamp) == stamps[-1] for c in commands),
+                      20), 'the newest joint state was not commanded'
+    spin_until(node, lambda: False, 1.0)
+    late = [to_ns(c.header.stamp) for c in commands[1:]]
+    assert late[-1] == stamps[-1]
+    # (the first wake-up may find only part of the backlog delivered: a few, not all 40)
+    assert len(late) <= 5, f'{len(late)} of {BACKLOG} queued joint states commanded'
+
+
+def test_mirror_law_computes_only_the_newest_burst_of_a_backlog(start_node, rclpy_node):
+    proc = start_node('juggler_control', 'mirror_law', 'mirror_law', REALTIME)
+    node = rclpy_node
+    states_pub = node.create_publisher(BallStateArray, 'ball/states', qos.SENSOR)
+    references: list[JointReference] = []
+    node.create_subscription(JointReference, 'joint_reference', references.append, qos.COMMAND)
+    _matched(node, [states_pub], 'joint_reference')
+
+    # Two frames' bursts of ball states (no ball: the law waits, one reference per state), the
+    # second 16 ms later and covering the first's later ticks, both queued at once.
+    t0 = node.get_clock().now().nanoseconds + 500 * MS
+    first = [t0 + 2 * MS * k for k in range(19)]
+    second = [t0 + 16 * MS + 2 * MS * k for k in range(19)]
+    _frozen(proc, lambda: [states_pub.publish(conv.ball_state_array(s, []))
+                           for s in first + second])
+    delay = 2 * MS      # reference_delay
+    assert spin_until(node, lambda: any(to_ns(r.header.stamp) == second[-1] + delay
+                                        for r in references), 20), 'the newest burst is missing'
+    spin_until(node, lambda: False, 1.0)
+    stamps = [to_ns(r.header.stamp) - delay for r in references]
+    assert stamps[-len(second):] == second, 'the newest burst is not computed whole, in order'
+    from_first = len(stamps) - len(second)
+    # (the first wake-up may find only part of the backlog delivered: a few, not all 19)
+    assert from_first <= 5, f'{from_first} of the superseded burst\'s 19 states computed'
