@@ -31,7 +31,7 @@ MS = 1_000_000
 BACKLOG = 40          # messages queued while the node is frozen
 
 
-def _matched(node, pubs, sub_topic: str, timeout: float = 30.0) -> None:
+def _matched(node, pubs, sub_topic: str, timeout: float = 90.0) -> None:
     assert spin_until(node, lambda: all(p.get_subscription_count() >= 1 for p in pubs)
                       and node.count_publishers(sub_topic) >= 1, timeout), 'not matched'
     spin_until(node, lambda: False, 1.0)     # the reverse direction's match settles

@@ -7,7 +7,7 @@ one period ahead of the torque loop, so the two run in parallel (docs/architectu
 
 Real time: the states queued when a message is taken are taken with it, and only the newest
 burst among them (juggler_interfaces.pending.newest_burst) is computed; the older states are
-superseded or past (counted ``stale_ball_states_skipped``).
+superseded or past (counted ``stale_states_skipped``).
 
 Set points ``apex_height`` (m, world z of the ball centre at the apex) and ``apex_position``
 ([x, y] m) can be changed while juggling (``ros2 param set`` or a parameter event). With no ball
@@ -46,7 +46,7 @@ from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
-from juggler_interfaces.pending import newest_burst, take_pending
+from juggler_interfaces.pending import take_newest_burst
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallState, BallStateArray, JointReference
 
@@ -239,18 +239,14 @@ class MirrorLawNode(Node):
         return np.array([q1, q2, 0.0])
 
     def _on_states(self, msg: BallStateArray) -> None:
-        self.diag.count('in/ball_states')
         if self.lockstep:
+            self.diag.count('in/states')
             self._on_balls(msg)
             return
         # Real time: take what else is queued and compute only the newest burst's references
         # (a later frame's burst supersedes the states of the same ticks, and the ticks before
         # it are past): a backlog left by a busy moment is skipped, not worked through.
-        batch = [msg, *take_pending(self._balls_sub)]
-        self.diag.count('in/ball_states', len(batch) - 1)
-        newest = newest_burst([to_ns(m.header.stamp) for m in batch])
-        self.diag.count('stale_ball_states_skipped', newest)
-        for m in batch[newest:]:
+        for m in take_newest_burst(self._balls_sub, msg, self.diag):
             self._on_balls(m)
 
     def _on_balls(self, msg: BallStateArray) -> None:

@@ -28,6 +28,7 @@ from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
+from juggler_interfaces.pending import take_newest_burst
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallState, BallStateArray, JointReference
 
@@ -89,7 +90,8 @@ class WallLawNode(Node):
 
         self.diag = NodeDiagnostics(self)
         self.ref_pub = self.create_publisher(JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
-        self.create_subscription(BallStateArray, topics.BALL_STATES, self._on_balls, qos.SENSOR)
+        self._balls_sub = self.create_subscription(BallStateArray, topics.BALL_STATES,
+                                                   self._on_states, qos.SENSOR)
         lo, hi = (
             round(v, 3)
             for v in (1 + params.e_w) * params.wall_x / np.array([2 + params.e_w, params.e_w])
@@ -101,6 +103,15 @@ class WallLawNode(Node):
             f"{'off' if params.apex_height is None else f'apex {params.apex_height} m'}; "
             f"ramp {self.reference.config.ramp_time} s"
         )
+
+    def _on_states(self, msg: BallStateArray) -> None:
+        if self.lockstep:
+            self.diag.count('in/states')
+            self._on_balls(msg)
+            return
+        # Real time: only the newest burst of what is queued (as the mirror law)
+        for m in take_newest_burst(self._balls_sub, msg, self.diag):
+            self._on_balls(m)
 
     def _on_balls(self, msg: BallStateArray) -> None:
         stamp = to_ns(msg.header.stamp)

@@ -57,3 +57,17 @@ def newest_burst(stamps: list[int]) -> int:
     while start > 0 and stamps[start - 1] < stamps[start]:
         start -= 1
     return max(start, 0)
+
+
+def take_newest_burst(subscription: Subscription, first: Any, diag: Any) -> list[Any]:
+    """Real time: ``first`` (the message the executor took) and what else ``subscription``
+    holds, cut to the newest burst (:func:`newest_burst`); counts ``in/<topic>`` and
+    ``stale_<topic>_skipped`` on ``diag`` (a NodeDiagnostics)."""
+    batch = [first, *take_pending(subscription)]
+    name = subscription.topic_name.rsplit('/', 1)[-1]
+    start = newest_burst([m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+                          for m in batch])
+    diag.count(f'in/{name}', len(batch))
+    if start:
+        diag.count(f'stale_{name}_skipped', start)
+    return batch[start:]
