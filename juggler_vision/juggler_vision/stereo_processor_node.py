@@ -20,6 +20,9 @@ Transputer compute, and one process handles a pair well within a frame (docs/res
 
 Priors for the windows come from the observer's ``ball/states`` predicted to the exposure time,
 read in bulk at each frame from a reader no executor spins (the newest wins; each is checked).
+Real time: the images and camera_info queued when one is taken go into the pairing with it, and
+of the frames that completes only the newest is measured (the rest counted
+``frames_skipped_stale``): a reader that fell behind catches up at once.
 They only choose where to look: a blob cut by the window border falls back to the full frame,
 so the measurement does not depend on when the prior arrived (lockstep stays deterministic).
 
@@ -69,7 +72,8 @@ class StereoProcessorNode(Node):
         p = self.declare_parameter
         pose = p('camera_pose', DEFAULT_CAMERA_POSE,
                  _d('left optical frame in world: x y z (m) qx qy qz qw')).value
-        lockstep = p('lockstep', True, _d('deterministic time (false: real time)')).value
+        self.lockstep = lockstep = p('lockstep', True,
+                                     _d('deterministic time (false: real time)')).value
         self.sigma_px = p('pixel_sigma', 0.5, _d('centroid noise per coordinate, px')).value
         threshold = p('threshold', 128, _d('mono8 grey level of a ball pixel')).value
         distance = p('distance_range', [1.0, 5.0], _d('ball distances from the cameras, m')).value
@@ -93,21 +97,24 @@ class StereoProcessorNode(Node):
             'an image, camera_info or ball state stamped further ahead of this node\'s clock is '
             'refused, s (a far-future frame would make every real frame after it late)')).value)
         self.diag = NodeDiagnostics(self)
+        self._ready: list = []     # real time: frames paired, not yet measured
         # real time: where the frames' latency accumulates (complete, and measured)
         self.ages = (None if lockstep else
                      (self.diag.frame_age('frame'), self.diag.frame_age('published')))
-        self.assembler = FrameAssembler(self._on_frame, self.diag.reject,
-                                        int(round(float(tolerance) * 1e9)))
+        self.assembler = FrameAssembler(self._on_frame if lockstep else self._ready.append,
+                                        self.diag.reject, int(round(float(tolerance) * 1e9)))
         self.pub = self.create_publisher(BallMeasurementArray, topics.BALL_MEASUREMENTS,
                                          qos.SENSOR)
+        self._camera_subs = []     # (side, kind, subscription)
         for side, ns in namespaces.items():
             image_topic, info_topic = f'{ns}/image_raw', f'{ns}/camera_info'
-            self.create_subscription(Image, image_topic,
-                                     lambda m, s=side: self._take(s, 'image', m),
-                                     qos.IMAGE)
-            self.create_subscription(CameraInfo, info_topic,
-                                     lambda m, s=side: self._take(s, 'info', m),
-                                     qos.SENSOR)
+            self._camera_subs += [
+                (side, 'image', self.create_subscription(
+                    Image, image_topic, lambda m, s=side: self._take(s, 'image', m),
+                    qos.IMAGE)),
+                (side, 'info', self.create_subscription(
+                    CameraInfo, info_topic, lambda m, s=side: self._take(s, 'info', m),
+                    qos.SENSOR))]
         # The priors are needed once a frame: read in bulk then from a reader no executor
         # spins, instead of a wake-up for every state of the observer's bursts.
         self._priors_node, self._priors_sub = unspun_reader(
@@ -123,6 +130,22 @@ class StereoProcessorNode(Node):
         return True
 
     def _take(self, side: str, kind: str, msg) -> None:
+        self._add(side, kind, msg)
+        if self.lockstep:
+            return
+        # Real time: what else the four topics hold goes into the pairing too, and of the
+        # frames that completes only the newest is measured (a camera driver's newest image):
+        # a backlog left by a busy moment is skipped, not worked through in order.
+        for s, k, sub in self._camera_subs:
+            for m in take_pending(sub):
+                self._add(s, k, m)
+        ready = list(self._ready)      # (the assembler appends to this very list)
+        self._ready.clear()
+        if ready:
+            self.diag.count('frames_skipped_stale', len(ready) - 1)
+            self._on_frame(ready[-1])
+
+    def _add(self, side: str, kind: str, msg) -> None:
         self.diag.count(f'in/{kind}')
         if not self._ahead(msg, f'{side} {kind}'):
             self.assembler.add(side, kind, msg)
