@@ -14,7 +14,8 @@ call these functions.
 - **wall hit**: a strike whose flight since the previous strike met the wall (the wall
   juggler's cycle racket -> wall -> racket, Nakashima et al. sec. 5).
 - **hit point**: the ball centre at first contact with the striker, contact point + r n (the
-  contact point alone lies r below it on a level paddle, and the racket is tilted).
+  contact point alone lies r below it on a level paddle, and the racket is tilted); its error
+  is the (x, y) hit point minus the target (x_bd, y_bd), summarised by mean, RMS and max |e|.
 - **apex**: the highest point of one flight (the time between two contacts), found at the
   highest truth sample and refined ballistically; a flight still rising or already falling at
   either end has none. A *struck apex* is one of a flight a strike started.
@@ -32,9 +33,9 @@ from juggler_interfaces.ballistics import GRAVITY
 
 __all__ = [
     'ARM', 'BALL', 'BALL_RADIUS', 'FLOOR', 'PADDLE', 'RACKET', 'RUN_ENDERS', 'STRIKERS', 'WALL',
-    'Apex', 'Impact', 'Tally', 'apex_between', 'count_drops', 'flight_apexes', 'hit_point',
-    'is_drop', 'is_strike', 'longest_run', 'longest_wall_run', 'struck_apexes', 'tally',
-    'wall_hit_flags',
+    'Apex', 'Impact', 'Tally', 'apex_between', 'contact_centre', 'count_drops', 'flight_apexes',
+    'hit_point', 'hit_point_errors', 'is_drop', 'is_strike', 'longest_run', 'longest_wall_run',
+    'struck_apexes', 'tally', 'wall_hit_flags', 'wall_runs',
 ]
 
 #: ImpactEvent.body values (juggler_sim.scene surface categories; every other geom is 'arm')
@@ -155,9 +156,29 @@ def tally(bodies: Sequence[str]) -> Tally:
                  longest_run(bodies), longest_wall_run(bodies))
 
 
+def contact_centre(point: Sequence[float], normal: Sequence[float],
+                   radius: float = BALL_RADIUS) -> np.ndarray:
+    """Ball centre at a contact: the contact point + ``radius`` along the unit contact normal
+    (from the body toward the ball)."""
+    return np.asarray(point, dtype=float) + radius * np.asarray(normal, dtype=float)
+
+
 def hit_point(impact: Impact, radius: float = BALL_RADIUS) -> tuple[float, float, float]:
-    """Ball centre at first contact: contact point + ``radius`` along the contact normal."""
-    return tuple(float(c + radius * n) for c, n in zip(impact.position, impact.normal))
+    """Ball centre at first contact (:func:`contact_centre` of the impact)."""
+    return tuple(float(c) for c in contact_centre(impact.position, impact.normal, radius))
+
+
+def hit_point_errors(points: Sequence[Sequence[float]] | np.ndarray, target: Sequence[float]
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean, RMS and max |e| of e = (x, y) hit points minus ``target`` (x_bd, y_bd), m.
+
+    ``points`` is (n, 2) (or (n, 3): z is left out); NaN (2,) each without points.
+    """
+    p = np.asarray(points, dtype=float)
+    e = p.reshape(-1, p.shape[-1] if p.size else 2)[:, :2] - np.asarray(target, dtype=float)
+    if len(e) == 0:
+        return np.full(2, np.nan), np.full(2, np.nan), np.full(2, np.nan)
+    return e.mean(axis=0), np.sqrt((e ** 2).mean(axis=0)), np.abs(e).max(axis=0)
 
 
 def apex_between(t: np.ndarray, p: np.ndarray, v: np.ndarray, t0: float, t1: float

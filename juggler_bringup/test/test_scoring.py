@@ -16,6 +16,7 @@ from juggler_bringup.scoring import (
     count_drops,
     flight_apexes,
     hit_point,
+    hit_point_errors,
     longest_run,
     longest_wall_run,
     struck_apexes,
@@ -79,6 +80,15 @@ def test_the_hit_point_is_the_ball_centre_at_contact() -> None:
     impact = Impact(1.0, 0, RACKET, (0.6, -0.2, 0.3), (0, 0, -3), (0, 0, 3), normal)
     np.testing.assert_allclose(hit_point(impact, radius=0.02),
                                (0.6 - 0.02 * np.sin(0.3), -0.2, 0.3 + 0.02 * np.cos(0.3)))
+
+
+def test_hit_point_errors_are_mean_rms_and_max_against_the_target() -> None:
+    points = [(0.66, -0.25, 0.3), (0.64, -0.22, 0.3)]
+    mean, rms, worst = hit_point_errors(points, (0.65, -0.25))
+    np.testing.assert_allclose(mean, (0.0, 0.015), atol=1e-15)
+    np.testing.assert_allclose(rms, (0.01, np.sqrt(0.03 ** 2 / 2)), atol=1e-15)
+    np.testing.assert_allclose(worst, (0.01, 0.03), atol=1e-15)
+    assert all(np.isnan(x).all() for x in hit_point_errors(np.zeros((0, 2)), (0.0, 0.0)))
 
 
 def _parabola(t0: float, z0: float, vz0: float, vx: float, rate: float = 500.0

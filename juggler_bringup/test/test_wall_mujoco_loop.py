@@ -1,26 +1,10 @@
 """Wall juggling closed in MuJoCo without ROS (wall_mujoco_loop): the wall arm, the wall law with
 its reference shaping, the task-space controller, stereo pixel noise into the observer core. A short
-run:
-paddle phase, then wall hits near (x_bd, y_bd) with the apex held; and the scores of
-wall_metrics."""
+run: paddle phase, then wall hits near (x_bd, y_bd) with the apex held, scored by
+juggler_bringup.scoring (whose definitions test_scoring pins)."""
 
 import numpy as np
 import pytest
-
-from juggler_control.wall_metrics import consecutive_wall_hits, hit_point_errors, wall_hit_flags
-
-pytest.importorskip('juggler_sim')
-pytest.importorskip('juggler_vision.ball_filter')
-
-
-def test_scores_of_an_impact_sequence():
-    bodies = ['racket', 'racket', 'wall', 'racket', 'wall', 'racket', 'floor', 'wall', 'racket']
-    assert [w for _, w in wall_hit_flags(bodies)] == [False, False, True, True, True]
-    assert consecutive_wall_hits(bodies) == 2
-    assert consecutive_wall_hits(bodies[:6] + ['wall', 'racket']) == 3
-    mean, rms = hit_point_errors(np.array([[0.66, -0.25], [0.64, -0.23]]), [0.65, -0.25])
-    assert mean == pytest.approx([0.0, 0.01]) and rms == pytest.approx([0.01, np.sqrt(0.0002)])
-    assert np.all(np.isnan(hit_point_errors(np.zeros((0, 2)), [0.0, 0.0])[0]))
 
 
 def test_short_run_juggles_against_the_wall():

@@ -19,6 +19,7 @@ from ..scoring import (
     apex_between,
     count_drops,
     hit_point,
+    hit_point_errors,
     longest_wall_run,
     wall_hit_flags,
     wall_runs,
@@ -91,10 +92,10 @@ def wall_analysis(impacts: Sequence[Impact],
     out.wall_hits = len(out.hits)
     kept = out.hits[skip:]
     if kept:
-        e = np.array([h.position[:2] for h in kept]) - np.asarray(out.target)
-        out.hit_error_mean = tuple(float(x) for x in e.mean(axis=0))
-        out.hit_error_rms = tuple(float(x) for x in np.sqrt((e ** 2).mean(axis=0)))
-        out.hit_error_max = tuple(float(x) for x in np.abs(e).max(axis=0))
+        mean, rms_e, max_e = hit_point_errors([h.position for h in kept], out.target)
+        out.hit_error_mean = tuple(float(x) for x in mean)
+        out.hit_error_rms = tuple(float(x) for x in rms_e)
+        out.hit_error_max = tuple(float(x) for x in max_e)
         apexes = np.array([h.apex for h in kept if h.apex is not None])
         if apexes.size:
             out.apex_mean, out.apex_std = float(apexes.mean()), float(apexes.std())

@@ -22,7 +22,8 @@ P
 * ``observer='noisy'``: each frame is the true state plus white noise (``noise_position``,
   ``noise_velocity``), predicted by the flight model (eqs. 5-6).
 
-Counts come from the simulator's impact events (the ground truth the bags record as /sim/impacts).
+Counts come from the simulator's impact events (the ground truth the bags record as /sim/impacts),
+scored as :mod:`juggler_bringup.scoring` defines racket hits, wall hits, runs and hit points.
 Run ``python -m juggler_bringup.harness.wall_mujoco_loop --help``.
 """
 
@@ -35,11 +36,18 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from juggler_bringup.scoring import (
+    BALL_RADIUS,
+    RUN_ENDERS,
+    contact_centre,
+    hit_point_errors,
+    longest_wall_run,
+    wall_hit_flags,
+)
 from juggler_control.impact_model import predict_ball
 from juggler_control.racket_reference import JointReference, pose_reference
 from juggler_control.task_space_control import TaskSpaceController, TaskSpaceGains
 from juggler_control.wall_law import HitCommand, WallLaw, WallLawParams
-from juggler_control.wall_metrics import consecutive_wall_hits, hit_point_errors, wall_hit_flags
 from juggler_control.wall_reference import ReferenceConfig, WallReference
 from juggler_description.wall_arm_kinematics import default_wall_arm
 from juggler_interfaces.ballistics import apex_height
@@ -97,12 +105,12 @@ class LoopResult:
         ]
 
     def dropped(self) -> bool:
-        return any(ev.body in ('floor', 'arm') for ev in self.impacts)
+        """Whether the ball met the floor or the arm (a contact that ends a run)."""
+        return any(ev.body in RUN_ENDERS for ev in self.impacts)
 
     def consecutive_wall_hits(self) -> int:
-        """Longest run of racket hits each preceded by a wall rebound, with no floor / arm
-        contact."""
-        return consecutive_wall_hits([ev.body for ev in self.impacts])
+        """Longest run of wall hits (scoring.longest_wall_run)."""
+        return longest_wall_run([ev.body for ev in self.impacts])
 
     def wall_hit_points(self, skip: int = 5) -> Array:
         """(n, 2) (x, y) of the ball centre at the racket hits that ended a wall flight, minus the
@@ -113,7 +121,9 @@ class LoopResult:
 
     def hit_point_errors(self, skip: int = 5) -> tuple[Array, Array]:
         """Mean and RMS of (x_b - x_bd, y_b - y_bd) at the wall-phase hits (m)."""
-        return hit_point_errors(self.wall_hit_points(skip), [self.params.x_bd, self.params.y_bd])
+        mean, rms, _ = hit_point_errors(self.wall_hit_points(skip),
+                                        [self.params.x_bd, self.params.y_bd])
+        return mean, rms
 
     def apexes(self, skip: int = 5) -> Array:
         """Apex heights of the ball centre after the wall-phase racket hits (ballistic from
@@ -221,7 +231,7 @@ def run(
     from juggler_sim.scene import SceneOptions  # the simulator is only needed here
     from juggler_sim.world import SimWorld
 
-    params = WallLawParams(ball_radius=0.02) if params is None else params
+    params = WallLawParams(ball_radius=BALL_RADIUS) if params is None else params
     cfg = LoopConfig() if cfg is None else cfg
     arm = default_wall_arm()
     world = SimWorld(
@@ -261,7 +271,7 @@ def run(
                 Impact(
                     ev.time,
                     ev.body,
-                    ev.point + 0.02 * n,
+                    contact_centre(ev.point, n),
                     ev.ball_velocity_before,
                     ev.ball_velocity_after,
                     n,
@@ -305,9 +315,8 @@ def main(argv: list[str] | None = None) -> None:
     )
     ap.add_argument('--plot', help='sweep plot file (png)')
     a = ap.parse_args(argv)
-    params = WallLawParams(
-        x_bd=a.x_bd, y_bd=a.y_bd, ball_radius=0.02, apex_height=a.apex if a.apex > 0 else None
-    )
+    params = WallLawParams(x_bd=a.x_bd, y_bd=a.y_bd, ball_radius=BALL_RADIUS,
+                           apex_height=a.apex if a.apex > 0 else None)
     cfg = LoopConfig(duration=a.duration, observer=a.observer, pixel_sigma=a.pixel_sigma,
                      noise_position=a.noise_position, noise_velocity=a.noise_velocity, seed=a.seed)
     if not a.sweep:
