@@ -14,7 +14,7 @@ import sys
 
 import numpy as np
 
-from juggler_control.two_ball_ideal_sim import released_pair_run
+from juggler_bringup.harness.two_ball_ideal_sim import released_pair_run
 from juggler_control.two_juggle import PhaseRegulation, TwoJuggleLaw, blade_apex_positions
 
 

@@ -1,5 +1,5 @@
-"""Eqs. (15)-(16) and the phase regulation: the switch's shape, then the closed loop with an ideal
-paddle."""
+"""Eqs. (15)-(16) and the phase regulation: the phase, the switch's shape and the reference at an
+impact (the closed loop with an ideal paddle: juggler_bringup/test/test_two_ball_ideal_sim.py)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from juggler_control.impact_model import GRAVITY, predict_ball
-from juggler_control.two_ball_ideal_sim import released_pair_run
 from juggler_control.two_juggle import (
     PhaseRegulation,
     SwitchGains,
@@ -68,35 +67,3 @@ def test_paddle_follows_the_ball_about_to_be_struck() -> None:
     np.testing.assert_allclose(q, q0, atol=1e-5)
     np.testing.assert_allclose(qd, qd0, atol=2e-3)
     assert predicted_phase_at_impact(w0, w1, z_c) == pytest.approx(0.0, abs=1e-3)   # anti-phase
-
-
-def _tail_error(
-    law: TwoJuggleLaw, release: float, seconds: float = 8.0
-) -> tuple[np.ndarray, object]:
-    run = released_pair_run(law, release, seconds)
-    assert not run.lost, run.lost
-    return np.abs(run.anti_phase_errors()), run
-
-
-def test_anti_phase_is_a_stable_fixed_point() -> None:
-    """Released in anti-phase it stays; released 0.2 period off it returns, contracting each
-    impact."""
-    err, run = _tail_error(LAW, 0.5)
-    assert err.max() < 2e-3
-    err, run = _tail_error(LAW, 0.3)
-    assert err[0] == pytest.approx(0.2, abs=0.05)
-    assert err[-4:].max() < 5e-3
-    assert err[4:8].max() < 0.5 * err[0:4].max()
-    for ball in (0, 1):
-        assert len(run.impact_times(ball)) >= 10
-        np.testing.assert_allclose(run.apex_heights(ball)[-3:], 0.62, atol=3e-3)
-
-
-def test_pure_eqs_15_16_keep_a_bad_release() -> None:
-    """Without phase regulation the phase error is neutral: released near in-phase (0.05 period
-    apart) the balls stay near in-phase (they fall almost together, which a real arm cannot serve);
-    with it they reach anti-phase in the same time."""
-    err_pure, _ = _tail_error(PURE, 0.05)
-    err_reg, _ = _tail_error(LAW, 0.05)
-    assert err_pure[-4:].min() > 0.4
-    assert err_reg[-4:].max() < 0.03
