@@ -26,6 +26,19 @@ def arm_dofs(model) -> np.ndarray:
     return np.array([model.jnt_dofadr[model.joint(f'joint{i}').id] for i in (1, 2, 3)])
 
 
+def assert_matches_mujoco(mujoco, model, data, qpos_adr: np.ndarray, dofs: np.ndarray, dyn,
+                          damping: np.ndarray, q: np.ndarray, qd: np.ndarray) -> None:
+    """M(q), the bias C qd + g and the damping torque of ``dyn`` equal MuJoCo's at (q, qd)."""
+    data.qpos[qpos_adr], data.qvel[dofs] = q, qd
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)  # MuJoCo 4 signature (m, d, dst)
+    np.testing.assert_allclose(dyn.mass_matrix(q), full[np.ix_(dofs, dofs)], atol=1e-10)
+    # qfrc_bias = C qd + g (MuJoCo keeps passive damping in qfrc_passive).
+    np.testing.assert_allclose(dyn.rnea(q, qd, np.zeros(len(q))), data.qfrc_bias[dofs], atol=1e-9)
+    np.testing.assert_allclose(-damping * qd, data.qfrc_passive[dofs], atol=1e-12)
+
+
 def test_mass_matrix_bias_and_damping_match_mujoco() -> None:
     mujoco = _mujoco()
     model = mujoco.MjModel.from_xml_path(str(MJCF))
@@ -40,16 +53,8 @@ def test_mass_matrix_bias_and_damping_match_mujoco() -> None:
     rng = np.random.default_rng(0)
     for _ in range(20):
         q = rng.uniform([-3.0, -2.7, -1.1], [3.0, -0.4, 1.1])
-        qd = rng.normal(size=3) * 3.0
-        data.qpos[qpos_adr] = q
-        data.qvel[dofs] = qd
-        mujoco.mj_forward(model, data)
-        full = np.zeros((model.nv, model.nv))
-        mujoco.mj_fullM(model, data, full)  # MuJoCo 4 signature (m, d, dst)
-        np.testing.assert_allclose(arm.mass_matrix(q), full[np.ix_(dofs, dofs)], atol=1e-10)
-        # qfrc_bias = C qd + g (MuJoCo keeps passive damping in qfrc_passive).
-        np.testing.assert_allclose(arm.rnea(q, qd, np.zeros(3)), data.qfrc_bias[dofs], atol=1e-9)
-        np.testing.assert_allclose(-arm.damping * qd, data.qfrc_passive[dofs], atol=1e-12)
+        assert_matches_mujoco(mujoco, model, data, qpos_adr, dofs, arm, arm.damping, q,
+                              rng.normal(size=3) * 3.0)
 
 
 def test_wall_arm_mass_matrix_bias_and_damping_match_serial_chain_dynamics() -> None:
@@ -62,11 +67,5 @@ def test_wall_arm_mass_matrix_bias_and_damping_match_serial_chain_dynamics() -> 
     d = mujoco.MjData(model)
     rng = np.random.default_rng(3)
     for q in np.random.default_rng(2).uniform(arm.position_min, arm.position_max, size=(20, 5)):
-        qd = rng.normal(size=5) * 2.0
-        d.qpos[qadr], d.qvel[dof] = q, qd
-        mujoco.mj_forward(model, d)
-        full = np.zeros((model.nv, model.nv))
-        mujoco.mj_fullM(model, d, full)   # MuJoCo 4 signature (m, d, dst)
-        np.testing.assert_allclose(dyn.mass_matrix(q), full[np.ix_(dof, dof)], atol=1e-10)
-        np.testing.assert_allclose(dyn.rnea(q, qd, np.zeros(5)), d.qfrc_bias[dof], atol=1e-9)
-        np.testing.assert_allclose(-arm.damping * qd, d.qfrc_passive[dof], atol=1e-12)
+        assert_matches_mujoco(mujoco, model, d, qadr, dof, dyn, arm.damping, q,
+                              rng.normal(size=5) * 2.0)
