@@ -29,7 +29,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from juggler_interfaces.ballistics import GRAVITY
+from juggler_interfaces.ballistics import apex_time, predict_ball
 
 __all__ = [
     'ARM', 'BALL', 'BALL_RADIUS', 'FLOOR', 'PADDLE', 'RACKET', 'RUN_ENDERS', 'STRIKERS', 'WALL',
@@ -195,10 +195,8 @@ def apex_between(t: np.ndarray, p: np.ndarray, v: np.ndarray, t0: float, t1: flo
     k = i0 + int(np.argmax(p[i0:i1, 2]))
     if k in (i0, i1 - 1):
         return None  # still rising or already falling at the ends: no apex in this flight
-    vz = v[k, 2]
-    dt = vz / GRAVITY
-    position = (p[k, 0] + v[k, 0] * dt, p[k, 1] + v[k, 1] * dt,
-                p[k, 2] + vz * dt - 0.5 * GRAVITY * dt * dt)
+    dt = apex_time(v[k, 2])
+    position = predict_ball(np.concatenate([p[k], v[k]]), dt)[:3]
     return float(t[k] + dt), tuple(float(x) for x in position)
 
 

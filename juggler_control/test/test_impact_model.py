@@ -7,6 +7,22 @@ import pytest
 
 from juggler_control import impact_model as im
 from juggler_description import buehgler_kinematics as bk
+from juggler_interfaces.ballistics import apex_height, apex_time, fall_time
+
+
+def test_apex_and_fall_times_solve_eq2() -> None:
+    w = np.array([0.1, 0.4, 0.3, 0.2, -0.1, 2.5])
+    s = apex_time(2.5)
+    apex = im.predict_ball(w, s)
+    assert apex[5] == pytest.approx(0.0, abs=1e-15)
+    assert apex[2] == pytest.approx(apex_height(0.3, 2.5))
+    t = fall_time(0.3, 2.5, 0.1)
+    assert t > 2 * s and im.predict_ball(w, t)[2] == pytest.approx(0.1, abs=1e-14)
+    assert fall_time(0.3, 2.5, 0.3) == pytest.approx(2 * s)      # back through its start height
+    falling = fall_time(0.3, -1.0, 0.1)                           # already falling
+    assert 0 < falling < 0.2 and im.predict_ball(w * [1, 1, 1, 1, 1, -0.4], falling)[2] == \
+        pytest.approx(0.1, abs=1e-14)
+    assert fall_time(0.3, 2.5, apex[2] + 0.01) is None             # never that high
 
 
 def test_flight_map_matches_prediction_and_composes() -> None:

@@ -8,6 +8,8 @@ A ball state is w = (b, bdot) in R^6, world frame (REP-103: z up, gravity along 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: gamma of eq. (1), m/s^2: the project's one value of gravity.
@@ -32,6 +34,26 @@ def predict_ball(w: np.ndarray, dt: float | np.ndarray, gravity: float = GRAVITY
     out[..., 2] -= 0.5 * gravity * dt * dt
     out[..., 5] -= gravity * dt
     return out
+
+
+def apex_time(vz: float, gravity: float = GRAVITY) -> float:
+    """Time (s) from a state with vertical velocity vz (m/s) to its flight's apex, eq. (2).
+
+    Negative for a falling ball: the apex it had already passed.
+    """
+    return vz / gravity
+
+
+def fall_time(z: float, vz: float, height: float, gravity: float = GRAVITY) -> float | None:
+    """Time (s) until a flight at height z (m) with vertical velocity vz falls through ``height``.
+
+    The later root of eq. (2)'s z(s) = height: z + vz s - gravity s^2 / 2 = height. None if the
+    flight's apex is below ``height`` (it never gets there).
+    """
+    disc = vz ** 2 + 2.0 * gravity * (z - height)
+    if disc < 0.0:
+        return None
+    return (vz + math.sqrt(disc)) / gravity
 
 
 def apex_height(z: float, vz: float, gravity: float = GRAVITY) -> float:

@@ -11,7 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ball_filter import GRAVITY
+from juggler_interfaces.ballistics import fall_time, predict_ball
+
 from .triangulation import StereoRig
 
 BALL_RADIUS = 0.02
@@ -119,26 +120,27 @@ def bouncing_ball(
     speed defaults to the one that returns the ball to the same apex (v_z' = -v_z), so the
     juggle is periodic.
     """
-    p, v, t = np.array(p0, dtype=float), np.array(v0, dtype=float), float(times[0])
-    pos, vel, impacts = [], [], []
-    g = np.array([0.0, 0.0, -GRAVITY])
+    w = np.concatenate([np.asarray(p0, dtype=float), np.asarray(v0, dtype=float)])
+    t = float(times[0])
+    states, impacts = [], []
     for t_out in times:
         while True:
-            # Time until the ball centre reaches the paddle plane (falling).
-            dz = p[2] - paddle_z
-            t_hit = (v[2] + np.sqrt(max(v[2] ** 2 + 2.0 * GRAVITY * dz, 0.0))) / GRAVITY
+            # Time until the ball centre falls to the paddle plane.
+            t_hit = fall_time(w[2], w[5], paddle_z)
+            if t_hit is None:
+                raise ValueError(f'bouncing_ball: the flight from z = {w[2]:.3f} m never reaches '
+                                 f'the paddle plane z = {paddle_z} m; start it above the plane')
             if t + t_hit > t_out:
                 break
-            p = p + v * t_hit + 0.5 * g * t_hit**2
-            v = v + g * t_hit
-            vp = v[2] * (1.0 - 2.0 / (1.0 + alpha)) if paddle_speed is None else paddle_speed
-            v[2] = v[2] + (1.0 + alpha) * (vp - v[2])  # eq. (3), n = e_z
+            w = predict_ball(w, t_hit)
+            vz = w[5]
+            vp = vz * (1.0 - 2.0 / (1.0 + alpha)) if paddle_speed is None else paddle_speed
+            w[5] = vz + (1.0 + alpha) * (vp - vz)  # eq. (3), n = e_z
             t += t_hit
             impacts.append(t)
-        s = t_out - t
-        pos.append(p + v * s + 0.5 * g * s**2)
-        vel.append(v + g * s)
-    return Trajectory(np.asarray(times, dtype=float), np.array(pos), np.array(vel), impacts)
+        states.append(predict_ball(w, t_out - t))
+    out = np.array(states).reshape(-1, 6)
+    return Trajectory(np.asarray(times, dtype=float), out[:, :3], out[:, 3:], impacts)
 
 
 def noisy_measurements(

@@ -19,6 +19,7 @@ from juggler_description.buehgler_kinematics import (
     rotation,
     shoulder_origin,
 )
+from juggler_interfaces.ballistics import apex_time
 
 Array = np.ndarray
 
@@ -110,7 +111,7 @@ def next_impact(
 
 def apex_state(w: Array, gravity: float) -> Array:
     """(x, y, z, xdot, ydot) at the apex of the flight through w."""
-    a = predict_ball(w, float(w[5]) / gravity, gravity)
+    a = predict_ball(w, apex_time(float(w[5]), gravity), gravity)
     return np.array([a[0], a[1], a[2], a[3], a[4]])
 
 

@@ -30,7 +30,7 @@ from juggler_control.wall_law import (
     wall_rebound,
     x_bd_range,
 )
-from juggler_interfaces.ballistics import apex_height
+from juggler_interfaces.ballistics import apex_height, fall_time
 
 Array = np.ndarray
 
@@ -92,10 +92,9 @@ class WallRun:
 def _fly(w: Array, p: WallLawParams) -> tuple[float, float | None]:
     """Time until the ball state w (just after a hit or anywhere in flight) falls to p_h, and the
     time of the wall rebound on the way (None if it falls first)."""
-    disc = w[5] ** 2 + 2.0 * p.gravity * (w[2] - p.p_h)
-    if disc < 0.0:
+    t_fall = fall_time(w[2], w[5], p.p_h, p.gravity)
+    if t_fall is None:
         raise Unreachable('below the hitting plane')
-    t_fall = (w[5] + math.sqrt(disc)) / p.gravity
     if w[3] > 0.0 and (p.wall_x - w[0]) < w[3] * t_fall:
         return t_fall, (p.wall_x - w[0]) / w[3]
     return t_fall, None
