@@ -16,8 +16,8 @@ def select_gl_backend() -> str:
     Must run before the first ``import mujoco`` (it runs when this module is imported).
     """
     # Mesa's software rasteriser (llvmpipe, what EGL is without a GPU) splits each frame over
-    # worker threads; for two 640x480 images that costs more CPU than it saves: 4.2 ms -> 3.3 ms
-    # CPU per stereo pair measured with rendering in the calling thread. A GPU ignores it.
+    # worker threads; for two 640x480 images that costs more CPU than it saves (the CPU per
+    # stereo pair either way is in docs/results.md). A GPU ignores it.
     os.environ.setdefault('LP_NUM_THREADS', '0')
     if 'MUJOCO_GL' not in os.environ:
         if ctypes.util.find_library('EGL') is None and ctypes.util.find_library('OSMesa'):

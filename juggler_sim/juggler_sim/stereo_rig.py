@@ -159,9 +159,9 @@ class StereoRenderer:
         self._principal0 = self._intrinsic0[:, 2:4].copy()
         self._renderer = mujoco.Renderer(m, self.config.height, self.config.width)
         # The floor is black and lies below every ball the cameras must see, so it is left out
-        # of the render: as MuJoCo draws a plane as a grid, it cost ~3.5 of the ~5 ms per image.
-        # The wall plane likewise: black, and behind every ball (the optical centres and the
-        # balls are on the same side of it); 6.1 -> 4.4 ms CPU per wall-scene pair.
+        # of the render: MuJoCo draws a plane as a grid, most of an image's rendering cost
+        # (docs/results.md). The wall plane likewise: black, and behind every ball (the optical
+        # centres and the balls are on the same side of it).
         self._vopt = mujoco.MjvOption()
         for name in (robot.floor_geom, robot.wall_geom):
             if name is not None:

@@ -5,6 +5,10 @@ Stereo pair (640x480 mono8, one ball, synthetic rig at 2 m): window path and ful
 blob detection + pairing + triangulation. Observer: `BallTracker.update` per frame (plain
 Kalman updates and, separately, the frames of an impact re-fit) and `states_at` per call,
 without and with the striker (the contact search that carries a state through an impact).
+Image path (one 640x480 image): a Bayer mosaic demosaiced to grey (image_encoding), the whole
+image rectified with cv2.remap against one blob centroid mapped by LensModel (lens_distortion),
+and the connected components of a thresholded image with 16-bit and 32-bit labels
+(blob_detection). Batched Kalman prediction (flight_batch) of 1 and 32 candidates.
 """
 
 from __future__ import annotations
@@ -12,9 +16,13 @@ from __future__ import annotations
 import argparse
 import time
 
+import cv2
 import numpy as np
 
+from . import flight_batch
 from .ball_observer import BallTracker
+from .image_encoding import mosaic, to_mono8
+from .lens_distortion import LensModel
 from .stereo_matching import StereoBallDetector
 from .striker_contact import StrikerContact
 from .synthetic import bouncing_ball, make_rig, noisy_measurements, render_stereo
@@ -27,6 +35,18 @@ def _median_us(fn, repeats: int) -> float:
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
+    return 1e6 * float(np.median(times))
+
+
+def _median_cpu_us(fn, repeats: int) -> float:
+    """Median CPU time (us, this process, all threads) of one call: OpenCV spreads an image over
+    threads, whose wall time on a loaded machine says more about the load than the call."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.process_time()
+        fn()
+        times.append(time.process_time() - t0)
     return 1e6 * float(np.median(times))
 
 
@@ -75,12 +95,44 @@ def bench(repeats: int = 200, balls: int = 1) -> dict[str, float]:
     return out
 
 
+def bench_image_path(repeats: int = 200) -> dict[str, float]:
+    """Median CPU cost (us) of the per-image steps that image_encoding, lens_distortion,
+    blob_detection and flight_batch compare in their docstrings (see the module doc)."""
+    rig = make_rig()[0]
+    grey = render_stereo(rig, [np.array([0.1, 0.05, 0.8])])[0]
+    h, w = grey.shape
+    raw = mosaic(np.dstack([grey, grey // 2, np.zeros_like(grey)]), 'rggb')
+    out = {'bayer_rggb8_to_mono8_cpu_us': _median_cpu_us(
+        lambda: to_mono8(raw.tobytes(), 'bayer_rggb8', w, h, w), repeats)}
+    k = np.array([[500.0, 0.0, (w - 1) / 2], [0.0, 500.0, (h - 1) / 2], [0.0, 0.0, 1.0]])
+    d = np.array([-0.25, 0.08, 0.001, -0.001, 0.0])
+    lens = LensModel(k.ravel(), d, np.eye(3).ravel(), np.hstack([k, np.zeros((3, 1))]).ravel(),
+                     'plumb_bob')
+    map1, map2 = cv2.initUndistortRectifyMap(k, d, np.eye(3), k, (w, h), cv2.CV_16SC2)
+    out['rectify_image_remap_cpu_us'] = _median_cpu_us(
+        lambda: cv2.remap(grey, map1, map2, cv2.INTER_LINEAR), repeats)
+    centroid = np.array([[400.3, 100.7]])
+    out['rectify_centroid_cpu_us'] = _median_cpu_us(lambda: lens.rectified_pixels(centroid),
+                                                    repeats)
+    _, binary = cv2.threshold(grey, 128, 255, cv2.THRESH_BINARY)
+    for name, ltype in (('labels_16bit_cpu_us', cv2.CV_16U), ('labels_32bit_cpu_us', cv2.CV_32S)):
+        out[name] = _median_cpu_us(lambda lt=ltype: cv2.connectedComponentsWithStatsWithAlgorithm(
+            binary, 8, lt, cv2.CCL_DEFAULT), repeats)
+    for n in (1, 32):
+        x, p = np.zeros((n, 6)), np.repeat(np.eye(6)[None], n, axis=0)
+        s = np.full(n, 1.0 / 60.0)
+        out[f'flight_batch_predict_{n}_cpu_us'] = _median_cpu_us(
+            lambda x=x, p=p, s=s: flight_batch.predict(x, p, s, 1e-5), repeats)
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--repeats', type=int, default=200)
     ap.add_argument('--balls', type=int, default=1)
     args = ap.parse_args(argv)
-    for name, us in bench(args.repeats, args.balls).items():
+    results = {**bench(args.repeats, args.balls), **bench_image_path(args.repeats)}
+    for name, us in results.items():
         print(f'{name:28s} {us:10.1f} us')
 
 

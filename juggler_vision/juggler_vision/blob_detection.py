@@ -148,7 +148,8 @@ def _components(
     the window cut it; the caller then falls back to a bigger window or the full frame.
     """
     _, binary = cv2.threshold(patch, cfg.threshold, 255, cv2.THRESH_BINARY)
-    # 16-bit labels run ~3x faster; they hold up to 65535 components, which only noise exceeds.
+    # 16-bit labels are cheaper (docs/results.md, python -m juggler_vision.bench); they hold up
+    # to 65535 components, which only noise exceeds.
     ltype = (
         cv2.CV_16U if binary.size < 2 * 65535 or cv2.countNonZero(binary) < 65535 else cv2.CV_32S
     )

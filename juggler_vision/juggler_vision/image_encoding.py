@@ -11,9 +11,10 @@ spinnaker, usb_cam, v4l2_camera) publish ``sensor_msgs/Image`` in one of these e
 * ``rgb8``, ``bgr8``, ``rgba8``, ``bgra8``: luma (ITU-R BT.601, ``cv2.cvtColor`` to grey). A white
   ball is 255, an orange one (255, 128, 0) is 151, both above the default threshold 128;
 * ``bayer_rggb8``, ``bayer_bggr8``, ``bayer_gbrg8``, ``bayer_grbg8`` and their ``16`` versions:
-  demosaiced straight to grey by ``cv2.cvtColor`` (~0.3 ms for 640x480 here). Thresholding the raw
-  mosaic would be cheaper but gives a checkerboard for any ball that is not white (each pixel sees
-  one colour), so the blob's shape checks would fail on an orange ball.
+  demosaiced straight to grey by ``cv2.cvtColor`` (its cost per image: docs/results.md,
+  ``python -m juggler_vision.bench``). Thresholding the raw mosaic would skip that step but
+  gives a checkerboard for any ball that is not white (each pixel sees one colour), so the
+  blob's shape checks would fail on an orange ball.
 
 OpenCV names a Bayer pattern by the second row's first two pixels (its historical convention);
 ROS names it by the first row's. So ROS ``bayer_rggb8`` is OpenCV ``BayerBG`` (cv_bridge does the

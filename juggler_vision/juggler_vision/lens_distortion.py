@@ -4,9 +4,10 @@ A real camera driver publishes the raw (distorted) image and, in ``camera_info``
 that maps it to the rectified image: K (raw intrinsics), D (distortion, ``distortion_model``
 ``plumb_bob``: k1 k2 p1 p2 k3, or ``rational_polynomial``: k1 k2 p1 p2 k3 k4 k5 k6), R (rotation
 to the rectified frame) and P (rectified projection, what triangulation uses). The paper's
-processing only needs the ball's centroid, so instead of rectifying whole images (~2 ms each
-with cv2.remap) the blob is found in the raw image and only its centroid is mapped, with
-``cv2.undistortPoints(uv, K, D, R=R, P=P)`` (a few microseconds). The centroid of the distorted
+processing only needs the ball's centroid, so instead of rectifying whole images (cv2.remap,
+every pixel) the blob is found in the raw image and only its centroid is mapped, with
+``cv2.undistortPoints(uv, K, D, R=R, P=P)`` (one point; the two costs side by side are in
+docs/results.md, ``python -m juggler_vision.bench``). The centroid of the distorted
 blob differs from the image of the ball's centre only to second order in the blob radius (the
 distortion is smooth over the blob's ~10 px).
 
@@ -24,7 +25,7 @@ import cv2
 import numpy as np
 
 #: undistortPoints' default (5 fixed-point iterations) leaves ~0.5 px at a strong lens's corners;
-#: iterating to 1e-10 (normalised units, ~1e-7 px) takes 10-20 iterations, a few microseconds
+#: iterating to 1e-10 (normalised units, ~1e-7 px) takes 10-20 iterations
 _ITERATION = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-10)
 #: distortion models this module reads, with how many D coefficients each has (at least)
 DISTORTION_MODELS = {'plumb_bob': 5, 'rational_polynomial': 8}
