@@ -3,9 +3,10 @@
 Rizzi & Koditschek 1992, eq. (2): w_{j+1} = A_s w_j + a_s, A_s = [[I, sI], [0, I]],
 a_s = [s^2/2 a''; s a''], b_j = C w_j with C = [I, 0]. An impact re-fit replays the same few
 measurements under many (impact time, velocity-jump prior) candidates; each differs only in
-when the jump covariance enters. Doing the K candidates as one (K, 6, 6) array per step costs
-about as much as one candidate in scalar numpy (the cost of 3x3 and 6x6 products is call
-overhead, not arithmetic), which is what keeps the re-fit cheap at 500 Hz.
+when the jump covariance enters. The K candidates go as one (K, 6, 6) array per step: the
+cost of 3x3 and 6x6 products is numpy's call overhead, not arithmetic, so a batch costs little
+more than one candidate (1 vs 32 candidates side by side: docs/results.md,
+``python -m juggler_vision.bench``), which is what keeps the re-fit cheap at 500 Hz.
 
 The block forms below are eq. (2) written out, so no 6x6 A_s is built per candidate:
     P' = A_s P A_s^T + Q(s):  Ppp' = Ppp + s (Ppv + Ppv^T) + s^2 Pvv,  Ppv' = Ppv + s Pvv,
@@ -18,7 +19,7 @@ import math
 
 import numpy as np
 
-from juggler_interfaces.ballistics import predict_ball
+from juggler_interfaces.ballistics import impact_velocity, predict_ball
 
 LOG_2PI = math.log(2.0 * math.pi)
 _I3 = np.eye(3)
@@ -85,20 +86,20 @@ def plane_update(x: np.ndarray, p: np.ndarray, n: np.ndarray, target: np.ndarray
 
 def restitution_jump(x: np.ndarray, p: np.ndarray, n: np.ndarray, e: float, u_n: float,
                      var: float) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. (3) as a linear map of the pre-impact state, for every candidate (K, 6) / (K, 6, 6).
+    """Eq. (3) applied to the pre-impact state of every candidate (K, 6) / (K, 6, 6).
 
-    Rizzi & Koditschek 1992, eq. (3): v+ = v- + (1 + e) n n^T (u - v-), i.e. v_n+ = -e v_n- +
-    (1 + e) u_n with the tangential velocity kept: v+ = M v- + (1 + e) u_n n, M = I - (1 + e)
-    n n^T. The pre-impact velocity's covariance goes through M (a well-fitted v- gives a
-    well-known v_n+), and var, the stated uncertainty of the law itself (restitution, the
-    face's speed), is added along n. The position is continuous and untouched. The velocity is
-    ballistics.impact_velocity written as this linear map (test_flight_batch pins the two
-    equal); computing it through impact_velocity moves the observer's output by rounding,
-    which the closed loop amplifies into a different (equally good) run.
+    Rizzi & Koditschek 1992, eq. (3): v+ = v- + (1 + e) n n^T (u - v-), with the face's velocity
+    u = u_n n: the one definition, ballistics.impact_velocity, on the (K, 3) velocities at once.
+    Eq. (3) is linear in v-, with Jacobian M = I - (1 + e) n n^T, which is impact_velocity's
+    image of the unit velocities against a still face; the pre-impact velocity's covariance
+    goes through M (a well-fitted v- gives a well-known v_n+), and var, the stated uncertainty
+    of the law itself (restitution, the face's speed), is added along n. The position is
+    continuous and untouched.
     """
-    m = _I3 - (1.0 + e) * np.outer(n, n)
+    n = np.asarray(n, dtype=float)
+    m = impact_velocity(_I3, np.zeros(3), n, e).T
     x = x.copy()
-    x[:, 3:] = x[:, 3:] @ m.T + (1.0 + e) * u_n * n
+    x[:, 3:] = impact_velocity(x[:, 3:], u_n * n, n, e)
     p = p.copy()
     p[:, :3, 3:] = p[:, :3, 3:] @ m.T
     p[:, 3:, :3] = p[:, :3, 3:].transpose(0, 2, 1)
