@@ -56,9 +56,18 @@ class RowScores:
     wall_s: float
 
 
-def tracking_rms(bag: Path, names: tuple[str, ...]) -> np.ndarray:
-    """Per joint RMS (rad) of q - q_ref at every stamp with both a joint state and a reference."""
+def tracking_rms(bag: Path, robot: str) -> np.ndarray:
+    """Per joint RMS (rad) of q - q_ref at every stamp with both a joint state and a reference,
+    q_ref as the controller tracks it: clamped into the datasheet's range less the controller's
+    margin (a law with a lost ball may publish anything; the controller refuses it), the
+    difference wrapped into (-pi, pi] (joint 1 turns through +-pi)."""
     from rosbags.highlevel import AnyReader
+
+    from juggler_control.arm_parameter_file import load_arm_model
+    from juggler_control.computed_torque import DEFAULT_JOINT_MARGIN
+
+    arm = load_arm_model(robot)
+    names = arm.names
 
     states: dict[int, list[float]] = {}
     refs: dict[int, list[float]] = {}
@@ -74,7 +83,10 @@ def tracking_rms(bag: Path, names: tuple[str, ...]) -> np.ndarray:
     stamps = sorted(set(states) & set(refs))
     if not stamps:
         raise ValueError(f'{bag}: no joint state with a reference of the same stamp')
-    e = np.array([states[s] for s in stamps]) - np.array([refs[s] for s in stamps])
+    ref = np.clip(np.array([refs[s] for s in stamps]), arm.position_min + DEFAULT_JOINT_MARGIN,
+                  arm.position_max - DEFAULT_JOINT_MARGIN)
+    e = np.array([states[s] for s in stamps]) - ref
+    e = (e + np.pi) % (2.0 * np.pi) - np.pi
     return np.sqrt(np.mean(e**2, axis=0))
 
 
@@ -91,7 +103,6 @@ def juggle(robot: str, label: str, overrides: list[str], out: Path, strikes: int
         run_retrying,
         seed_overrides,
     )
-    from juggler_description.striker_surface import striker_model
 
     scenario = SCENARIOS[robot]
     wanted = strikes + (WALL_PADDLE_HITS + 1 if robot == 'wall_arm' else 0)
@@ -120,7 +131,7 @@ def juggle(robot: str, label: str, overrides: list[str], out: Path, strikes: int
         apex = apex_stats(ball.apexes, ONE_BALL_SET_POINT, skip=SKIP_IMPACTS).height_rms_error
     if robot == 'wall_arm' and ball is not None and ball.wall is not None:
         wall_rms = ball.wall.hit_error_rms
-    track = tracking_rms(result.bag, striker_model(robot).joint_names)
+    track = tracking_rms(result.bag, robot)
     row = RowScores(
         label, [round(1000 * float(v), 2) for v in track],
         None if observer is None else 1000 * observer.in_flight_position_rms,
