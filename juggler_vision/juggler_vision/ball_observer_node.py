@@ -17,7 +17,10 @@ arrives, and in the same way releases in one burst the states of the control tic
 tick back) to ``realtime_horizon`` ahead, on the simulator's tick grid (the phase of the newest
 joint state; the epoch's grid without joint states); a later frame's burst supersedes the earlier
 one's states of the same ticks. No timer: the graph downstream wakes once a frame, not once a
-tick, exactly as in lockstep. The horizon must cover a frame period plus the frame's latency.
+tick, exactly as in lockstep. The horizon must cover a frame period plus the spread of the
+frames' latency (each burst starts at its own frame's arrival); a state beyond the next frame's
+arrival is superseded unused, and each costs a message to the law, the controller, the stereo
+processor and a recorder (docs/results.md compares 35 ms with 22 ms).
 Frames queued when one is taken (the node fell behind) are all fed to the tracker and one burst
 is published, from the newest (counted ``frames_without_burst``).
 
@@ -69,7 +72,7 @@ class BallObserverNode(Node):
                  _d('ball-state rate, Hz: the control rate (lockstep: ticks k / control_rate, '
                     'as the simulator\'s)')).value
         self.tick_ns = int(round(1e9 / rate))
-        self.horizon_ns = sec_to_ns(p('realtime_horizon', 0.035,
+        self.horizon_ns = sec_to_ns(p('realtime_horizon', 0.022,
                                       _d('real time: each frame releases the states of the ticks '
                                          'up to this far ahead of its arrival, s')).value)
         self._grid_phase_ns = 0       # real time: the simulator's tick instants mod tick_ns
