@@ -62,8 +62,10 @@ def test_controller_uses_the_newer_frames_reference_and_skips_a_backlog(start_no
     q = [0.0, -1.5708, 0.0]
     zero = [0.0, 0.0, 0.0]
 
-    # A tick ahead of the clock (the observer's bursts cover ticks ahead), two frames' references
-    tick = node.get_clock().now().nanoseconds + 500 * MS
+    # A tick ahead of the clock (the observer's bursts cover ticks ahead; far enough that the
+    # joint state is not too old when a loaded machine lets the controller take it), two
+    # frames' references
+    tick = node.get_clock().now().nanoseconds + 1500 * MS
     older, newer = tick - 40 * MS, tick - 23 * MS          # the two frames' exposures
     ref_pub.publish(conv.joint_reference(tick, names, q, zero, zero, older))
     ref_pub.publish(conv.joint_reference(tick, names, [0.1, -1.5, 0.05], zero, zero, newer))
@@ -75,7 +77,7 @@ def test_controller_uses_the_newer_frames_reference_and_skips_a_backlog(start_no
 
     # A backlog of joint states (ahead of the clock: none is too old to command when taken):
     # only the newest is commanded.
-    start = node.get_clock().now().nanoseconds + 500 * MS
+    start = node.get_clock().now().nanoseconds + 1000 * MS
     stamps = [start + k * 2 * MS for k in range(BACKLOG)]
     _frozen(proc, lambda: [state_pub.publish(conv.joint_state(s, names, q, zero, zero))
                            for s in stamps])
