@@ -26,6 +26,7 @@ setup(
             "sim = juggler_sim.sim_node:main",
             "stereo_camera = juggler_sim.stereo_camera_node:main",
             "drawn_camera = juggler_sim.drawn_camera_node:main",
+            "rigid_body_driver = juggler_sim.rigid_body_driver_node:main",
         ],
     },
 )

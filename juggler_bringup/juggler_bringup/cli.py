@@ -2,7 +2,8 @@
 
     juggler run SCENARIO [--duration S] [--seed N] [--record BAG_DIR [--record-topics T ...]]
                          [--param NODE.NAME=VALUE] [--realtime] [--composed]
-                         [--cameras mujoco|drawn] [--respawn] [--hosts SPEC [--only N]]
+                         [--cameras mujoco|drawn] [--driver mujoco|rigid_body] [--respawn]
+                         [--hosts SPEC [--only N]]
     juggler node PACKAGE EXECUTABLE [--ros-args ...]
     juggler record BAG_DIR [TOPICS... | --all]
     juggler replay BAG_DIR [--rate R] [--clock] [--topics ...] [--list]
@@ -34,6 +35,13 @@ from juggler_bringup.executables import ExecutableNotFound, executable_path
 #: stereo_processor pair_tolerance for the drawn cameras (right exposure 3 ms after the left)
 DRAWN_PAIR_TOLERANCE = 0.005
 
+#: --driver NAME -> (package, executable) of the hardware node in place of juggler_sim/sim, and
+#: whether it has its own cameras (then no camera node runs)
+DRIVERS = {
+    'mujoco': ('juggler_sim', 'sim', False),
+    'rigid_body': ('juggler_sim', 'rigid_body_driver', True),
+}
+
 
 def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
@@ -52,14 +60,24 @@ def _run(args: argparse.Namespace) -> int:
             overrides.append(f'juggler_sim.seed={args.seed}')
         if args.realtime:   # hardware-like: wall-clock stamps, no /clock, no waiting
             overrides += ['/**.lockstep=false', '/**.use_sim_time=false']
-        if args.cameras == 'drawn':
+        package, executable, own_cameras = DRIVERS[args.driver]
+        if own_cameras and args.cameras != 'mujoco':
+            raise scenarios.ScenarioError(f'--driver {args.driver} draws its own cameras: '
+                                          f'leave --cameras out')
+        if own_cameras:
+            sc = (sc.with_executable('juggler_sim', package, executable)
+                  .without_node('stereo_camera'))
+        if args.cameras == 'drawn' or own_cameras:
             # real-camera conventions: Bayer, a distorting lens, free-running stamps
-            sc = sc.with_executable('stereo_camera', 'juggler_sim', 'drawn_camera')
+            if not own_cameras:
+                sc = sc.with_executable('stereo_camera', 'juggler_sim', 'drawn_camera')
             overrides.insert(0, f'stereo_processor.pair_tolerance={DRAWN_PAIR_TOLERANCE}')
-            # it draws the balls only: nothing reads the exposure joint states, so the start
+            # the drawn cameras draw the balls only: nothing reads the exposure joint states
+            # (nor, with a driver's own cameras, the exposure trigger at all), so the start
             # gate must not wait for a reader of them
+            skip = 'sim/exposure/' if own_cameras else 'sim/exposure/joint_states:'
             gate = [g for g in sc.parameter('juggler_sim', 'wait_for_subscribers') or []
-                    if not str(g).startswith('sim/exposure/joint_states:')]
+                    if not str(g).startswith(skip)]
             overrides.insert(0, f'juggler_sim.wait_for_subscribers={gate!r}')
         sc = sc.with_overrides(overrides)
         if args.record:
@@ -370,6 +388,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help='mujoco: the MuJoCo render (mono8, synchronized, ideal lens); drawn: '
                           'juggler_sim drawn_camera (bayer_rggb8, plumb_bob lens, right camera '
                           '3 ms late)')
+    run.add_argument('--driver', choices=sorted(DRIVERS), default='mujoco',
+                     help='the hardware: mujoco (juggler_sim/sim, the MuJoCo world, and a camera '
+                          'node); rigid_body (juggler_sim/rigid_body_driver: the arm\'s '
+                          'rigid-body dynamics from its parameter file, eq. (3) impacts, its own '
+                          'free-running drawn cameras, no MuJoCo)')
     run.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: picked per run)')
     run.add_argument('--log-dir', help='where node logs and the params file go')
     run.add_argument('--hosts', metavar='"A,B;C,D;..."',

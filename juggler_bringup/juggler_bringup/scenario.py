@@ -64,6 +64,13 @@ class Scenario:
                      for n in out.nodes]
         return out
 
+    def without_node(self, name: str) -> 'Scenario':
+        """The scenario without node ``name`` (its parameters stay, unused)."""
+        self.node(name)
+        out = copy.deepcopy(self)
+        out.nodes = [n for n in out.nodes if n.name != name]
+        return out
+
     def with_overrides(self, overrides: list[str]) -> 'Scenario':
         """Apply ``NODE.NAME=VALUE`` overrides (VALUE parsed as YAML: 0.5, true, [1, 2])."""
         params = copy.deepcopy(self.parameters)

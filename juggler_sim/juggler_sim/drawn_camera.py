@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from juggler_sim.stereo_rig import CameraModel, StereoGeometry
+from juggler_sim.stereo_geometry import CameraModel, StereoGeometry
 
 #: a moderate wide-angle lens: ~8 px at the corners of a 640x480 image at fx 700
 DEFAULT_DISTORTION = (-0.12, 0.05, 0.0005, -0.0004, 0.0)

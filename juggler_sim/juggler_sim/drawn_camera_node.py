@@ -28,34 +28,66 @@ from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray
-from juggler_sim.drawn_camera import DEFAULT_DISTORTION, DrawnStereo
-from juggler_sim.scene import get_robot
-from juggler_sim.stereo_rig import StereoGeometry
+from juggler_sim.drawn_camera import DEFAULT_DISTORTION, DrawnCamera, DrawnStereo
+from juggler_sim.robots import get_robot
+from juggler_sim.stereo_geometry import StereoGeometry
+
+
+class DrawnCameraPair:
+    """The drawn pair's parameters and publishers on ``node`` (this node's and the numpy
+    driver's cameras): ``right_offset``, ``distortion``, ``pixel_sigma``, the namespaces."""
+
+    def __init__(self, node: Node, robot: str, seed: int) -> None:
+        p = node.declare_parameter
+        self.offset = p('right_offset', 0.003, _d('right exposure after the left, s')).value
+        distortion = p('distortion', list(DEFAULT_DISTORTION), _d('plumb_bob k1 k2 p1 p2 k3')).value
+        sigma = p('pixel_sigma', 0.5, _d('drawn centre jitter per axis, px')).value
+        left_ns = p('left_namespace', topics.LEFT_CAMERA_NAMESPACE, _d('left camera ns')).value
+        right_ns = p('right_namespace', topics.RIGHT_CAMERA_NAMESPACE, _d('right camera ns')).value
+        self.stereo = DrawnStereo(StereoGeometry(get_robot(robot).stereo), distortion,
+                                  pixel_sigma=sigma, seed=int(seed))
+        self.info_pubs = [node.create_publisher(CameraInfo, f'{ns}/camera_info', qos.SENSOR)
+                          for ns in (left_ns, right_ns)]
+        self.image_pubs = [node.create_publisher(Image, f'{ns}/image_raw', qos.IMAGE)
+                           for ns in (left_ns, right_ns)]
+
+    def frame(self, index: int, stamp_ns: int, positions_world: np.ndarray
+              ) -> list[tuple[object, object]]:
+        """Camera ``index``'s image of balls at ``positions_world``, exposed at ``stamp_ns``:
+        (publisher, message) for its camera_info and image."""
+        info, img = camera_messages(self.stereo.cameras[index],
+                                    self.stereo.draw(index, positions_world), stamp_ns)
+        return [(self.info_pubs[index], info), (self.image_pubs[index], img)]
+
+
+def camera_messages(cam: DrawnCamera, image: np.ndarray, stamp_ns: int
+                    ) -> tuple[CameraInfo, Image]:
+    """camera_info and the bayer_rggb8 image of one drawn camera's exposure at ``stamp_ns``."""
+    fields = cam.camera_info()
+    info = CameraInfo(width=fields['width'], height=fields['height'],
+                      distortion_model=fields['distortion_model'], d=fields['d'],
+                      k=fields['k'], r=fields['r'], p=fields['p'])
+    img = Image(width=image.shape[1], height=image.shape[0], encoding='bayer_rggb8',
+                step=image.shape[1], data=image.tobytes())
+    img.header.stamp = info.header.stamp = from_ns(stamp_ns)
+    img.header.frame_id = info.header.frame_id = fields['frame_id']
+    return info, img
 
 
 class DrawnCameraNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('drawn_camera', **kwargs)
         p = self.declare_parameter
-        robot = get_robot(p('robot', 'buehgler', _d('robot model: buehgler or wall_arm')).value)
-        offset = p('right_offset', 0.003, _d('right exposure after the left, s')).value
+        robot = p('robot', 'buehgler', _d('robot model: buehgler or wall_arm')).value
         control_rate = p('control_rate', 500.0, _d('the simulator tick, Hz (offset check)')).value
-        distortion = p('distortion', list(DEFAULT_DISTORTION), _d('plumb_bob k1 k2 p1 p2 k3')).value
-        sigma = p('pixel_sigma', 0.5, _d('drawn centre jitter per axis, px')).value
         seed = p('seed', 0, _d('noise seed')).value
-        left_ns = p('left_namespace', topics.LEFT_CAMERA_NAMESPACE, _d('left camera ns')).value
-        right_ns = p('right_namespace', topics.RIGHT_CAMERA_NAMESPACE, _d('right camera ns')).value
+        self.cameras = DrawnCameraPair(self, robot, int(seed))
+        offset = self.cameras.offset
         if not 0.0 <= offset < 2.0 / control_rate:
             raise ValueError(f'right_offset must be in [0, {2.0 / control_rate:.4f}) s (two '
                              f'control periods: the mean stamp before the next tick), got {offset}')
         self.offset_ns = sec_to_ns(offset)
-        self.stereo = DrawnStereo(StereoGeometry(robot.stereo), distortion, pixel_sigma=sigma,
-                                  seed=int(seed))
         self.diag = NodeDiagnostics(self)
-        self.info_pubs = [self.create_publisher(CameraInfo, f'{ns}/camera_info', qos.SENSOR)
-                          for ns in (left_ns, right_ns)]
-        self.image_pubs = [self.create_publisher(Image, f'{ns}/image_raw', qos.IMAGE)
-                           for ns in (left_ns, right_ns)]
         self.create_subscription(BallStateArray, topics.SIM_EXPOSURE_BALL_TRUTH, self._on_truth,
                                  qos.SENSOR)
         self.last_exposed = -1
@@ -81,18 +113,7 @@ class DrawnCameraNode(Node):
         for index, delay_ns in ((0, 0), (1, self.offset_ns)):
             positions = np.array([predict_ball(s, delay_ns * 1e-9)[:3] for s in states]
                                  ).reshape(-1, 3)
-            image = self.stereo.draw(index, positions)
-            cam = self.stereo.cameras[index]
-            fields = cam.camera_info()
-            t = stamp + delay_ns
-            info = CameraInfo(width=fields['width'], height=fields['height'],
-                              distortion_model=fields['distortion_model'], d=fields['d'],
-                              k=fields['k'], r=fields['r'], p=fields['p'])
-            img = Image(width=image.shape[1], height=image.shape[0], encoding='bayer_rggb8',
-                        step=image.shape[1], data=image.tobytes())
-            img.header.stamp = info.header.stamp = from_ns(t)
-            img.header.frame_id = info.header.frame_id = fields['frame_id']
-            frame += [(self.info_pubs[index], info), (self.image_pubs[index], img)]
+            frame += self.cameras.frame(index, stamp + delay_ns, positions)
         self.last_frame = frame
         for pub, out in frame:
             pub.publish(out)
