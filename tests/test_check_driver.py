@@ -1,4 +1,5 @@
-"""``juggler check-driver`` against juggler_sim (real time) as real processes."""
+"""``juggler check-driver`` against juggler_sim and the rigid-body driver (real time), as real
+processes."""
 
 from __future__ import annotations
 
@@ -25,11 +26,10 @@ def _check(ros_domain, *args: str) -> subprocess.CompletedProcess:
                           env=ros_domain, capture_output=True, text=True, timeout=120)
 
 
-def test_juggler_sim_passes_check_driver(start_node, ros_domain):
-    start_node('juggler_sim', 'sim', 'juggler_sim', SIM)
-    start_node('juggler_sim', 'stereo_camera', 'stereo_camera', CAMERA)
+def _passes(ros_domain, *extra: str) -> list[str]:
     res = _check(ros_domain, '--robot', 'buehgler', '--listen', '3', '--min-joint-rate', '50',
-                 '--max-jitter', '1000', '--min-camera-rate', '1', '--command-timeout', '0.2')
+                 '--max-jitter', '1000', '--min-camera-rate', '1', '--command-timeout', '0.2',
+                 *extra)
     print(res.stdout, res.stderr)
     lines = res.stdout.splitlines()
     for name in ('joint names', 'joint_states stamps increase', 'efforts present', 'left encoding',
@@ -38,6 +38,22 @@ def test_juggler_sim_passes_check_driver(start_node, ros_domain):
                  'stale command -> zero effort'):
         assert any(line.startswith('PASS') and name in line for line in lines), (name, res.stdout)
     assert res.returncode == 0, res.stdout
+    return lines
+
+
+def test_juggler_sim_passes_check_driver(start_node, ros_domain):
+    start_node('juggler_sim', 'sim', 'juggler_sim', SIM)
+    start_node('juggler_sim', 'stereo_camera', 'stereo_camera', CAMERA)
+    _passes(ros_domain)
+
+
+def test_rigid_body_driver_passes_check_driver(start_node, ros_domain):
+    """The second driver (no MuJoCo, its own free-running Bayer cameras 3 ms apart)."""
+    start_node('juggler_sim', 'rigid_body_driver', 'rigid_body_driver', SIM)
+    lines = _passes(ros_domain, '--pair-tolerance', '0.005')
+    assert any('bayer_rggb8' in line for line in lines if 'left encoding' in line), lines
+    pair = next(line for line in lines if 'stereo pair stamps' in line)
+    assert 'median 3.00 ms' in pair, pair
 
 
 def test_check_driver_fails_without_a_driver(ros_domain):

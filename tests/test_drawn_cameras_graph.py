@@ -1,5 +1,5 @@
 """The one-ball graph in lockstep with cameras as real ones deliver: juggler_sim's drawn_camera
-(bayer_rggb8, a plumb_bob lens, the right camera exposing 3 ms after the left) instead of the
+(bayer_rggb8, a plumb_bob lens, the right camera exposing 4 ms after the left) instead of the
 MuJoCo render. The vision pairs them within pair_tolerance, undistorts the centroids, and the
 observer removes the ball's motion between the two exposures: the graph juggles as with the
 ideal cameras, and the observer tracks as well."""
@@ -43,7 +43,11 @@ def test_juggles_with_bayer_distorted_free_running_cameras(tmp_path: Path):
             right = msg.right_stamp.sec * 10**9 + msg.right_stamp.nanosec
             offsets.add(right - left)
             sensitive += sum(bool(np.any(m.velocity_sensitivity)) for m in msg.measurements)
-    assert offsets == {3_000_000} and sensitive > 400
+    # frame 0: both at the first exposure (one start trigger), then 4 ms apart
+    assert offsets == {0, 4_000_000} and sensitive > 400
+    # each image is the truth of its own exposure: the ball struck between the two exposures
+    # is seen struck by the right camera (drawn on its pre-impact flight, this was 172 cm/s)
+    assert track.post_impact_velocity_rms[0] < 0.5, track.post_impact_velocity_rms
 
 
 def test_a_resent_trigger_resends_the_frame_unchanged(start_node, rclpy_node):
@@ -67,3 +71,43 @@ def test_a_resent_trigger_resends_the_frame_unchanged(start_node, rclpy_node):
     spin_until(node, lambda: False, 1.0)
     assert [to_ns(i.header.stamp) for i in images] == [10_000_000, 10_000_000, 12_000_000]
     assert bytes(images[0].data) == bytes(images[1].data)
+
+
+def test_the_right_image_is_the_truth_of_its_own_exposure_tick(start_node, rclpy_node):
+    """The right camera exposes right_offset (4 ms) after the left: its image is drawn from the
+    simulator's truth of that tick, not from the left exposure's state flown on (which drew a
+    ball struck in between on its pre-impact flight)."""
+    start_node('juggler_sim', 'drawn_camera', 'drawn_camera', {'pixel_sigma': 0.0})
+    node = rclpy_node
+    trigger = node.create_publisher(BallStateArray, topics.SIM_EXPOSURE_BALL_TRUTH, qos.SENSOR)
+    truth = node.create_publisher(BallStateArray, topics.SIM_BALL_TRUTH, qos.SENSOR)
+    images: list[Image] = []
+    node.create_subscription(Image, f'{topics.RIGHT_CAMERA_NAMESPACE}/image_raw', images.append,
+                             qos.IMAGE)
+    assert spin_until(node, lambda: trigger.get_subscription_count() > 0
+                      and truth.get_subscription_count() > 0, 20)
+    spin_until(node, lambda: False, 1.0)
+    falling = conv.Ball(0, np.array([0.0, 0.45, 0.3]), np.array([0.0, 0.0, -3.0]))
+    struck = conv.Ball(0, np.array([0.0, 0.45, 0.36]), np.array([0.0, 0.0, 2.4]))
+    trigger.publish(conv.ball_state_array(0, [falling]))          # frame 0: both at once
+    assert spin_until(node, lambda: len(images) == 1, 10)
+    trigger.publish(conv.ball_state_array(20_000_000, [falling]))
+    spin_until(node, lambda: False, 0.3)
+    assert len(images) == 1                                       # the right one waits
+    truth.publish(conv.ball_state_array(22_000_000, [falling]))
+    truth.publish(conv.ball_state_array(24_000_000, [struck]))
+    assert spin_until(node, lambda: len(images) == 2, 10)
+    assert to_ns(images[1].header.stamp) == 24_000_000
+    raw = np.frombuffer(bytes(images[1].data), np.uint8).reshape(480, 640)
+    rows = np.flatnonzero(raw.max(axis=1) > 100)
+    from juggler_sim.drawn_camera import DrawnStereo
+    from juggler_sim.robots import get_robot
+    from juggler_sim.stereo_geometry import StereoGeometry
+    geometry = StereoGeometry(get_robot('buehgler').stereo)
+    stereo = DrawnStereo(geometry)
+    [[_, v_struck]], _ = stereo.cameras[1].raw_pixels(geometry.to_left_optical(
+        struck.position[None]))
+    flown = falling.position + 0.004 * falling.velocity
+    [[_, v_flown]], _ = stereo.cameras[1].raw_pixels(geometry.to_left_optical(flown[None]))
+    centre = 0.5 * (rows.min() + rows.max())
+    assert abs(centre - v_struck) < 1.5 < abs(centre - v_flown), (centre, v_struck, v_flown)

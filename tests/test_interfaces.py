@@ -41,3 +41,17 @@ def test_bad_torque_command_names_the_problem(names, efforts, complaint):
         conv.JointTorqueCommand(name=names, effort=efforts)
     with pytest.raises(ValueError, match=complaint.replace('[', r'\[').replace(']', r'\]')):
         conv.efforts_from_msg(msg, NAMES)
+
+
+def test_joint_state_takes_the_named_joints_and_ignores_extra_ones():
+    # joint_state_broadcaster publishes every joint the hardware has, in its own order, with NaN
+    # for an interface a joint lacks
+    msg = conv.joint_state(0, ['gripper', 'joint3', 'joint1', 'joint2'],
+                           [float('nan'), 3.0, 1.0, 2.0], [float('nan'), 0.3, 0.1, 0.2], [])
+    q, qd = conv.joint_state_from_msg(msg, NAMES)
+    np.testing.assert_array_equal(q, [1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(qd, [0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(conv.joint_positions_from_msg(msg, NAMES), [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match='missing joints'):
+        conv.joint_state_from_msg(conv.joint_state(0, ['joint1', 'gripper'], [1.0, 0.0],
+                                                   [0.0, 0.0], []), NAMES)

@@ -101,3 +101,15 @@ def test_bridge_orders_commands_times_out_and_refuses_bad_ones(start_node, stand
     cmd_pub.publish(msg)
     assert spin_until(node, lambda: int(diag.get('rejected/stale_command', 0)) == 1, 5.0), diag
     assert not np.any(effort_now())
+
+    # one commander (juggler_sim's commander_gate): the first id seen ('' here) claims the arm;
+    # a command with another id is refused, counted, and never reaches the controller
+    command(JOINTS, [4.0, 4.0, 4.0])
+    assert spin_until(node, lambda: effort_now()[0] == 4.0, 5.0)
+    seen = len(states)
+    intruder = JointTorqueCommand(name=JOINTS, effort=[-9.0, -9.0, -9.0])
+    intruder.header.frame_id = '/intruder'
+    intruder.header.stamp = from_ns(node.get_clock().now().nanoseconds)
+    cmd_pub.publish(intruder)
+    assert spin_until(node, lambda: int(diag.get('rejected/second_commander', 0)) == 1, 5.0), diag
+    assert all(m.effort[0] != -9.0 for _, m in states[seen:])

@@ -32,7 +32,7 @@ from juggler_bringup import launcher, run_hosts
 from juggler_bringup import scenario as scenarios
 from juggler_bringup.executables import ExecutableNotFound, executable_path
 
-#: stereo_processor pair_tolerance for the drawn cameras (right exposure 3 ms after the left)
+#: stereo_processor pair_tolerance for the drawn cameras (right exposure 4 ms after the left)
 DRAWN_PAIR_TOLERANCE = 0.005
 
 #: --driver NAME -> (package, executable) of the hardware node in place of juggler_sim/sim, and
@@ -387,7 +387,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--cameras', choices=['mujoco', 'drawn'], default='mujoco',
                      help='mujoco: the MuJoCo render (mono8, synchronized, ideal lens); drawn: '
                           'juggler_sim drawn_camera (bayer_rggb8, plumb_bob lens, right camera '
-                          '3 ms late)')
+                          '4 ms late, each image the truth of its own exposure)')
     run.add_argument('--driver', choices=sorted(DRIVERS), default='mujoco',
                      help='the hardware: mujoco (juggler_sim/sim, the MuJoCo world, and a camera '
                           'node); rigid_body (juggler_sim/rigid_body_driver: the arm\'s '

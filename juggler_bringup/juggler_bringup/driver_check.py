@@ -244,15 +244,30 @@ def sustained_zero(stamps_ns: Sequence[int], efforts: Sequence[Sequence[float]],
 
 
 def check_stale(last_command_ns: int | None, zero_stamp_ns: int | None, limits: Limits,
-                joint_period_ns: int) -> Check:
-    """Silence after a command gives zero effort within command_timeout (+ one period)."""
+                joint_period_ns: int, stamps_ns: Sequence[int]) -> Check:
+    """Silence after a command gives zero effort within command_timeout (+ two periods).
+
+    What is checked is the driver's output: every joint state it published for a tick after
+    the deadline (the last command's stamp + command_timeout + two periods: the tick the
+    timeout falls in, and the one the zero torque is reported at) reports zero effort. A
+    driver that skips cycles under load (a missed tick is never published) shows its first
+    zero at the first state it publishes after the deadline, which is on time: so the zero
+    may come after the deadline only if no state was published between the two.
+    """
     if last_command_ns is None:
         return Check('stale command -> zero effort', False, 'no command was sent')
     if zero_stamp_ns is None:
         return Check('stale command -> zero effort', False, 'the reported effort never went to '
                      'zero after the commands stopped (expected a command timeout)')
     delay = (zero_stamp_ns - last_command_ns) * 1e-9
-    bound = limits.command_timeout + 2 * joint_period_ns * 1e-9
-    return Check('stale command -> zero effort', delay <= bound,
+    deadline = last_command_ns + round((limits.command_timeout + 2 * joint_period_ns * 1e-9) * 1e9)
+    published = [s for s in stamps_ns if deadline <= s < zero_stamp_ns]
+    skipped = ''
+    if delay * 1e9 > deadline - last_command_ns and not published:
+        skipped = ' (no state published between the deadline and the zero: skipped cycles)'
+    return Check('stale command -> zero effort', not published,
                  f'zero {delay * 1e3:.1f} ms after the last command\'s stamp (expected <= '
-                 f'command_timeout {limits.command_timeout * 1e3:.0f} ms + 2 periods)')
+                 f'command_timeout {limits.command_timeout * 1e3:.0f} ms + 2 periods, or the '
+                 f'first state published after that){skipped}'
+                 + (f'; {len(published)} states after the deadline with effort'
+                    if published else ''))

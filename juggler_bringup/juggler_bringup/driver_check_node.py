@@ -227,7 +227,7 @@ class CheckRun:
         zero = sustained_zero(node.js.stamps_ns[start:], node.js.efforts[start:], last,
                               limits.zero_effort)
         period = int(np.median(np.diff(node.js.stamps_ns))) if len(node.js.stamps_ns) > 2 else 0
-        checks.append(check_stale(last, zero, limits, period))
+        checks.append(check_stale(last, zero, limits, period, node.js.stamps_ns[start:]))
         return checks
 
     def _positions(self, i: int) -> np.ndarray | None:

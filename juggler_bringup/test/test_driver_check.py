@@ -112,7 +112,14 @@ def test_hold_refusals_and_stale():
     efforts = [[1.0] * 3] * 5 + [[0.0] * 3] + [[1.0] * 3] * 6 + [[0.0] * 3] * 29
     zero = sustained_zero(stamps, efforts, 0, 1e-6)
     assert zero == stamps[12]  # the lone zero row at 10 ms is not it
-    assert check_stale(0, zero, Limits(), 2 * MS).passed
-    assert not check_stale(0, 60 * MS, Limits(), 2 * MS).passed
-    assert not check_stale(0, None, Limits(), 2 * MS).passed
+    assert check_stale(0, zero, Limits(), 2 * MS, stamps).passed
+    assert not check_stale(0, 60 * MS, Limits(), 2 * MS, stamps).passed
+    assert not check_stale(0, None, Limits(), 2 * MS, stamps).passed
+    # skipped cycles under load: no state published from 22 ms to 40 ms, the first one after
+    # the deadline (20 ms + 2 periods) is the zero: on time
+    gap = [2 * MS * k for k in range(12)] + [40 * MS, 42 * MS]
+    assert check_stale(0, 40 * MS, Limits(), 2 * MS, gap).passed
+    # ... but a state published after the deadline still with effort is late
+    late = [2 * MS * k for k in range(14)] + [40 * MS]
+    assert not check_stale(0, 40 * MS, Limits(), 2 * MS, late).passed
     assert table(ok).startswith('PASS  hold tracked')

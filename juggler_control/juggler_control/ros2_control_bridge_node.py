@@ -16,6 +16,12 @@ and a ros2_control stack running ``forward_command_controller`` on the effort in
   joints are dropped, any order is fine, a message without the robot's joints or velocities is
   refused and counted.
 
+One commander, as juggler_sim has it (``juggler_interfaces.commander_gate``): a command whose
+``header.frame_id`` is not the commander's id (``commander``; ``''`` = the first id seen) is
+refused and counted (``rejected/second_commander``) and changes nothing (the commander's torque
+stays applied); other publishers on ``joint_torque_cmd`` are reported
+(``second_commander_publishers``).
+
 Parameters: ``robot`` (buehgler | wall_arm: the default ``joints`` and ``effort_limits`` from the
 controller's datasheet), ``joints`` (the controller's joint names, in its order), ``controller``
 (its name), ``effort_limits`` (N m, clip; empty: none), ``command_timeout`` (s, on this node's
@@ -37,6 +43,7 @@ from juggler_description.buehgler_kinematics import load_arm_datasheet
 from juggler_description.wall_arm_kinematics import load_wall_arm
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
+from juggler_interfaces.commander_gate import CommanderGate, report_intruders
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
@@ -77,6 +84,9 @@ class Ros2ControlBridgeNode(Node):
         rate = p('watchdog_rate', 200.0, _d('zero-effort check and republish rate, Hz')).value
         state_topic = p('hardware_joint_states', DEFAULT_HARDWARE_JOINT_STATES,
                         _d('joint_state_broadcaster output')).value
+        commander = p('commander', '', _d('the commander id (header.frame_id) whose commands '
+                                          "are applied; '' = the first one seen")).value
+        self.commander = CommanderGate(commander or None)
         self.bridge = EffortBridge(joints, float(timeout), [] if limits == [0.0] else limits)
         self.diag = NodeDiagnostics(self)
         self.effort_pub = self.create_publisher(Float64MultiArray,
@@ -87,7 +97,12 @@ class Ros2ControlBridgeNode(Node):
         self.create_subscription(JointState, state_topic, self._on_state, HARDWARE_STATE_QOS)
         self.create_timer(1.0 / float(rate), self._watchdog,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(1.0, self._report_intruders,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._zeroed = False
+
+    def _report_intruders(self) -> None:
+        report_intruders(self, self.commander, self.diag.counts, topics.JOINT_TORQUE_CMD)
 
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds
@@ -96,6 +111,10 @@ class Ros2ControlBridgeNode(Node):
         self.effort_pub.publish(Float64MultiArray(data=[float(e) for e in effort]))
 
     def _on_command(self, msg: JointTorqueCommand) -> None:
+        if not self.commander.admit(msg.header.frame_id):
+            self.diag.reject('second_commander', f'command from {msg.header.frame_id!r} '
+                             f'refused: the commander is {self.commander.commander!r}')
+            return
         out = self.bridge.command(msg.name, msg.effort, to_ns(msg.header.stamp), self._now_ns())
         if out.refused:
             self.diag.reject(out.refused, f'{out.detail}; zero effort sent')

@@ -105,8 +105,12 @@ def balls_from_msg(msg: BallStateArray) -> list[Ball]:
 
 
 def _named_vector(names: Sequence[str], values: Sequence[float], what: str,
-                  expected_names: Sequence[str]) -> np.ndarray:
-    """Reorder ``values`` by ``names`` into the order of ``expected_names``, validating both."""
+                  expected_names: Sequence[str], extra_ok: bool = False) -> np.ndarray:
+    """Reorder ``values`` by ``names`` into the order of ``expected_names``, validating both.
+
+    ``extra_ok``: names beyond the expected ones are ignored (a joint state: a driver, as
+    joint_state_broadcaster does, may publish every joint it has, a gripper's say), else
+    refused (a command must name exactly the arm's joints)."""
     names = list(names)
     if len(values) == len(names) and names == list(expected_names):
         # Already in order (every node of ours sends its joints in datasheet order).
@@ -117,7 +121,7 @@ def _named_vector(names: Sequence[str], values: Sequence[float], what: str,
         raise ValueError(f'{what}: {len(values)} values for {len(names)} joint names '
                          f'(expected one value per name)')
     unknown = sorted(set(names) - set(expected_names))
-    if unknown:
+    if unknown and not extra_ok:
         raise ValueError(f'{what}: unknown joint names {unknown}, expected {list(expected_names)}')
     missing = sorted(set(expected_names) - set(names))
     if missing:
@@ -150,13 +154,13 @@ def joint_state(stamp_ns: int, names: Sequence[str], q: Sequence[float], qd: Seq
 
 def joint_positions_from_msg(msg: JointState, joint_names: Sequence[str]) -> np.ndarray:
     """The positions of ``joint_names``, in that order (ValueError naming what is wrong)."""
-    return _named_vector(msg.name, msg.position, 'joint_states.position', joint_names)
+    return _named_vector(msg.name, msg.position, 'joint_states.position', joint_names, True)
 
 
 def joint_state_from_msg(msg: JointState, joint_names: Sequence[str]
                          ) -> tuple[np.ndarray, np.ndarray]:
     q = joint_positions_from_msg(msg, joint_names)
-    qd = _named_vector(msg.name, msg.velocity, 'joint_states.velocity', joint_names)
+    qd = _named_vector(msg.name, msg.velocity, 'joint_states.velocity', joint_names, True)
     return q, qd
 
 

@@ -60,6 +60,7 @@ from sensor_msgs.msg import JointState
 
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
+from juggler_interfaces.commander_gate import CommanderGate, report_intruders
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.parameters import describe as _describe
 from juggler_interfaces.pending import take_pending, unspun_reader
@@ -68,7 +69,6 @@ from juggler_msgs.msg import BallStateArray, ImpactEvent, JointTorqueCommand
 from juggler_msgs.srv import PerturbBall, ResetBalls, SpawnBall
 from juggler_sim.ball_release import ScheduledRelease
 from juggler_sim.command_watchdog import CommandWatchdog, Stop
-from juggler_sim.commander_gate import CommanderGate, Endpoint
 from juggler_sim.robots import get_robot
 from juggler_sim.tick_pacer import TickPacer
 from juggler_sim.world_state import ImpactEvent as Impact
@@ -96,6 +96,8 @@ class HardwareNode(Node):
 
     #: publish the exposure trigger (``sim/exposure/*``) for a camera node outside this one
     EXPOSURE_TRIGGER = True
+    #: default of ``max_catch_up`` (0: the world runs through every missed tick)
+    MAX_CATCH_UP = 0
 
     def __init__(self, node_name: str = 'juggler_sim', **kwargs) -> None:
         super().__init__(node_name, **kwargs)
@@ -123,6 +125,9 @@ class HardwareNode(Node):
                               _describe('dynamic braking on a rejected command, N m s/rad')).value
         self.command_timeout = p('command_timeout', 0.02,
                                  _describe('real time: older command -> zero torque, s')).value
+        self.max_catch_up = int(p('max_catch_up', self.MAX_CATCH_UP, _describe(
+            'real time: most ticks of physics one late wake-up runs through; the world pauses '
+            'for the rest (counted paused_ticks; 0: no limit)')).value)
         self.wait_for = list(p('wait_for_subscribers', ['joint_states:1'],
                                _describe('lockstep start: TOPIC:COUNT subscribers to await')
                                ).value)
@@ -382,17 +387,7 @@ class HardwareNode(Node):
         return self.end_ns is not None and self.now_ns >= self.end_ns
 
     def _report_intruders(self) -> None:
-        endpoints = [Endpoint(f"{i.node_namespace.rstrip('/')}/{i.node_name}",
-                              bytes(i.endpoint_gid).hex())
-                     for i in self.get_publishers_info_by_topic(topics.JOINT_TORQUE_CMD)]
-        intruders = self.commander.intruders(endpoints)
-        self.diag.counts['second_commander_publishers'] = len(intruders)
-        if intruders:
-            self.get_logger().warn(
-                f'{topics.JOINT_TORQUE_CMD}: publishers other than the commander '
-                f'{self.commander.commander}: '
-                + ', '.join(f'{e.node} (gid {e.gid})' for e in intruders),
-                throttle_duration_sec=10.0)
+        report_intruders(self, self.commander, self.diag.counts, topics.JOINT_TORQUE_CMD)
 
     def _braking(self) -> np.ndarray:
         return -self.safe_damping * self.world.joint_state().qd
@@ -471,6 +466,17 @@ class HardwareNode(Node):
         ticks, missed = self.pacer.serve(time.monotonic_ns())
         if ticks == 0:
             return
+        if self.max_catch_up and ticks > self.max_catch_up:
+            # A world whose physics costs more than the wall time it covers (a numpy world on a
+            # loaded machine) would fall further behind at each wake-up and never publish
+            # again; instead it pauses: tick 0's instant moves on by the ticks not run, so
+            # every stamp stays the wall-clock instant its content is for.
+            paused = ticks - self.max_catch_up
+            self.pacer.start_ns += paused * self.tick_ns
+            self.pacer.served -= paused
+            self.t0_wall_ns += paused * self.tick_ns
+            self.diag.count('paused_ticks', paused)
+            ticks, missed = self.max_catch_up, self.max_catch_up - 1
         self._take_commands()
         impacts: list[Impact] = []
         wall_ns = time.time_ns()

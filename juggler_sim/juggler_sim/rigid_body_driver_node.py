@@ -37,12 +37,17 @@ from juggler_sim.rigid_body_world import RigidBodyWorld
 
 class RigidBodyDriverNode(HardwareNode):
     EXPOSURE_TRIGGER = False   # its cameras are its own
+    # Its physics costs a good part of the wall time it covers (numpy rigid-body dynamics): late
+    # by more than 10 ticks, it pauses rather than fall further behind at each wake-up (a
+    # real-time check under load saw 2 joint states in 10 s without this).
+    MAX_CATCH_UP = 10
 
     def __init__(self, **kwargs) -> None:
         self._taken: list[tuple[int, int, np.ndarray]] = []  # (camera, world ns, positions)
         super().__init__('rigid_body_driver', **kwargs)
+        # 3 ms: its exposures fall on its own 1 ms physics steps (drawn_camera's are ticks)
         self.cameras = DrawnCameraPair(self, self.world.robot.name,
-                                       int(self.get_parameter('seed').value))
+                                       int(self.get_parameter('seed').value), offset=0.003)
         self.exposures = (FreeRunningExposures(self.camera_rate,
                                                (0, sec_to_ns(self.cameras.offset)))
                           if self.camera_rate > 0 else None)

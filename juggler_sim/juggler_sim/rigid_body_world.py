@@ -9,7 +9,10 @@ parameter file and the project's shared models only (no ROS):
   controller reads, or another one, ``arm_parameters``). Integrated by semi-implicit Euler
   (velocity first, then position with the new velocity) at the physics step, the torque held over
   the control period and clipped at the datasheet's ``torque_max``, as MuJoCo's Euler integrator
-  does. No joint range stops and no friction beyond the datasheet's viscous ``damping``.
+  does; the acceleration qdd is evaluated once per ``step`` call (one control period: the
+  torque is constant over it, and M(q), C, N barely change in 2 ms), which halves the cost
+  of a numpy world that must keep up with the wall clock in real time. No joint range stops
+  and no friction beyond the datasheet's viscous ``damping``.
 * **Balls**: eq. (2)'s exact flight (``juggler_interfaces.ballistics.predict_ball``) between
   impacts; no drag, no spin, balls do not meet each other or the arm's links.
 * **Impacts**: eq. (3) (``ballistics.impact_velocity``) with the striking face of
@@ -140,9 +143,9 @@ class RigidBodyWorld:
         self.tau = self.clamp_torques(torques)
         h = self.timestep
         events: list[ImpactEvent] = []
+        qdd = self.dynamics.forward_dynamics(self.q, self.qd, self.tau)
         for _ in range(n_steps):
             q0, qd0 = self.q, self.qd
-            qdd = self.dynamics.forward_dynamics(q0, qd0, self.tau)
             self.qd = qd0 + h * qdd
             self.q = q0 + h * self.qd
             t0 = self.time

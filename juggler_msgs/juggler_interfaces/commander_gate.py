@@ -28,7 +28,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Iterable
 
-__all__ = ['CommanderGate', 'Endpoint']
+__all__ = ['CommanderGate', 'Endpoint', 'report_intruders']
 
 
 @dataclass(frozen=True)
@@ -65,3 +65,20 @@ class CommanderGate:
             return []
         return sorted((e for e in set(endpoints) if e.node != self.commander),
                       key=lambda e: (e.node, e.gid))
+
+
+def report_intruders(node, gate: CommanderGate, counts: dict, topic: str) -> list[Endpoint]:
+    """List ``topic``'s publishers on ``node``'s graph, count and log those not ``gate``'s
+    commander (``counts['second_commander_publishers']``); every node at the hardware boundary
+    (juggler_sim's drivers, the ros2_control bridge) calls it on a timer."""
+    endpoints = [Endpoint(f"{i.node_namespace.rstrip('/')}/{i.node_name}",
+                          bytes(i.endpoint_gid).hex())
+                 for i in node.get_publishers_info_by_topic(topic)]
+    intruders = gate.intruders(endpoints)
+    counts['second_commander_publishers'] = len(intruders)
+    if intruders:
+        node.get_logger().warn(
+            f'{topic}: publishers other than the commander {gate.commander}: '
+            + ', '.join(f'{e.node} (gid {e.gid})' for e in intruders),
+            throttle_duration_sec=10.0)
+    return intruders

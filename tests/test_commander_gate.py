@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from juggler_sim.commander_gate import CommanderGate, Endpoint
+from juggler_interfaces.commander_gate import CommanderGate, Endpoint
 
 
 def test_the_first_id_claims_the_arm_and_others_are_refused_and_counted():
