@@ -48,8 +48,12 @@ def test_juggler_sim_passes_check_driver(start_node, ros_domain):
 
 
 def test_rigid_body_driver_passes_check_driver(start_node, ros_domain):
-    """The second driver (no MuJoCo, its own free-running Bayer cameras 3 ms apart)."""
-    start_node('juggler_sim', 'rigid_body_driver', 'rigid_body_driver', SIM)
+    """The second driver (no MuJoCo, its own free-running Bayer cameras 3 ms apart). Its numpy
+    physics costs ~0.6 ms of CPU per control period; at 500 Hz on this loaded machine it did not
+    keep up (6-12 Hz of joint states, the hold lost: 22 of 26), so here it runs a 250 Hz
+    control period (the contract's checks do not depend on the rate; min-joint-rate is 50)."""
+    start_node('juggler_sim', 'rigid_body_driver', 'rigid_body_driver',
+               SIM | {'control_rate': 250.0})
     lines = _passes(ros_domain, '--pair-tolerance', '0.005')
     assert any('bayer_rggb8' in line for line in lines if 'left encoding' in line), lines
     pair = next(line for line in lines if 'stereo pair stamps' in line)
