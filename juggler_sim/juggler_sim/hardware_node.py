@@ -257,6 +257,10 @@ class HardwareNode(Node):
         stall), besides the joint state, the truth and the exposure trigger."""
         return []
 
+    def may_pause(self) -> bool:
+        """Whether the world may pause now (real time, ``max_catch_up``)."""
+        return True
+
     def tick_publishers(self) -> list[object]:
         """The publishers of :meth:`tick_messages` (the lockstep start waits for their
         readers)."""
@@ -466,7 +470,7 @@ class HardwareNode(Node):
         ticks, missed = self.pacer.serve(time.monotonic_ns())
         if ticks == 0:
             return
-        if self.max_catch_up and ticks > self.max_catch_up:
+        if self.max_catch_up and ticks > self.max_catch_up and self.may_pause():
             # A world whose physics costs more than the wall time it covers (a numpy world on a
             # loaded machine) would fall further behind at each wake-up and never publish
             # again; instead it pauses: tick 0's instant moves on by the ticks not run, so

@@ -78,6 +78,11 @@ class RigidBodyDriverNode(HardwareNode):
         self._taken = []
         return out
 
+    def may_pause(self) -> bool:
+        # not between the two exposures of a pair: a pause there would put its own length
+        # between their stamps (a 3 ms pair stamped 13 ms apart was seen)
+        return self.exposures is None or len(set(self.exposures.frame)) == 1
+
     def tick_publishers(self) -> list[object]:
         return self.cameras.info_pubs + self.cameras.image_pubs
 
