@@ -81,12 +81,21 @@ class DrawnStereo:
         pts = np.atleast_2d(np.asarray(positions_world, float))
         pts = pts[np.all(np.isfinite(pts), axis=1)]
         if len(pts):
-            uv, depth = cam.raw_pixels(self.geometry.to_left_optical(pts))
+            optical = self.geometry.to_left_optical(pts)
+            uv, depth = cam.raw_pixels(optical)
             uv = uv + self.rng.normal(0.0, self.pixel_sigma, uv.shape) if self.pixel_sigma else uv
-            for (u, v), z in zip(uv, depth):
+            for (u, v), z, x in zip(uv, depth, optical):
                 if z <= 0:
                     continue
                 r = cam.model.K[0, 0] * self.radius / z
+                # Only a ball whose pinhole image meets the frame: the lens polynomial folds
+                # far-off points back into the image, and cv2 refuses centres beyond int range
+                # (a ball flown far away killed the driver in real time)
+                pin = cam.model.K @ ((x - np.array([cam.baseline_offset, 0.0, 0.0])) / z)
+                margin = r + 0.25 * cam.model.width
+                if not (-margin <= pin[0] <= cam.model.width + margin
+                        and -margin <= pin[1] <= cam.model.height + margin):
+                    continue
                 cv2.circle(rgb, (int(round(u * 2**SHIFT)), int(round(v * 2**SHIFT))),
                            int(round(r * 2**SHIFT)), BALL_RGB, -1, cv2.LINE_AA, SHIFT)
         return mosaic_rggb(rgb)

@@ -43,3 +43,16 @@ def test_ball_is_drawn_at_its_distorted_projection(index, name):
 def test_bad_distortion_is_refused():
     with pytest.raises(ValueError, match='5 finite plumb_bob'):
         DrawnStereo(StereoGeometry(get_robot('buehgler').stereo), distortion=(0.1, 0.0))
+
+
+def test_a_ball_far_out_of_view_is_not_drawn():
+    """A ball flown far away (its distorted projection beyond cv2's int range, or folded back
+    into the image by the lens polynomial) is not drawn, and drawing does not fail."""
+    geometry = StereoGeometry(get_robot('buehgler').stereo)
+    stereo = DrawnStereo(geometry)
+    cam = geometry.left
+    grazing = cam.position + cam.R_world_optical @ np.array([1.0, 0.0, 1e-9])  # x / z = 1e9
+    for far in ([0.0, 0.45, 5e6], [-400.0, 3000.0, 0.5], [1e3, -1e3, 1e3], grazing):
+        image = stereo.draw(0, np.array([far]))
+        assert image.max() <= 8, far
+    assert stereo.draw(0, np.array([[0.0, 0.45, 0.6]])).max() > 100   # in view: drawn
