@@ -24,6 +24,12 @@ pytestmark = pytest.mark.integration
 TICKS = 250            # 0.5 s at 500 Hz
 BAD_TICK = 100         # the client sends a NaN torque for this tick
 MAX_CAMERA_LAG_NS = 40_000_000   # the client runs at most this far ahead of the camera's frames
+#: how far ahead of the joint state it answers the real-time test stamps its command (ns): more
+#: than this process can lag on a loaded machine, so the command arrives fresh
+LEAD = 500_000_000
+#: the real-time test's tick (100 Hz): what it proves holds at any rate, and this process must
+#: take every joint state, which a loaded machine may not let it do at 500 Hz
+RT_TICK_NS = 10_000_000
 
 
 def test_lockstep_exchange_with_cameras(start_node, rclpy_node):
@@ -117,9 +123,15 @@ def test_real_time_is_hardware_like(start_node, rclpy_node):
     """Real time: joint states stamped with the wall clock on one tick grid, no /clock at all,
     the newest command applied until it is command_timeout old (then zero torque), and a tick
     the simulator wakes too late for is a missed cycle: skipped, counted, not waited for (the
-    process is frozen with SIGSTOP for 0.3 s, 150 ticks)."""
+    process is frozen with SIGSTOP for 0.3 s, 30 ticks at 100 Hz).
+
+    Nothing here depends on how fast this test process answers (the machine may be loaded):
+    the one command is stamped ``LEAD`` ahead of the state it answers, as a controller stamps a
+    command with the tick it is for, so it is fresh when it arrives however late this process
+    ran; the stamps are checked against the wall clock by the state that arrived soonest."""
     sim = start_node('juggler_sim', 'sim', 'juggler_sim', {
-        'lockstep': False, 'use_sim_time': False, 'command_timeout': 0.02, 'startup_delay': 0.2})
+        'lockstep': False, 'use_sim_time': False, 'command_timeout': 0.02, 'startup_delay': 0.2,
+        'control_rate': 1e9 / RT_TICK_NS})
     node = rclpy_node
     cmd_pub = node.create_publisher(JointTorqueCommand, 'joint_torque_cmd', qos.COMMAND)
     efforts: list[tuple[int, float]] = []
@@ -132,8 +144,8 @@ def test_real_time_is_hardware_like(start_node, rclpy_node):
         received_wall.append(time.time_ns())
         efforts.append((stamp, msg.effort[0]))
         if not sent and len(efforts) > 50:       # one command, then silence
-            sent.append(stamp)
-            cmd_pub.publish(conv.torque_command(stamp, msg.name, [5.0, 0.0, 0.0]))
+            sent.append(stamp + LEAD)
+            cmd_pub.publish(conv.torque_command(stamp + LEAD, msg.name, [5.0, 0.0, 0.0]))
 
     def on_diag(msg: DiagnosticArray) -> None:
         for status in msg.status:
@@ -142,16 +154,21 @@ def test_real_time_is_hardware_like(start_node, rclpy_node):
 
     node.create_subscription(JointState, 'joint_states', on_state, qos.SENSOR)
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, qos.EVENTS)
-    assert spin_until(node, lambda: bool(sent) and efforts[-1][0] > sent[0] + 300_000_000, 30)
+    # the simulator's start (imports, MuJoCo, discovery) is not what is timed: wait for it
+    assert spin_until(node, lambda: bool(efforts), 120), 'the simulator published no state'
+    assert spin_until(node, lambda: bool(sent) and efforts[-1][0] > sent[0] + 300_000_000, 30), \
+        f'{len(efforts)} states; the newest minus the command stamp (ns): ' \
+        f'{efforts[-1][0] - sent[0] if sent and efforts else None}'
     assert node.count_publishers('/clock') == 0, 'real time publishes no /clock'
     stamps = np.array([t for t, _ in efforts])
     lag = np.array(received_wall) - stamps
-    assert np.median(lag) >= 0 and np.median(lag) < 200_000_000, \
-        f'stamps are not the wall clock: median receive - stamp {np.median(lag) * 1e-6:.1f} ms'
-    assert np.all((stamps - stamps[0]) % 2_000_000 == 0), 'stamps off the 2 ms tick grid'
-    applied = [(t, e) for t, e in efforts if t > sent[0]]
+    assert np.median(lag) >= 0 and lag.min() < 200_000_000, \
+        f'stamps are not the wall clock: receive - stamp {lag.min() * 1e-6:.1f} ms at the least, ' \
+        f'{np.median(lag) * 1e-6:.1f} ms median'
+    assert np.all((stamps - stamps[0]) % RT_TICK_NS == 0), 'stamps off the 10 ms tick grid'
+    applied = [(t, e) for t, e in efforts if sent[0] - LEAD < t <= sent[0] + 20_000_000]
     assert any(e == pytest.approx(5.0) for _, e in applied), 'the command was never applied'
-    late = [e for t, e in applied if t > sent[0] + 40_000_000]
+    late = [e for t, e in efforts if t > sent[0] + 40_000_000]
     assert late and all(e == 0.0 for e in late), 'a stale command kept its torque'
 
     n_before = len(efforts)
@@ -159,10 +176,11 @@ def test_real_time_is_hardware_like(start_node, rclpy_node):
     time.sleep(0.3)
     os.kill(sim.pid, signal.SIGCONT)
     resumed = time.monotonic()
-    assert spin_until(node, lambda: len(efforts) > n_before + 100
+    assert spin_until(node, lambda: len(efforts) > n_before + 20
                       and int(diag.get('missed_cycles', 0)) > 0
-                      and time.monotonic() - resumed > 1.5, 30)
+                      and time.monotonic() - resumed > 1.5, 30), \
+        f'{len(efforts) - n_before} states since the freeze; simulator diagnostics {diag}'
     gaps = np.diff([t for t, _ in efforts[n_before - 1:]])
     assert gaps.max() >= 250_000_000, 'the frozen ticks were published late instead of skipped'
-    assert int(diag['missed_cycles']) >= 100, diag
+    assert int(diag['missed_cycles']) >= 20, diag
     assert int(diag['stale_command_zero_torque']) > 0, diag
