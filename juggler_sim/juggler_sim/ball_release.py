@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-GRAVITY = 9.81
+from juggler_interfaces.ballistics import GRAVITY
 
 
 @dataclass

@@ -23,6 +23,7 @@ from juggler_description.buehgler_kinematics import (
     rotation,
     shoulder_origin,
 )
+from juggler_interfaces.ballistics import GRAVITY, apex_height
 
 Array = np.ndarray
 
@@ -47,9 +48,9 @@ class TwoBallRun:
     def impact_times(self, ball: int) -> Array:
         return np.array([imp.t for imp in self.impacts if imp.ball == ball])
 
-    def apex_heights(self, ball: int, gravity: float = 9.81) -> Array:
+    def apex_heights(self, ball: int, gravity: float = GRAVITY) -> Array:
         """Apex height of the flight after each impact of ``ball``."""
-        return np.array([imp.w_after[2] + 0.5 * imp.w_after[5] ** 2 / gravity
+        return np.array([apex_height(imp.w_after[2], imp.w_after[5], gravity)
                          for imp in self.impacts if imp.ball == ball])
 
     def anti_phase_errors(self) -> Array:
