@@ -46,7 +46,7 @@ from juggler_interfaces import qos, topics
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
-from juggler_interfaces.pending import take_newest_burst
+from juggler_interfaces.pending import states_to_compute
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallState, BallStateArray, JointReference
 
@@ -239,14 +239,10 @@ class MirrorLawNode(Node):
         return np.array([q1, q2, 0.0])
 
     def _on_states(self, msg: BallStateArray) -> None:
-        if self.lockstep:
-            self.diag.count('in/states')
-            self._on_balls(msg)
-            return
-        # Real time: take what else is queued and compute only the newest burst's references
-        # (a later frame's burst supersedes the states of the same ticks, and the ticks before
-        # it are past): a backlog left by a busy moment is skipped, not worked through.
-        for m in take_newest_burst(self._balls_sub, msg, self.diag):
+        # Real time: only the newest burst's references (a later frame's burst supersedes the
+        # states of the same ticks, and the ticks before it are past): a backlog left by a busy
+        # moment is skipped, not worked through. Lockstep: every tick's state, in order.
+        for m in states_to_compute(self._balls_sub, msg, self.diag, self.lockstep):
             self._on_balls(m)
 
     def _on_balls(self, msg: BallStateArray) -> None:

@@ -59,15 +59,31 @@ def newest_burst(stamps: list[int]) -> int:
     return max(start, 0)
 
 
+def _counter_name(subscription: Subscription) -> str:
+    """The topic's last name, for the ``in/<topic>`` counters (``/ball/states`` -> ``states``)."""
+    return subscription.topic_name.rsplit('/', 1)[-1]
+
+
 def take_newest_burst(subscription: Subscription, first: Any, diag: Any) -> list[Any]:
     """Real time: ``first`` (the message the executor took) and what else ``subscription``
     holds, cut to the newest burst (:func:`newest_burst`); counts ``in/<topic>`` and
     ``stale_<topic>_skipped`` on ``diag`` (a NodeDiagnostics)."""
     batch = [first, *take_pending(subscription)]
-    name = subscription.topic_name.rsplit('/', 1)[-1]
+    name = _counter_name(subscription)
     start = newest_burst([m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
                           for m in batch])
     diag.count(f'in/{name}', len(batch))
     if start:
         diag.count(f'stale_{name}_skipped', start)
     return batch[start:]
+
+
+def states_to_compute(subscription: Subscription, first: Any, diag: Any,
+                      lockstep: bool) -> list[Any]:
+    """The messages a law computes for, ``first`` being the one the executor took: in lockstep
+    ``first`` alone (every tick's state counts, in order; counted as ``in/<topic>``), in real time
+    the newest burst of what is queued (:func:`take_newest_burst`)."""
+    if lockstep:
+        diag.count(f'in/{_counter_name(subscription)}')
+        return [first]
+    return take_newest_burst(subscription, first, diag)
