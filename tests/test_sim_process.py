@@ -17,7 +17,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos
 from juggler_interfaces.stamps import to_ns
-from juggler_msgs.msg import BallStateArray, JointTorqueCommand
+from juggler_msgs.msg import BallStateArray, ImpactEvent, JointTorqueCommand
 
 pytestmark = pytest.mark.integration
 
@@ -184,3 +184,62 @@ def test_real_time_is_hardware_like(start_node, rclpy_node):
     assert gaps.max() >= 250_000_000, 'the frozen ticks were published late instead of skipped'
     assert int(diag['missed_cycles']) >= 20, diag
     assert int(diag['stale_command_zero_torque']) > 0, diag
+
+
+#: the scheduled-kick test's ball: just above the home paddle, falling, struck at ~31 ms
+KICK_BALL = [-0.45, 0.12, 0.10, 0.0, 0.0, -1.0]
+KICK_DV = 0.2          # m/s along x
+PHYSICS_STEP = 1e-3    # s (physics_rate 1000 Hz; 2 physics steps per 500 Hz tick)
+
+
+def test_scheduled_kick_lands_at_its_sim_time(start_node, rclpy_node):
+    """A kick scheduled in the simulator (``kick_schedule``: on the rise after the ball's first
+    paddle impact, halfway up) lands at t_impact + (1 - 1/sqrt 2) vz / g, at the first physics
+    step that starts at or after it: exact to one physics step, inside a tick, however late this
+    client answers. A kick asked for over ``sim/perturb_ball`` when the client sees that time in
+    /sim/ball_truth lands when the simulator takes the request: a tick or more later.
+
+    The landing time is read from the truth: the tick where vx jumps by the kick, and how far
+    the ball moved along x in that tick (semi-implicit Euler: each physics step after the kick
+    moves it dt (vx + dv))."""
+    start_node('juggler_sim', 'sim', 'juggler_sim', {
+        'startup_delay': 0.2, 'camera_rate': 0.0, 'initial_balls': KICK_BALL,
+        'kick_schedule': [0.0, 1.0, KICK_DV, 0.0, 0.0]})
+    node = rclpy_node
+    cmd_pub = node.create_publisher(JointTorqueCommand, 'joint_torque_cmd', qos.COMMAND)
+    truth: list[tuple[int, float, float]] = []          # (stamp ns, x, vx) of ball 0
+    impacts: list[ImpactEvent] = []
+
+    def on_state(msg: JointState) -> None:
+        # slow on purpose: the simulator waits for each command (lockstep), so this client's
+        # pace changes when the kick is taken on the old path, never the scheduled one
+        time.sleep(0.002)
+        cmd_pub.publish(conv.torque_command(to_ns(msg.header.stamp), msg.name, [0.0] * 3))
+
+    def on_truth(msg: BallStateArray) -> None:
+        for b in msg.balls:
+            if b.id == 0:
+                truth.append((to_ns(msg.header.stamp), b.position.x, b.velocity.x))
+
+    node.create_subscription(ImpactEvent, 'sim/impacts', impacts.append, qos.EVENTS)
+    node.create_subscription(BallStateArray, 'sim/ball_truth', on_truth, qos.SENSOR)
+    node.create_subscription(JointState, 'joint_states', on_state, qos.SENSOR)
+    assert spin_until(node, lambda: bool(truth) and truth[-1][0] > 150_000_000, timeout=120.0), \
+        f'{len(truth)} truth states'
+    paddle = [e for e in impacts if e.ball_id == 0 and e.body == 'paddle']
+    assert paddle, f'the ball never met the paddle: {[e.body for e in impacts]}'
+    first = paddle[0]
+    t_kick = (to_ns(first.header.stamp) * 1e-9
+              + (1.0 - 1.0 / math.sqrt(2.0)) * first.ball_velocity_after.z / 9.81)
+    stamps = np.array([t for t, _, _ in truth]) * 1e-9
+    x = np.array([p for _, p, _ in truth])
+    vx = np.array([v for _, _, v in truth])
+    jumps = np.flatnonzero(np.diff(vx) > KICK_DV / 2)
+    assert jumps.size == 1, f'expected one kick in vx, found {jumps.size}'
+    i = int(jumps[0]) + 1            # the first tick after the kick
+    dt = stamps[i] - stamps[i - 1]
+    assert vx[i] - vx[i - 1] == pytest.approx(KICK_DV, abs=1e-6)
+    # x moved dt vx0 + (steps after the kick) * step * dv in that tick
+    t_applied = stamps[i] - (x[i] - x[i - 1] - dt * vx[i - 1]) / KICK_DV
+    assert 0.0 <= t_applied - t_kick + 1e-9 < PHYSICS_STEP, \
+        f'kick scheduled at {t_kick:.5f} s landed at {t_applied:.5f} s'

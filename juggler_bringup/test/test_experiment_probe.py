@@ -64,3 +64,27 @@ def test_respawns_are_counted_and_bounded() -> None:
     finally:
         probe.destroy_node()
         rclpy.shutdown(context=context)
+
+
+def test_the_probe_follows_the_simulators_kick_schedule() -> None:
+    """The simulator applies the kicks; the probe runs the same schedule on /sim/impacts to
+    know when each landed (either ball, on the rise after its n-th paddle impact)."""
+    from juggler_sim.ball_kick import HALFWAY_UP, Kick
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    probe = ExperimentProbe(context, respawn_on_drop=False,
+                            kicks=[Kick(1, 1, (0.2, 0.0, 0.0)), Kick(0, 2, (0.0, 0.2, 0.0))])
+    try:
+        rise = (1.0 - HALFWAY_UP) * 3.0 / 9.81       # _impact's vz after: 3 m/s
+        probe._on_impact(_impact(0.5, 'paddle'))
+        probe._on_impact(_impact(0.8, 'paddle', ball=1))
+        probe._on_truth(_truth(0.8 + rise - 0.001))
+        assert probe.kick_times == []
+        probe._on_truth(_truth(0.8 + rise + 0.001))
+        probe._on_impact(_impact(1.2, 'paddle'))
+        probe._on_truth(_truth(2.0))
+        assert probe.kicked_balls == [1, 0]
+        assert max(abs(a - b) for a, b in zip(probe.kick_times, (0.8 + rise, 1.2 + rise))) < 1e-9
+    finally:
+        probe.destroy_node()
+        rclpy.shutdown(context=context)

@@ -48,6 +48,7 @@ without holding it up).
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Callable
 
@@ -55,6 +56,7 @@ import numpy as np
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -67,6 +69,7 @@ from juggler_interfaces.pending import take_pending, unspun_reader
 from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray, ImpactEvent, JointTorqueCommand
 from juggler_msgs.srv import PerturbBall, ResetBalls, SpawnBall
+from juggler_sim.ball_kick import HALFWAY_UP, KickSchedule, ScheduledKick
 from juggler_sim.ball_release import ScheduledRelease
 from juggler_sim.command_watchdog import CommandWatchdog, Stop
 from juggler_sim.robots import get_robot
@@ -166,6 +169,15 @@ class HardwareNode(Node):
             if release_after > 0
             else None
         )
+        kicks = p('kick_schedule', Parameter.Type.DOUBLE_ARRAY, _describe(
+            'velocity kicks applied in the world, 5 numbers each: ball, after its n-th paddle '
+            'impact, dv x y z (m/s, world); on that rise at kick_rise_fraction of its speed '
+            '(none by default)')).value
+        rise_fraction = float(p('kick_rise_fraction', HALFWAY_UP, _describe(
+            'a scheduled kick lands when the rising ball\'s vertical speed has fallen to this '
+            'fraction of its speed after the impact (1/sqrt 2: halfway up)')).value)
+        self.kicks = (KickSchedule.from_flat(list(kicks), rise_fraction=rise_fraction)
+                      if kicks else None)
 
         if self.initial_balls.size % 6:
             raise ValueError(f'initial_balls needs 6 numbers per ball, got '
@@ -396,8 +408,47 @@ class HardwareNode(Node):
     def _braking(self) -> np.ndarray:
         return -self.safe_damping * self.world.joint_state().qd
 
+    def _step_world(self, tau: np.ndarray) -> list[Impact]:
+        """One tick of physics; a scheduled kick lands before the first physics step that
+        starts at or after its time (exact to one physics step, inside the tick)."""
+        n = self.steps_per_tick
+        if self.kicks is None:
+            return self.world.step(tau, n)
+        step_s = self.tick_ns / n * 1e-9
+        impacts: list[Impact] = []
+        done = 0
+        while done < n:
+            t = self.now_ns * 1e-9 + done * step_s
+            due = self.kicks.next_time()
+            # the physics steps that start before the next kick (all that are left if none)
+            todo = n - done if due is None else min(
+                n - done, max(0, math.ceil((due - t) / step_s - 1e-6)))
+            if todo == 0:
+                self._kick(self.kicks.pending.pop(0), t)
+                continue
+            events = self.world.step(tau, todo)
+            for e in events:      # an impact times the kicks that follow it
+                self.kicks.on_impact(int(e.ball_id), e.body, float(e.time),
+                                     float(e.ball_velocity_after[2]))
+            impacts += events
+            done += todo
+        return impacts
+
+    def _kick(self, s: ScheduledKick, t: float) -> None:
+        try:
+            self.world.perturb_ball(s.kick.ball_id, np.asarray(s.kick.delta_velocity))
+        except ValueError as exc:          # the ball is parked (lost and not respawned)
+            self.diag.count('kicks_refused')
+            self.get_logger().warning(f'kick of ball {s.kick.ball_id} at t = {t:.3f} s '
+                                      f'refused: {exc}')
+            return
+        self.diag.count('kicks_applied')
+        self.get_logger().info(f'kicked ball {s.kick.ball_id} by {s.kick.delta_velocity} m/s at '
+                               f't = {t:.3f} s (scheduled {s.time:.4f} s, after its paddle '
+                               f'impact {s.kick.after_impacts})')
+
     def _advance(self, tau: np.ndarray) -> None:
-        impacts = self.world.step(tau, self.steps_per_tick)
+        impacts = self._step_world(tau)
         self.k += 1
         if self.release is not None:
             self._release(impacts)
@@ -485,7 +536,7 @@ class HardwareNode(Node):
         impacts: list[Impact] = []
         wall_ns = time.time_ns()
         for _ in range(ticks):   # the world does not wait: physics runs through missed ticks
-            impacts += self.world.step(self._realtime_torque(wall_ns), self.steps_per_tick)
+            impacts += self._step_world(self._realtime_torque(wall_ns))
             self.k += 1
         if self.watchdog.stops:
             self._log_stops()

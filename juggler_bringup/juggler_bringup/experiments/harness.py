@@ -18,6 +18,7 @@ from typing import Callable, Sequence
 from juggler_bringup import launcher
 from juggler_bringup import scenario as scenarios
 from juggler_bringup.bag_analysis import RunAnalysis, analyze_bag
+from juggler_sim.ball_kick import Kick, kick_schedule_values
 
 from .probe import ExperimentError, ProbeThread, RunStalled
 from .set_point import SCENARIO, SetPoint
@@ -74,12 +75,19 @@ class GraphRun:
     """One scenario graph + recorder + probe; a context manager that always stops them.
 
     ``until(done)`` blocks (printing progress) until ``done(probe)`` or a time limit.
+    ``kicks``: the simulator's kick schedule (``juggler_sim.kick_schedule``), which the probe
+    follows on the impacts to record when each landed.
     """
 
     def __init__(self, name: str, overrides: Sequence[str], out_dir: Path,
                  respawn_on_drop: bool = False, scenario: str = SCENARIO,
-                 record_topics: Sequence[str] = RECORD_TOPICS) -> None:
+                 record_topics: Sequence[str] = RECORD_TOPICS,
+                 kicks: Sequence[Kick] = ()) -> None:
         self.name = name
+        self.kicks = list(kicks)
+        if self.kicks:     # floats throughout: a ROS double array cannot mix in integers
+            values = ', '.join(repr(v) for v in kick_schedule_values(self.kicks))
+            overrides = [*overrides, f'juggler_sim.kick_schedule=[{values}]']
         self.scenario = scenarios.load(scenario).with_overrides(list(overrides)).with_recorder(
             record_topics).with_start_gate(PROBE_SUBSCRIBERS)
         self.record_topics = tuple(record_topics)
@@ -93,7 +101,7 @@ class GraphRun:
         self.bag.parent.mkdir(parents=True, exist_ok=True)
         env = launcher.isolated_ros_env(free_domain_id())
         os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
-        self.monitor = ProbeThread(respawn_on_drop=self.respawn_on_drop)
+        self.monitor = ProbeThread(respawn_on_drop=self.respawn_on_drop, kicks=self.kicks)
         self.graph = launcher.GraphProcesses(self.scenario, self.log_dir, env)
         try:
             self.graph.__enter__()

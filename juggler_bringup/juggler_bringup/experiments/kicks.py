@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from juggler_bringup.bag_analysis import kick_outcome, struck_apexes
+from juggler_sim.ball_kick import Kick
 
 from .harness import GraphRun, seed_overrides
 from .report import SKIP_IMPACTS, cm
@@ -19,23 +20,21 @@ def exp_kicks(args: argparse.Namespace) -> int:
     sp = DEFAULT_SET_POINT
     overrides = [*seed_overrides(args.seed), *sp.law_overrides(), *sp.drop_overrides()]
     angles = rng.uniform(-math.pi, math.pi, args.trials)
-    with GraphRun('kicks', overrides, args.out, respawn_on_drop=True) as run:
-        next_at = SKIP_IMPACTS
-        for trial, angle in enumerate(angles):
-            run.until(lambda: run.probe.strikes >= next_at)
-            dv = (args.speed * math.cos(angle), args.speed * math.sin(angle), 0.0)
-            run.probe.arm_kick(dv)
-            run.until(lambda: not run.probe.kick_pending)
-            if run.probe.ended:     # respawned MAX_RESPAWNS times: the rest cannot be run
-                print(f'[kicks] run ended before trial {trial + 1}', flush=True)
-                break
-            strikes = run.probe.strikes
-            print(f'[kicks] trial {trial + 1}: kick ({dv[0]:+.3f}, {dv[1]:+.3f}) m/s at sim '
-                  f'{run.probe.kick_times[-1]:.3f} s, after strike {strikes}', flush=True)
-            next_at = strikes + args.spacing
-        run.until(lambda: run.probe.strikes >= next_at + 1, max_sim=run.monitor.node.sim_time
-                  + 2.0 * args.spacing)
+    # on the rise after ball 0's strikes 10, 10 + spacing, ...: applied by the simulator at
+    # its own impacts (juggler_sim.ball_kick), the same in every lockstep run
+    kicks = [Kick(0, SKIP_IMPACTS + k * args.spacing,
+                  (args.speed * math.cos(a), args.speed * math.sin(a), 0.0))
+             for k, a in enumerate(angles)]
+    last = kicks[-1].after_impacts + args.spacing + 1
+    with GraphRun('kicks', overrides, args.out, respawn_on_drop=True, kicks=kicks) as run:
+        run.until(lambda: run.probe.strikes >= last, max_sim=5.0 + 1.5 * last)
+        if run.probe.ended:     # respawned MAX_RESPAWNS times: the rest cannot be run
+            print(f'[kicks] run ended after {len(run.probe.kick_times)} of {len(kicks)} kicks',
+                  flush=True)
         result = run.finish(sp)
+    for k, t in zip(kicks, result.probe_kicks):
+        print(f'[kicks] kick ({k.delta_velocity[0]:+.3f}, {k.delta_velocity[1]:+.3f}) m/s at '
+              f'sim {t:.3f} s, on the rise after strike {k.after_impacts}', flush=True)
     ball = result.ball
     outcomes = [kick_outcome(ball.impacts, ball.apexes, t, sp.xyz, window=args.window,
                              tolerance=args.tolerance) for t in result.probe_kicks]
@@ -49,11 +48,13 @@ def exp_kicks(args: argparse.Namespace) -> int:
               f'{"-" if o.flights_to_recover is None else o.flights_to_recover + 1:>15}  '
               f'{"yes" if o.dropped else "no":>4}  '
               f'{"yes" if o.recovered else ("INCOMPLETE" if not o.complete else "no"):>9}')
-    print(f'  recovered {sum(o.recovered for o in outcomes)}/{len(outcomes)}; ball respawned '
+    if len(outcomes) < len(kicks):   # the run ended first: those trials are not recovered
+        print(f'  {len(kicks) - len(outcomes)} kicks never landed (the run ended first)')
+    print(f'  recovered {sum(o.recovered for o in outcomes)}/{len(kicks)}; ball respawned '
           f'{run.probe.respawns} times ({run.probe.lost} lost without a floor bounce)')
     args.figures.update({
-        'kicks.recovered': f'{sum(o.recovered for o in outcomes)}/{len(outcomes)}',
-        'kicks.dropped': f'{sum(o.dropped for o in outcomes)}/{len(outcomes)}'})
+        'kicks.recovered': f'{sum(o.recovered for o in outcomes)}/{len(kicks)}',
+        'kicks.dropped': f'{sum(o.dropped for o in outcomes)}/{len(kicks)}'})
     from juggler_bringup.bag_plots import apex_trace_plot
     path = apex_trace_plot({'kicked run': struck_apexes(ball.apexes)}, sp.xyz,
                            args.out / 'kicks.png', kicks=result.probe_kicks,

@@ -1,11 +1,13 @@
 """The probe: this process's node in the run's domain (impacts, kicks, services).
 
-Ground truth is read here only to time the experiment (when to kick), never sent to control.
+Ground truth is read here only to time the experiment, never sent to control. Kicks are not sent
+from here: the simulator applies them itself (``juggler_sim.kick_schedule``, set when the run
+starts), timed by its own impacts, so a lockstep kick run is the same whatever the load; the probe
+runs the same schedule on the published impacts to know when each kick landed.
 """
 
 from __future__ import annotations
 
-import math
 import signal
 import time
 
@@ -19,7 +21,8 @@ from juggler_bringup.scoring import is_drop, is_strike
 from juggler_interfaces import qos, topics
 from juggler_interfaces.stamps import to_ns
 from juggler_msgs.msg import BallStateArray, ImpactEvent
-from juggler_msgs.srv import PerturbBall, ResetBalls
+from juggler_msgs.srv import ResetBalls
+from juggler_sim.ball_kick import Kick, KickSchedule
 
 
 class ExperimentError(RuntimeError):
@@ -30,8 +33,6 @@ class RunStalled(ExperimentError):
     """Lockstep made no progress (a message the chain waits for never came)."""
 
 
-#: a kick fires when the rising ball has climbed half its flight (vz = vz0 / sqrt 2)
-KICK_RISE_FRACTION = 1.0 / math.sqrt(2.0)
 #: the node whose set point the set-point experiment changes
 LAW_NODE = '/mirror_law'
 #: ball 0 with no strike for this long (sim s) is lost even without a floor bounce (it came to
@@ -43,39 +44,29 @@ MAX_RESPAWNS = 5
 
 
 class ExperimentProbe(Node):
-    """Counts impacts, times kicks from /sim/ball_truth, calls the simulator's and the law's
+    """Counts impacts, follows the simulator's kick schedule, calls the simulator's and the law's
     services. Truth is read here only to time the experiment, never sent to control."""
 
-    def __init__(self, context: rclpy.Context, respawn_on_drop: bool) -> None:
+    def __init__(self, context: rclpy.Context, respawn_on_drop: bool,
+                 kicks: list[Kick] | None = None) -> None:
         super().__init__('juggler_experiment', context=context)
         self.respawn_on_drop = respawn_on_drop
         self.strikes = self.drops = 0
         self.lost = 0           # drops without a floor bounce: LOST_AFTER_S without a strike
         self.respawns = 0
         self.other_drops = 0    # floor bounces of the other balls (the two-juggle's ball 1, ...)
-        self.kick_times: list[float] = []
+        self.kick_times: list[float] = []     # sim s of each kick landed so far
+        self.kicked_balls: list[int] = []
+        self._kicks = KickSchedule(list(kicks)) if kicks else None
         self._last_body: str | None = None
         self._other_last: dict[int, str] = {}
         self._last_strike_t: float | None = None   # sim time of the last strike (or of the start)
         self._counted_lost = False
-        self._rise_speed: float | None = None   # vz after the last paddle impact
-        self._kick: tuple[float, float, float] | None = None
         self.create_subscription(ImpactEvent, topics.SIM_IMPACTS, self._on_impact, qos.EVENTS)
         self.create_subscription(BallStateArray, topics.SIM_BALL_TRUTH, self._on_truth,
                                  qos.SENSOR)
-        self.perturb = self.create_client(PerturbBall, topics.SIM_PERTURB_BALL)
         self.reset = self.create_client(ResetBalls, topics.SIM_RESET_BALLS)
         self.law_parameters = self.create_client(SetParameters, f'{LAW_NODE}/set_parameters')
-
-    @property
-    def kick_pending(self) -> bool:
-        return self._kick is not None
-
-    def arm_kick(self, delta_velocity: tuple[float, float, float]) -> None:
-        """Kick ball 0 by ``delta_velocity`` (m/s) when it is next halfway up a struck flight."""
-        if not self.perturb.wait_for_service(timeout_sec=30.0):
-            raise ExperimentError(f'no service {topics.SIM_PERTURB_BALL}')
-        self._kick = delta_velocity
 
     @property
     def ended(self) -> bool:
@@ -84,6 +75,9 @@ class ExperimentProbe(Node):
                 or self.respawns > MAX_RESPAWNS)
 
     def _on_impact(self, msg: ImpactEvent) -> None:
+        if self._kicks is not None:   # the simulator's schedule, on the same impacts
+            self._kicks.on_impact(int(msg.ball_id), msg.body, to_ns(msg.header.stamp) * 1e-9,
+                                  float(msg.ball_velocity_after.z))
         if msg.ball_id != 0:
             if is_drop(self._other_last.get(msg.ball_id), msg.body):
                 self.other_drops += 1
@@ -93,7 +87,6 @@ class ExperimentProbe(Node):
         previous, self._last_body = self._last_body, msg.body
         if is_strike(msg.body):
             self.strikes += 1
-            self._rise_speed = float(msg.ball_velocity_after.z)
             self._last_strike_t, self._counted_lost = t, False
         elif is_drop(previous, msg.body) and not self._counted_lost:
             self._dropped(t)
@@ -102,7 +95,6 @@ class ExperimentProbe(Node):
         """Ball 0 is down (a floor bounce, or lost): count it once, respawn if asked."""
         self.drops += 1
         self._counted_lost = True
-        self._rise_speed = None
         if self.respawn_on_drop:
             self.respawns += 1
             # the respawned ball gets its own LOST_AFTER_S; the floor bounces before the reset
@@ -118,16 +110,10 @@ class ExperimentProbe(Node):
         elif not self._counted_lost and t - self._last_strike_t > LOST_AFTER_S:
             self.lost += 1
             self._dropped(t)
-        if self._kick is None or not self._rise_speed:
-            return
-        ball = next((b for b in msg.balls if b.id == 0), None)
-        if ball is None or not 0.0 < ball.velocity.z <= KICK_RISE_FRACTION * self._rise_speed:
-            return
-        request = PerturbBall.Request(id=0)
-        request.delta_velocity.x, request.delta_velocity.y, request.delta_velocity.z = self._kick
-        self.perturb.call_async(request)
-        self.kick_times.append(to_ns(msg.header.stamp) * 1e-9)
-        self._kick = None
+        if self._kicks is not None:
+            for s in self._kicks.due(t):
+                self.kick_times.append(s.time)
+                self.kicked_balls.append(s.kick.ball_id)
 
     def set_parameters(self, values: dict[str, object], timeout_s: float = 60.0) -> str:
         """Set parameters of LAW_NODE through its parameter service; returns what it said."""
@@ -151,12 +137,12 @@ class ExperimentProbe(Node):
 class ProbeThread(MonitorThread):
     """The launcher's run monitor (sim time, progress) with the probe on the same executor."""
 
-    def __init__(self, respawn_on_drop: bool = False) -> None:
+    def __init__(self, respawn_on_drop: bool = False, kicks: list[Kick] | None = None) -> None:
         super().__init__()
         # rclpy.init took SIGINT over (it would only shut the context down): give Ctrl-C back
         # to Python so the graph is stopped by the ``with`` blocks.
         signal.signal(signal.SIGINT, signal.default_int_handler)
-        self.probe = ExperimentProbe(self._context, respawn_on_drop)
+        self.probe = ExperimentProbe(self._context, respawn_on_drop, kicks)
         self._executor.add_node(self.probe)
         self._closed = False
 
