@@ -99,6 +99,8 @@ def _run(args: argparse.Namespace) -> int:
     from juggler_bringup.run_monitor import MonitorThread  # rclpy only when a run starts
     # SIGTERM (a CI timeout, `kill`) stops the graph as Ctrl-C does.
     signal.signal(signal.SIGTERM, _interrupt)
+    if args.rt_priority > 0:   # before the monitor's threads: they inherit it
+        launcher.supervise_at_rt_priority()
     monitor = MonitorThread()
     graph = launcher.GraphProcesses(sc, log_dir, env, composed=args.composed,
                                     rt_priority=args.rt_priority, place=place)

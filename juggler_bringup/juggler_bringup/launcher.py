@@ -115,6 +115,27 @@ NOT_RESPAWNED = ('recorder',)
 TORQUE_LOOP_EXECUTABLES = ('sim', 'torque_controller')
 #: with ``rt_priority``, the nice value of the graph's extra processes (the recorder)
 EXTRA_NICE = -10
+#: with ``rt_priority``, the SCHED_FIFO priority of the launcher itself (the supervisor that
+#: notices a dead node and starts it again): above every normal process, below the whole graph.
+#: Measured: as a normal process beside a graph under SCHED_FIFO on a loaded machine, it took
+#: 2.4-7.3 s to start a killed node again (docs/results.md, issue 14).
+SUPERVISOR_RT_PRIORITY = 1
+
+
+def supervise_at_rt_priority() -> None:
+    """Run the calling thread (the launcher's main thread: its watch loop, and the threads it
+    starts from now on) under SCHED_FIFO ``SUPERVISOR_RT_PRIORITY``. Its children do not keep
+    it: :meth:`GraphProcesses._start` sets each one's policy (``_set_scheduling``)."""
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(SUPERVISOR_RT_PRIORITY))
+
+
+def _set_scheduling(rt_priority: int) -> None:
+    """In a child before exec: SCHED_FIFO at ``rt_priority``, or the normal policy (which a
+    child of a launcher under ``supervise_at_rt_priority`` would otherwise inherit)."""
+    if rt_priority > 0:   # PermissionError (no CAP_SYS_NICE) fails the start loudly
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
+    elif os.sched_getscheduler(0) != os.SCHED_OTHER:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
 
 
 @dataclass
@@ -164,8 +185,7 @@ class GraphProcesses:
 
         def before_exec() -> None:
             die_with_parent()
-            if rt_priority > 0:   # PermissionError (no CAP_SYS_NICE) fails the start loudly
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
+            _set_scheduling(rt_priority)
             if nice:
                 os.nice(nice)
         # Own session: Ctrl-C in the terminal reaches the launcher only, which then stops the
