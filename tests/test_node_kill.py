@@ -17,7 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from juggler_bringup.fault_experiment import JugglerRun, sim_stops
+from juggler_bringup.driver_stops import sim_stops
+from juggler_bringup.fault_run import JugglerRun
 
 pytestmark = pytest.mark.integration
 
