@@ -326,6 +326,10 @@ def trial_lockstep_loss(args: argparse.Namespace) -> int:
 
 
 def exp_faults(args: argparse.Namespace) -> int:
+    if args.rt_priority:
+        # this process times the cuts: as a normal process beside the real-time graph it
+        # overslept a 0.5 s cut to 0.97 s (the link back late)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(HELPER_RT_PRIORITY))
     code = 0
     if 'lockstep-loss' in args.trials and args.loss:
         code |= trial_lockstep_loss(args)
