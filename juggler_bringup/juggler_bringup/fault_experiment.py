@@ -39,7 +39,13 @@ from pathlib import Path
 
 from juggler_bringup import link_fault
 from juggler_bringup.driver_stops import resumed_after, sim_stops, stop_report, wait_commanded
-from juggler_bringup.fault_bag_times import REST_FOR_S, REST_SPEED, at_rest_after, bag_times
+from juggler_bringup.fault_bag_times import (
+    REST_FOR_S,
+    REST_SPEED,
+    BagTimes,
+    at_rest_after,
+    bag_times,
+)
 from juggler_bringup.fault_monitor import HELPER_RT_PRIORITY, FaultMonitor, first_after
 from juggler_bringup.fault_run import JugglerRun
 from juggler_bringup.launcher import isolated_ros_env
@@ -256,12 +262,16 @@ def trial_kill(args: argparse.Namespace, node: str, respawn: bool) -> int:
     out = run.text()
     named = f'node {node} died (exit code -9)' in out
     print(f'  juggler run exited {rc}; it named the dead node: {named}; {_uptime()}')
-    stops, times = sim_stops(logs / 'juggler_sim.log'), bag_times(bag)
+    # a recorder (a normal process) beside a graph under SCHED_FIFO on a loaded machine may
+    # not have opened its bag yet: then the arm's rest is not timed
+    stops, times = sim_stops(logs / 'juggler_sim.log'), bag_times(bag) if bag.exists() else \
+        BagTimes()
     stop, text = stop_report(stops, killed, killed + 5.0)
     print(f'  stop: {text}; began {_ms(stop and stop.at - killed)} after the kill')
     rest = at_rest_after(times.speeds, killed)
     print(f'  arm at rest (every joint < {REST_SPEED} rad/s for {REST_FOR_S} s) '
-          f'{_ms(rest and rest - killed)} after the kill')
+          f'{_ms(rest and rest - killed)} after the kill ({len(times.speeds)} joint states in '
+          f'the bag)')
     if fault is not None:
         strike = fault.strike
         print(f'  {fault.kind}: started again {_ms(back and back - killed)} after the kill; '
