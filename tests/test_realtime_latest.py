@@ -114,3 +114,25 @@ def test_mirror_law_computes_only_the_newest_burst_of_a_backlog(start_node, rclp
     from_first = len(stamps) - len(second)
     # (the first wake-up may find only part of the backlog delivered: a few, not all 19)
     assert from_first <= 5, f'{from_first} of the superseded burst\'s 19 states computed'
+
+
+def test_mirror_law_skips_the_states_whose_reference_time_is_past(start_node, rclpy_node):
+    proc = start_node('juggler_control', 'mirror_law', 'mirror_law', REALTIME)
+    node = rclpy_node
+    states_pub = node.create_publisher(BallStateArray, 'ball/states', qos.SENSOR)
+    references: list[JointReference] = []
+    node.create_subscription(JointReference, 'joint_reference', references.append, qos.COMMAND)
+    _matched(node, [states_pub], 'joint_reference')
+
+    # One burst, queued while the law is frozen: its first ten ticks' references would be for
+    # instants already past when the law takes it, the last ten are ahead of the clock.
+    now = node.get_clock().now().nanoseconds
+    burst = [now - 1000 * MS + 100 * MS * k for k in range(10)] + \
+            [now + 1000 * MS + 2 * MS * k for k in range(10)]
+    _frozen(proc, lambda: [states_pub.publish(conv.ball_state_array(s, [])) for s in burst])
+    delay = 2 * MS      # reference_delay
+    assert spin_until(node, lambda: any(to_ns(r.header.stamp) == burst[-1] + delay
+                                        for r in references), 20), 'the burst is missing'
+    spin_until(node, lambda: False, 0.5)
+    stamps = [to_ns(r.header.stamp) - delay for r in references]
+    assert stamps == burst[10:], 'only the states whose reference is still ahead are computed'

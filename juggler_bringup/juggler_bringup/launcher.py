@@ -111,8 +111,18 @@ MAX_RESPAWNS = 10
 #: processes never respawned: a new recorder would start the bag over
 NOT_RESPAWNED = ('recorder',)
 
-#: with ``rt_priority``, these nodes (the hardware's cycle and its controller) run one above
-TORQUE_LOOP_EXECUTABLES = ('sim', 'torque_controller')
+#: with ``rt_priority`` P, each node runs at P + its stage here: a frame's later stages above
+#: its earlier ones, so a frame in flight is finished before the next one is started (under
+#: SCHED_FIFO, equal priorities run to completion in turn: the law waited for the camera's next
+#: render and the processor's next frame), and the torque loop (the hardware's cycle and its
+#: controller, 500 Hz, microseconds of work each) above the whole frame chain. Not named: stage 0.
+PIPELINE_STAGES = {
+    'stereo_camera': 0, 'drawn_camera': 0,
+    'stereo_processor': 1,
+    'ball_observer': 2,
+    'mirror_law': 3, 'wall_law': 3,
+    'sim': 4, 'rigid_body_driver': 4, 'torque_controller': 4, 'ros2_control_bridge': 4,
+}
 #: with ``rt_priority``, the nice value of the graph's extra processes (the recorder)
 EXTRA_NICE = -10
 #: with ``rt_priority``, the SCHED_FIFO priority of the launcher itself (the supervisor that
@@ -173,10 +183,10 @@ class GraphProcesses:
         self.stop()
 
     def _priority_of(self, node: NodeSpec) -> int:
-        """The torque loop's two hops (driver, controller) one level above the rest."""
+        """``rt_priority`` plus the node's stage (``PIPELINE_STAGES``); 0 without it."""
         if self.rt_priority <= 0:
             return 0
-        return self.rt_priority + (node.executable in TORQUE_LOOP_EXECUTABLES)
+        return self.rt_priority + PIPELINE_STAGES.get(node.executable, 0)
 
     def _start(self, name: str, command: list[str], rt_priority: int = 0, nice: int = 0,
                replaces: NodeProcess | None = None) -> None:

@@ -62,3 +62,17 @@ def test_recorder_adds_one_subscriber_per_recorded_topic_to_the_start_gate():
     assert some['sim/ball_truth'] == 1          # recorded, so awaited: the bag has the start
     assert _gate(sc.with_start_gate({'sim/impacts': 2}))['sim/impacts'] == 2
     assert _gate(scenario.load('one_ball')) == gate     # the scenario itself is unchanged
+
+
+def test_rt_priorities_follow_the_pipeline(tmp_path):
+    """A frame's later stage above its earlier one, the torque loop above the frame chain."""
+    from juggler_bringup.launcher import GraphProcesses
+    for name in ('one_ball', 'wall'):
+        sc = scenario.load(name)
+        graph = GraphProcesses(sc, tmp_path, {}, rt_priority=20)
+        prio = {n.executable: graph._priority_of(n) for n in sc.nodes}
+        law = prio.get('mirror_law', prio.get('wall_law'))
+        assert prio['stereo_camera'] < prio['stereo_processor'] < prio['ball_observer'] < law \
+            < prio['torque_controller'] == prio['sim'], prio
+        assert prio['stereo_camera'] == 20
+        assert GraphProcesses(sc, tmp_path, {})._priority_of(sc.nodes[0]) == 0

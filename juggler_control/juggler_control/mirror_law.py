@@ -105,18 +105,19 @@ class BallJointCoordinates:
     rho_dot: float
 
 
-def _reachable_point(p: Array, geom: BuehglerGeometry) -> Array:
+def _reachable_point(x: float, y: float, geom: BuehglerGeometry) -> tuple[float, float]:
     """Move a point inside the unreachable cylinder r < d2 (around joint 1) radially onto its wall.
 
     Keeps the law defined (and continuous) for balls the arm cannot reach; such a ball is lost
-    anyway.
+    anyway. Plain floats: the law runs ~3,000 times a second in real time, and numpy's per-call
+    cost on 3-vectors is most of its time.
     """
-    r = math.hypot(p[0], p[1])
+    r = math.hypot(x, y)
     r_min = geom.d2 * (1.0 + 1e-6) + 1e-9
     if r >= r_min:
-        return p
-    cx, cy = (p[0] / r, p[1] / r) if r > 0.0 else (1.0, 0.0)
-    return np.array([cx * r_min, cy * r_min, p[2]])
+        return x, y
+    cx, cy = (x / r, y / r) if r > 0.0 else (1.0, 0.0)
+    return cx * r_min, cy * r_min
 
 
 def ball_joint_coordinates(
@@ -132,16 +133,15 @@ def ball_joint_coordinates(
     phi_b = atan2(b_y, b_x) - atan2(d2, rho_b), rho_b = -sqrt(b_x^2 + b_y^2 - d2^2).
     """
     g = default_datasheet().geometry if geom is None else geom
-    w = np.asarray(w, dtype=float)
-    p = _reachable_point(w[:3] - np.array([0.0, 0.0, ball_radius]), g)
-    phi, theta, s = inverse_kinematics(p, 0.0, g)
-    bx, by = p[0], p[1]
-    vx, vy = w[3], w[4]
+    x, y, z, vx, vy, vz = (w.tolist() if isinstance(w, np.ndarray) else [float(v) for v in w])[:6]
+    bx, by = _reachable_point(x, y, g)
+    phi, theta, s = inverse_kinematics((bx, by, z - ball_radius), 0.0, g)
     r2 = bx * bx + by * by
     rho = math.sin(theta) * s + math.cos(theta) * g.dg  # = -sqrt(r2 - d2^2)
     rho_dot = (bx * vx + by * vy) / rho
     phi_dot = (bx * vy - by * vx + g.d2 * rho_dot) / r2
-    return BallJointCoordinates(phi=phi, theta=theta, s=s, rho=rho, eta=vertical_energy(w, gravity),
+    return BallJointCoordinates(phi=phi, theta=theta, s=s, rho=rho,
+                                eta=vertical_energy((x, y, z, vx, vy, vz), gravity),
                                 phi_dot=phi_dot, rho_dot=rho_dot)
 
 
@@ -181,6 +181,8 @@ def mirror_law_position(w: Array, set_point: MirrorLawSetPoint, gains: MirrorLaw
 #: Time step of the derivative stencil along the flight (s). Truncation ~ h^4, round-off ~ eps /
 #: h^2.
 DERIVATIVE_STEP = 2e-3
+#: The stencil's offsets, in steps.
+_STENCIL = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
 
 
 def flow_derivatives(
@@ -198,13 +200,15 @@ def flow_derivatives(
     exactly (a polynomial in t), so the stencil's only error is its O(h^4) truncation (~1e-8 rad/s^2
     here, checked against a finer stencil in the tests). Angles are unwrapped against f(w) so a +-pi
     jump in q1 does not poison the stencil. ``flow(w, t, gravity)`` carries the state (the
-    two-juggle passes both balls' flights).
+    two-juggle passes both balls' flights); it is called once, on the batch of the five
+    stencil states.
     """
-    samples = [np.asarray(func(flow(w, k * h, gravity)), dtype=float) for k in (-2, -1, 0, 1, 2)]
+    w = np.asarray(w, dtype=float)
+    # the five flight states in one batch (``flow`` takes (5, n) states and (5,) intervals)
+    states = flow(np.broadcast_to(w, (5, w.shape[-1])), _STENCIL * h, gravity)
+    samples = np.array([func(x) for x in states], dtype=float)
     f0 = samples[2]
-    fm2, fm1, _, fp1, fp2 = (
-        f0 + np.remainder(s - f0 + math.pi, 2 * math.pi) - math.pi for s in samples
-    )
+    fm2, fm1, _, fp1, fp2 = f0 + np.remainder(samples - f0 + math.pi, 2 * math.pi) - math.pi
     d1 = (fm2 - 8.0 * fm1 + 8.0 * fp1 - fp2) / (12.0 * h)
     d2 = (-fm2 + 16.0 * fm1 - 30.0 * f0 + 16.0 * fp1 - fp2) / (12.0 * h * h)
     return f0, d1, d2

@@ -7,7 +7,8 @@ one period ahead of the torque loop, so the two run in parallel (docs/architectu
 
 Real time: the states queued when a message is taken are taken with it, and only the newest
 burst among them (juggler_interfaces.pending.newest_burst) is computed; the older states are
-superseded or past (counted ``stale_states_skipped``).
+superseded or past (counted ``stale_states_skipped``), and so are the burst's states whose
+reference time is already past when they are taken (``past_states_skipped``).
 
 Set points ``apex_height`` (m, world z of the ball centre at the apex) and ``apex_position``
 ([x, y] m) can be changed while juggling (``ros2 param set`` or a parameter event). With no ball
@@ -242,12 +243,15 @@ class MirrorLawNode(Node):
         # Real time: only the newest burst's references (a later frame's burst supersedes the
         # states of the same ticks, and the ticks before it are past): a backlog left by a busy
         # moment is skipped, not worked through. Lockstep: every tick's state, in order.
-        for m in states_to_compute(self._balls_sub, msg, self.diag, self.lockstep):
-            self._on_balls(m)
+        # One clock read per burst (rclpy's now() costs tens of microseconds).
+        now = self.get_clock().now().nanoseconds
+        for m in states_to_compute(self._balls_sub, msg, self.diag, self.lockstep, now,
+                                   self.delay_ns):
+            self._on_balls(m, now)
 
-    def _on_balls(self, msg: BallStateArray) -> None:
+    def _on_balls(self, msg: BallStateArray, now: int) -> None:
         stamp = to_ns(msg.header.stamp)
-        lead = stamp - self.get_clock().now().nanoseconds
+        lead = stamp - now
         # lockstep: one state per tick, in order (real time may replace a tick's state)
         old = self.lockstep and stamp <= self.newest
         if old or lead > self.max_lead_ns:
@@ -277,12 +281,11 @@ class MirrorLawNode(Node):
             (b.last_measurement_ns for b in balls if b.id in in_play.values()), default=0
         )
         if self.ages is not None and self.ages[0].is_new(exposure):
-            self.ages[0].at(self.get_clock().now().nanoseconds, exposure)
+            self.ages[0].at(now, exposure)
         if in_play:
             try:
                 q, qd, qdd = self._reference(in_play, states)
-                if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))
-                        and np.all(np.isfinite(qdd))):
+                if not np.isfinite(np.concatenate((q, qd, qdd))).all():
                     raise ValueError(f'mirror law gave {q}, {qd}, {qdd}')
             except ValueError as exc:   # e.g. a ball the paddle cannot reach (eq. 6 has no root)
                 self.diag.reject('law_failed', f'{exc} for ball states '

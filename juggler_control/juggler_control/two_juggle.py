@@ -241,8 +241,10 @@ class TwoJuggleLaw:
         )
 
 
-def _pair_flow(w: Array, t: float, gravity: float) -> Array:
-    return np.concatenate([predict_ball(w[:6], t, gravity), predict_ball(w[6:], t, gravity)])
+def _pair_flow(w: Array, t: float | Array, gravity: float) -> Array:
+    """Both balls' flights of a pair state (..., 12) by the intervals ``t`` (scalar or (K,))."""
+    return np.concatenate([predict_ball(w[..., :6], t, gravity),
+                           predict_ball(w[..., 6:], t, gravity)], axis=-1)
 
 
 def blade_apex_positions(

@@ -108,7 +108,8 @@ class WallLawNode(Node):
         # Real time: only the newest burst's references (a later frame's burst supersedes the
         # states of the same ticks, and the ticks before it are past): a backlog left by a busy
         # moment is skipped, not worked through. Lockstep: every tick's state, in order.
-        for m in states_to_compute(self._balls_sub, msg, self.diag, self.lockstep):
+        for m in states_to_compute(self._balls_sub, msg, self.diag, self.lockstep,
+                                   self.get_clock().now().nanoseconds, self.delay_ns):
             self._on_balls(m)
 
     def _on_balls(self, msg: BallStateArray) -> None:

@@ -21,6 +21,8 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.subscription import Subscription
 
+from juggler_interfaces.stamps import to_ns
+
 
 def take_pending(subscription: Subscription) -> list[Any]:
     """Every message ``subscription`` holds, oldest first (empty when there is none)."""
@@ -70,8 +72,7 @@ def take_newest_burst(subscription: Subscription, first: Any, diag: Any) -> list
     ``stale_<topic>_skipped`` on ``diag`` (a NodeDiagnostics)."""
     batch = [first, *take_pending(subscription)]
     name = _counter_name(subscription)
-    start = newest_burst([m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-                          for m in batch])
+    start = newest_burst([to_ns(m.header.stamp) for m in batch])
     diag.count(f'in/{name}', len(batch))
     if start:
         diag.count(f'stale_{name}_skipped', start)
@@ -79,11 +80,18 @@ def take_newest_burst(subscription: Subscription, first: Any, diag: Any) -> list
 
 
 def states_to_compute(subscription: Subscription, first: Any, diag: Any,
-                      lockstep: bool) -> list[Any]:
+                      lockstep: bool, now_ns: int = 0, lead_ns: int = 0) -> list[Any]:
     """The messages a law computes for, ``first`` being the one the executor took: in lockstep
     ``first`` alone (every tick's state counts, in order; counted as ``in/<topic>``), in real time
-    the newest burst of what is queued (:func:`take_newest_burst`)."""
+    the newest burst of what is queued (:func:`take_newest_burst`) without the states whose
+    output, for ``stamp + lead_ns``, is already past at ``now_ns`` (the torque loop has commanded
+    that tick: computing it would only be refused downstream as late; counted
+    ``past_<topic>_skipped``)."""
     if lockstep:
         diag.count(f'in/{_counter_name(subscription)}')
         return [first]
-    return take_newest_burst(subscription, first, diag)
+    burst = take_newest_burst(subscription, first, diag)
+    current = [m for m in burst if to_ns(m.header.stamp) + lead_ns >= now_ns]
+    if len(current) < len(burst):
+        diag.count(f'past_{_counter_name(subscription)}_skipped', len(burst) - len(current))
+    return current
