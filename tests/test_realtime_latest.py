@@ -48,6 +48,17 @@ def _frozen(proc, publish) -> None:
         os.kill(proc.pid, signal.SIGCONT)
 
 
+def _real_time_law(start_node, rclpy_node):
+    """A real-time mirror_law process, a ball-state publisher to it and its references."""
+    proc = start_node('juggler_control', 'mirror_law', 'mirror_law', REALTIME)
+    node = rclpy_node
+    states_pub = node.create_publisher(BallStateArray, 'ball/states', qos.SENSOR)
+    references: list[JointReference] = []
+    node.create_subscription(JointReference, 'joint_reference', references.append, qos.COMMAND)
+    _matched(node, [states_pub], 'joint_reference')
+    return proc, node, states_pub, references
+
+
 def test_controller_uses_the_newer_frames_reference_and_skips_a_backlog(start_node,
                                                                         rclpy_node):
     proc = start_node('juggler_control', 'torque_controller', 'torque_controller', REALTIME)
@@ -91,12 +102,7 @@ def test_controller_uses_the_newer_frames_reference_and_skips_a_backlog(start_no
 
 
 def test_mirror_law_computes_only_the_newest_burst_of_a_backlog(start_node, rclpy_node):
-    proc = start_node('juggler_control', 'mirror_law', 'mirror_law', REALTIME)
-    node = rclpy_node
-    states_pub = node.create_publisher(BallStateArray, 'ball/states', qos.SENSOR)
-    references: list[JointReference] = []
-    node.create_subscription(JointReference, 'joint_reference', references.append, qos.COMMAND)
-    _matched(node, [states_pub], 'joint_reference')
+    proc, node, states_pub, references = _real_time_law(start_node, rclpy_node)
 
     # Two frames' bursts of ball states (no ball: the law waits, one reference per state), the
     # second 16 ms later and covering the first's later ticks, both queued at once.
@@ -117,12 +123,7 @@ def test_mirror_law_computes_only_the_newest_burst_of_a_backlog(start_node, rclp
 
 
 def test_mirror_law_skips_the_states_whose_reference_time_is_past(start_node, rclpy_node):
-    proc = start_node('juggler_control', 'mirror_law', 'mirror_law', REALTIME)
-    node = rclpy_node
-    states_pub = node.create_publisher(BallStateArray, 'ball/states', qos.SENSOR)
-    references: list[JointReference] = []
-    node.create_subscription(JointReference, 'joint_reference', references.append, qos.COMMAND)
-    _matched(node, [states_pub], 'joint_reference')
+    proc, node, states_pub, references = _real_time_law(start_node, rclpy_node)
 
     # One burst, queued while the law is frozen: its first ten ticks' references would be for
     # instants already past when the law takes it, the last ten are ahead of the clock.
