@@ -168,9 +168,41 @@ def _calibrated_overrides(robot: str, rig: Path, restitution: Path | None) -> li
     return list(dict.fromkeys(out))
 
 
+def write_truth_files(robot: str, rig: Path) -> Path:
+    """The control experiment's files: what a perfect calibration would write, read from the
+    simulated rig itself (``perturb``'s arm_truth.yaml, the camera pair the overrides move, the
+    restitutions the simulator is set to) in the calibrated files' formats, in ``rig/truth``.
+    A run with them separates what calibration misses from what the perturbed rig costs anyway."""
+    from juggler_bringup.calibrate import _camera_to_world, _simulated_rig, read_sim_overrides
+    from juggler_sim.scene import SceneOptions
+    from juggler_sim.stereo_geometry import StereoGeometry
+    from juggler_vision.camera_registration import pose_vector
+
+    truth = rig / 'truth'
+    truth.mkdir(parents=True, exist_ok=True)
+    overrides = read_sim_overrides(rig / 'sim_overrides.txt')
+    (truth / 'arm_calibrated.yaml').write_text(
+        (rig / 'arm_truth.yaml').read_text(encoding='utf-8'), encoding='utf-8')
+    _, scene = _simulated_rig(robot, overrides)
+    pose = pose_vector(_camera_to_world(StereoGeometry(scene.stereo_config)))
+    (truth / 'cameras.yaml').write_text(yaml.safe_dump(
+        {'stereo_processor': {'ros__parameters': {'camera_pose': pose}}},
+        default_flow_style=None), encoding='utf-8')
+    params = {'restitution': float(overrides['juggler_sim.restitution'])}
+    if robot == 'wall_arm':
+        params['wall_restitution'] = float(overrides.get('juggler_sim.wall_restitution',
+                                                         SceneOptions().wall_restitution))
+    (truth / 'restitution.yaml').write_text(yaml.safe_dump(
+        {'ball_observer': {'ros__parameters': params}}, default_flow_style=None),
+        encoding='utf-8')
+    return truth
+
+
 def prove(robot: str, out: Path, strikes: int, seed: int, log: list[str],
-          reuse: bool = False, restitution_strikes: int = 10) -> list[RowScores]:
-    """Steps 1-6 of the module docstring for one robot; the rows nominal / calibrated.
+          reuse: bool = False, restitution_strikes: int = 10,
+          truth: bool = False) -> list[RowScores]:
+    """Steps 1-6 of the module docstring for one robot; the rows nominal / calibrated (and, with
+    ``truth``, the control row: the same run with the rig's true files, :func:`write_truth_files`).
     ``reuse``: keep the files and bags an earlier proof in ``out`` left."""
     from juggler_bringup.calibrate import main as calibrate
 
@@ -207,7 +239,20 @@ def prove(robot: str, out: Path, strikes: int, seed: int, log: list[str],
     full = _calibrated_overrides(robot, rig, rig / 'restitution.yaml')
     (rig / 'calibrated_overrides.txt').write_text('\n'.join(full) + '\n', encoding='utf-8')
     calibrated, _ = juggle(robot, 'calibrated', sim + full, runs, strikes, seed, reuse)
-    return [nominal, calibrated]
+    rows = [nominal, calibrated]
+    if truth:
+        rows.append(truth_row(robot, out, strikes, seed, reuse))
+    return rows
+
+
+def truth_row(robot: str, out: Path, strikes: int, seed: int, reuse: bool = False) -> RowScores:
+    """The control run: the scenario on the perturbed rig of ``out`` with the true files."""
+    rig = out / robot / 'rig'
+    files = write_truth_files(robot, rig)
+    overrides = _calibrated_overrides(robot, files, files / 'restitution.yaml')
+    row, _ = juggle(robot, 'truth', _read_overrides(rig / 'sim_overrides.txt') + overrides,
+                    out / robot, strikes, seed, reuse)
+    return row
 
 
 def _cell(value, fmt: str) -> str:
@@ -242,6 +287,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--restitution-strikes', type=int, default=10,
                         help='striker impacts of the restitution calibration run (10)')
     parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--truth', action='store_true',
+                        help='a third row per robot: the same run with the rig\'s true files '
+                             '(arm_truth.yaml, the cameras\' true pose, the set restitutions)')
     parser.add_argument('--reuse', action='store_true',
                         help='keep the calibrated files and complete bags of an earlier proof')
     args = parser.parse_args(argv)
@@ -249,7 +297,7 @@ def main(argv: list[str] | None = None) -> int:
     wall0, cpu0 = time.monotonic(), time.process_time()
     log: list[str] = []
     rows = {robot: prove(robot, out, args.strikes, args.seed, log, args.reuse,
-                         args.restitution_strikes) for robot in args.robot}
+                         args.restitution_strikes, args.truth) for robot in args.robot}
     lines = table(rows)
     lines.append('')
     lines += log
@@ -260,4 +308,5 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-__all__ = ['RowScores', 'main', 'prove', 'table', 'tracking_rms']
+__all__ = ['RowScores', 'main', 'prove', 'table', 'tracking_rms', 'truth_row',
+           'write_truth_files']

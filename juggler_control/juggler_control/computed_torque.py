@@ -8,13 +8,14 @@ mirror-law trajectory; the two-juggle needed "an inverse dynamics scheme that ma
 model of the robot's Lagrangian dynamics". Both are here:
 
     computed torque:  tau = M(q) (qdd_ref + Kp (q_ref - q) + Kd (qd_ref - qd)) + C(q, qd) qd + g(q)
-    + D qd + Fc tanh(qd_ref / v_s)
+    + D qd + Fc tanh((qd_ref + lambda (q_ref - q)) / v_s)
     pd_only:          tau = Kp_t (q_ref - q) + Kd_t (qd_ref - qd) + g(q)
 
 With an exact model, computed torque makes every joint's error obey e'' + Kd e' + Kp e = 0
 (decoupled, independent of the configuration). The Coulomb friction Fc of the parameter file
 (identified by ``juggler calibrate arm``; zero in the nominal datasheets) is a feedforward at the
-reference velocity, smoothed over v_s (``coulomb_friction`` argues both choices). pd_only keeps
+reference velocity and the position error, smoothed over v_s (``coulomb_friction`` argues each
+choice). pd_only keeps
 gravity compensation (only g(q), the best-known part of the model: without it the paddle rod sags
 by g/Kp) and uses fixed torque gains Kp_t = m_jj Kp, Kd_t = m_jj Kd with m_jj the diagonal of M
 at the nominal pose (default the Buehgler's paddle level, q = (0, -pi/2, 0)), so both modes have
@@ -35,7 +36,11 @@ from typing import Protocol
 import numpy as np
 
 from juggler_control.arm_dynamics import ArmDynamics
-from juggler_control.coulomb_friction import DEFAULT_COULOMB_SMOOTHING, coulomb_torque
+from juggler_control.coulomb_friction import (
+    DEFAULT_COULOMB_ERROR_RATE,
+    DEFAULT_COULOMB_SMOOTHING,
+    coulomb_compensation,
+)
 from juggler_description.buehgler_kinematics import default_datasheet
 
 Array = np.ndarray
@@ -116,8 +121,9 @@ class ComputedTorqueController:
 
     ``model`` and ``joints`` default to the packaged Buehgler datasheet; ``nominal_pose`` is where
     pd_only's torque gains are matched (default the Buehgler's paddle-level pose). ``coulomb``
-    (N m per joint, default none) is compensated at the reference velocity, smoothed over
-    ``coulomb_smoothing`` (rad/s), in computed-torque mode.
+    (N m per joint, default none) is compensated at the reference velocity plus
+    ``coulomb_error_rate`` (1/s) times the position error, smoothed over ``coulomb_smoothing``
+    (rad/s), in computed-torque mode.
     """
 
     model: ArmModel | None = None
@@ -128,6 +134,7 @@ class ComputedTorqueController:
     nominal_pose: Array = field(default_factory=lambda: NOMINAL_POSE.copy())
     coulomb: Array | None = None
     coulomb_smoothing: float = DEFAULT_COULOMB_SMOOTHING
+    coulomb_error_rate: float = DEFAULT_COULOMB_ERROR_RATE
 
     def __post_init__(self) -> None:
         self.model = ArmDynamics() if self.model is None else self.model
@@ -176,7 +183,8 @@ class ComputedTorqueController:
             # building M and the bias separately).
             tau = self.model.inverse_dynamics(q, qd, qdd_ref + self.kp * e + self.kd * ed)
             if self.fc.any():
-                tau = tau + coulomb_torque(self.fc, qd_ref, self.coulomb_smoothing)
+                tau = tau + coulomb_compensation(self.fc, qd_ref, e, self.coulomb_smoothing,
+                                                 self.coulomb_error_rate)
         clipped = np.clip(tau, -self.tau_max, self.tau_max)
         return TorqueCommand(
             tau=clipped, tau_unclipped=tau, saturated=clipped != tau, reference_clamped=clamped

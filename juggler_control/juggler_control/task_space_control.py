@@ -12,8 +12,9 @@ and turns eq. (4) into xdd_R = u_R (eqs. 9-10). The new input is a PD on the rac
 u_R = xdd_d + Kp (x_d - x_R) + Kd (xd_d - xd_R), the angle errors wrapped. The datasheet's viscous
 joint friction D qd is compensated too (eq. 1 has none; the simulated arm does), and so is the
 datasheet's Coulomb friction Fc (identified by ``juggler calibrate arm``), as the joint controller
-does it: Fc tanh(qd_d / v_s) at the reference's joint velocity qd_d = J_R^-1 xd_d
-(``coulomb_friction``). Torques clip at the datasheet limits.
+does it: Fc tanh((qd_d + lambda e_q) / v_s) at the reference's joint velocity qd_d = J_R^-1 xd_d
+and the pose error in joint space e_q = J_R^-1 (x_d - x_R) (``coulomb_friction``). Torques clip
+at the datasheet limits.
 """
 
 from __future__ import annotations
@@ -22,7 +23,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from juggler_control.coulomb_friction import DEFAULT_COULOMB_SMOOTHING, coulomb_torque
+from juggler_control.coulomb_friction import (
+    DEFAULT_COULOMB_ERROR_RATE,
+    DEFAULT_COULOMB_SMOOTHING,
+    coulomb_compensation,
+)
 from juggler_control.serial_chain_dynamics import SerialChainDynamics
 from juggler_description.wall_arm_kinematics import (
     WallArm,
@@ -60,10 +65,12 @@ class TaskSpaceController:
     out."""
 
     def __init__(self, arm: WallArm | None = None, gains: TaskSpaceGains | None = None,
-                 coulomb_smoothing: float = DEFAULT_COULOMB_SMOOTHING) -> None:
+                 coulomb_smoothing: float = DEFAULT_COULOMB_SMOOTHING,
+                 coulomb_error_rate: float = DEFAULT_COULOMB_ERROR_RATE) -> None:
         self.arm = default_wall_arm() if arm is None else arm
         self.gains = TaskSpaceGains() if gains is None else gains
         self.coulomb_smoothing = coulomb_smoothing
+        self.coulomb_error_rate = coulomb_error_rate
         self.dynamics = wall_arm_dynamics(self.arm)
 
     def pd_input(self, x_d: Array, xd_d: Array, xdd_d: Array, x: Array, xd: Array) -> Array:
@@ -84,8 +91,11 @@ class TaskSpaceController:
         xd = j @ np.asarray(qd, float)
         tau = self.compensator(q, qd, self.pd_input(x_d, xd_d, xdd_d, x, xd))
         if self.arm.coulomb.any():
+            # the reference joint velocity and the pose error, both through J^-1 (small errors)
             qd_d = np.linalg.solve(j, np.asarray(xd_d, float))
-            tau = tau + coulomb_torque(self.arm.coulomb, qd_d, self.coulomb_smoothing)
+            e_q = np.linalg.solve(j, pose_error(x_d, x))
+            tau = tau + coulomb_compensation(self.arm.coulomb, qd_d, e_q, self.coulomb_smoothing,
+                                             self.coulomb_error_rate)
         return np.clip(tau, -self.arm.torque_max, self.arm.torque_max)
 
     def task_space_model(self, q: Array, qd: Array) -> tuple[Array, Array, Array]:

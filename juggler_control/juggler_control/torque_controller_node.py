@@ -1,7 +1,8 @@
 """torque_controller: tracks ``joint_reference`` with inverse dynamics + PD (section 2.4).
 
 The datasheet's ``coulomb`` friction (N m per joint, from ``juggler calibrate arm``) is compensated
-as a feedforward Fc tanh(qd_ref / coulomb_smoothing) in every mode but ``pd_only``.
+as a feedforward Fc tanh((qd_ref + coulomb_error_rate (q_ref - q)) / coulomb_smoothing) in every
+mode but ``pd_only`` (``coulomb_friction``).
 
 Subscribes ``joint_states`` and ``joint_reference``, publishes ``joint_torque_cmd`` stamped
 with the joint-state time it is for. The dynamic model is the controller's own
@@ -51,7 +52,10 @@ from juggler_control.computed_torque import (
     ComputedTorqueController,
     TrackingGains,
 )
-from juggler_control.coulomb_friction import DEFAULT_COULOMB_SMOOTHING
+from juggler_control.coulomb_friction import (
+    DEFAULT_COULOMB_ERROR_RATE,
+    DEFAULT_COULOMB_SMOOTHING,
+)
 from juggler_control.racket_reference import JointReference as JointRef
 from juggler_control.racket_reference import pose_reference
 from juggler_control.task_space_control import (
@@ -92,8 +96,11 @@ class TorqueControllerNode(Node):
                                _d('real time: no joint state for this long -> stop, s')).value
         self.state_timeout_ns = sec_to_ns(self.state_timeout)
         self.coulomb_smoothing = p('coulomb_smoothing', DEFAULT_COULOMB_SMOOTHING, _d(
-            'the datasheet\'s Coulomb friction Fc is compensated as Fc tanh(qd_ref / this), '
+            'the datasheet\'s Coulomb friction Fc is compensated as Fc tanh(v / this), '
             'rad/s')).value
+        self.coulomb_error_rate = p('coulomb_error_rate', DEFAULT_COULOMB_ERROR_RATE, _d(
+            'lambda of the Coulomb compensation\'s v = qd_ref + lambda (q_ref - q), 1/s '
+            '(0: the reference velocity alone)')).value
         if self.source not in ('topic', 'hold'):
             raise ValueError(f'reference_source must be "topic" or "hold", got {self.source!r}')
 
@@ -107,7 +114,8 @@ class TorqueControllerNode(Node):
             self.joint_names = list(sheet.joints.names)
             self.controller = ComputedTorqueController(
                 ArmDynamics(sheet), sheet.joints, TrackingGains(kp=tuple(kp), kd=tuple(kd)),
-                coulomb=np.array(sheet.joints.coulomb), coulomb_smoothing=self.coulomb_smoothing)
+                coulomb=np.array(sheet.joints.coulomb), coulomb_smoothing=self.coulomb_smoothing,
+                coulomb_error_rate=self.coulomb_error_rate)
             self._torque = lambda q, qd, ref: self.controller.torque(q, qd, *ref,
                                                                      pd_only=self.pd_only)
         else:
@@ -162,7 +170,8 @@ class TorqueControllerNode(Node):
             kd = p('kd', list(defaults.kd), _d('racket pose gains [x y z thRx thRy], 1/s')).value
             self.controller = TaskSpaceController(arm, TaskSpaceGains(np.asarray(kp, float),
                                                                       np.asarray(kd, float)),
-                                                  self.coulomb_smoothing)
+                                                  self.coulomb_smoothing,
+                                                  self.coulomb_error_rate)
 
             def torque(q: np.ndarray, qd: np.ndarray, ref: tuple) -> np.ndarray:
                 pose = pose_reference(JointRef(*ref), arm)
@@ -175,7 +184,8 @@ class TorqueControllerNode(Node):
             self.controller = ComputedTorqueController(
                 wall_arm_dynamics(arm), arm, TrackingGains(kp=tuple(kp), kd=tuple(kd)),
                 nominal_pose=np.array(home_pose('wall_arm')), coulomb=arm.coulomb,
-                coulomb_smoothing=self.coulomb_smoothing)
+                coulomb_smoothing=self.coulomb_smoothing,
+                coulomb_error_rate=self.coulomb_error_rate)
             self._torque = lambda q, qd, ref: self.controller.torque(q, qd, *ref,
                                                                      pd_only=self.pd_only)
         else:
