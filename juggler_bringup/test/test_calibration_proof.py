@@ -4,6 +4,7 @@ it), and the table prints every figure."""
 
 from __future__ import annotations
 
+import pytest
 import yaml
 
 from juggler_bringup.calibration_proof import RowScores, _calibrated_overrides, table
@@ -56,3 +57,32 @@ def test_table_has_a_row_per_run() -> None:
     assert '| one_ball, perturbed, nominal | [3.0, 4.0, 40.0] | 30.00 | 20 | 3 | 4.20 | - |' \
         in lines[2]
     assert '(0.50, 0.90)' in lines[4] and '| - |' in lines[4]
+
+
+def test_truth_files_are_the_simulated_rig(tmp_path) -> None:
+    """The control row's files: the rig's own arm file, its moved camera pair's left optical frame
+    (moved off the nominal pose), the simulator's restitutions; the wiring takes them."""
+    from pathlib import Path
+
+    import numpy as np
+
+    import juggler_bringup
+    from juggler_bringup.calibrate import main as calibrate
+    from juggler_bringup.calibration_proof import write_truth_files
+
+    rig = tmp_path / 'rig'
+    assert calibrate(['perturb', '--robot', 'wall_arm', '--output-dir', str(rig)]) == 0
+    files = write_truth_files('wall_arm', rig)
+    assert (files / 'arm_calibrated.yaml').read_text() == (rig / 'arm_truth.yaml').read_text()
+    pose = yaml.safe_load((files / 'cameras.yaml').read_text())
+    pose = pose['stereo_processor']['ros__parameters']['camera_pose']
+    scenario = yaml.safe_load((Path(juggler_bringup.__file__).parent / 'scenarios' / 'wall.yaml')
+                              .read_text(encoding='utf-8'))
+    nominal = scenario['parameters']['stereo_processor']['ros__parameters']['camera_pose']
+    # the pair's centre moved 5 cm and turned 2 deg: its left camera 43.6 mm, as `calibrate
+    # cameras` measured the nominal pose's error on this rig (docs/calibration.md)
+    assert np.linalg.norm(np.subtract(pose[:3], nominal[:3])) == pytest.approx(0.0436, abs=5e-4)
+    assert yaml.safe_load((files / 'restitution.yaml').read_text()) == {
+        'ball_observer': {'ros__parameters': {'restitution': 0.75, 'wall_restitution': 0.91}}}
+    out = _calibrated_overrides('wall_arm', files, files / 'restitution.yaml')
+    assert 'wall_law.restitution=0.75' in out

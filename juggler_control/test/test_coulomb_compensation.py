@@ -13,7 +13,7 @@ from juggler_control.arm_dynamics import ArmDynamics
 from juggler_control.arm_parameter_file import load_arm_model, write_parameter_file
 from juggler_control.arm_plant import ArmPlant
 from juggler_control.computed_torque import ComputedTorqueController
-from juggler_control.coulomb_friction import coulomb_torque
+from juggler_control.coulomb_friction import coulomb_compensation, coulomb_torque
 from juggler_control.task_space_control import TaskSpaceController
 from juggler_description.buehgler_kinematics import load_arm_datasheet
 from juggler_description.wall_arm_kinematics import load_wall_arm, racket_jacobian, racket_pose
@@ -28,6 +28,11 @@ def test_smoothed_sign() -> None:
     assert tau[2] == 0.0 and tau[-1] == pytest.approx(2.0) and tau[4] > 0.99 * 2.0
     with pytest.raises(ValueError, match='positive velocity'):
         coulomb_torque(FC, np.zeros(3), 0.0)
+    np.testing.assert_allclose(coulomb_compensation(FC, np.array([0.1, 0.0, -0.1]),
+                                                    np.array([0.0, 0.01, 0.01]), 0.05, 10.0),
+                               FC * np.tanh(np.array([0.1, 0.1, 0.0]) / 0.05), atol=1e-12)
+    with pytest.raises(ValueError, match='error rate'):
+        coulomb_compensation(FC, np.zeros(3), np.zeros(3), 0.05, -1.0)
 
 
 def test_computed_torque_adds_the_feedforward_at_the_reference_velocity() -> None:
@@ -37,9 +42,16 @@ def test_computed_torque_adds_the_feedforward_at_the_reference_velocity() -> Non
     q_ref, qd_ref, qdd_ref = q + 0.01, np.array([0.5, -0.02, 0.0]), np.array([1.0, 2.0, 3.0])
     diff = with_fc.torque(q, qd, q_ref, qd_ref, qdd_ref) - plain.torque(q, qd, q_ref, qd_ref,
                                                                        qdd_ref)
-    np.testing.assert_allclose(diff, FC * np.tanh(qd_ref / 0.05), atol=1e-12)
-    # measured velocity does not enter it: a joint at rest in the reference gets none
-    assert diff[2] == 0.0
+    # at qd_ref + lambda (q_ref - q), lambda the default 10 /s; the measured velocity not at all
+    np.testing.assert_allclose(diff, FC * np.tanh((qd_ref + 10.0 * 0.01) / 0.05), atol=1e-12)
+    assert with_fc.torque(q, qd + 1.0, q_ref, qd_ref, qdd_ref)[2] - plain.torque(
+        q, qd + 1.0, q_ref, qd_ref, qdd_ref)[2] == pytest.approx(diff[2], abs=1e-12)
+    # a joint at rest in the reference but behind it gets the friction toward it; with the error
+    # rate 0, none (the reference velocity alone)
+    assert diff[2] == pytest.approx(FC[2] * math.tanh(0.1 / 0.05)) and diff[2] > 0.0
+    rate0 = ComputedTorqueController(coulomb=FC, coulomb_error_rate=0.0)
+    assert (rate0.torque(q, qd, q_ref, qd_ref, qdd_ref)
+            - plain.torque(q, qd, q_ref, qd_ref, qdd_ref))[2] == pytest.approx(0.0, abs=1e-12)
     # pd_only stays PD + gravity
     np.testing.assert_allclose(with_fc.torque(q, qd, q_ref, qd_ref, qdd_ref, pd_only=True),
                                plain.torque(q, qd, q_ref, qd_ref, qdd_ref, pd_only=True))
@@ -58,6 +70,13 @@ def test_task_space_adds_it_at_the_reference_joint_velocity() -> None:
     diff = with_fc.torque(q, np.zeros(5), x_d, xd_d, xdd_d) - plain.torque(q, np.zeros(5), x_d,
                                                                           xd_d, xdd_d)
     np.testing.assert_allclose(diff, coulomb_torque(fc, qd_ref), atol=1e-9)
+    # a pose error enters through J^-1 as the joint controller's q_ref - q does
+    e_q = np.array([0.0, 0.0, 0.0, -0.004, 0.0])   # joint5, at rest in the reference
+    x_d = racket_pose(q + e_q, arm)
+    diff = with_fc.torque(q, np.zeros(5), x_d, xd_d, xdd_d) - plain.torque(q, np.zeros(5), x_d,
+                                                                          xd_d, xdd_d)
+    np.testing.assert_allclose(diff, coulomb_compensation(fc, qd_ref, e_q), atol=2e-3)
+    assert coulomb_torque(fc, qd_ref)[3] == 0.0 and diff[3] < -0.1
 
 
 def test_datasheets_read_coulomb(tmp_path) -> None:
