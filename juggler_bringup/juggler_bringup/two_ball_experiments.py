@@ -2,6 +2,7 @@
 
     juggler experiment two_ball --releases 20 [--strikes 10] [--phase-gain 0] [--ablation]
     juggler experiment two_ball --long 1000
+    juggler experiment two_ball --kicks 10 [--kick-speed 0.2]
 
 * ``--releases N``: N runs, the second ball released at phase differences k / N (k = 0 .. N-1:
   in phase included), each run until both balls have ``--strikes`` strikes after the release;
@@ -9,6 +10,13 @@
   the same releases again with the phase regulation off (the pure eqs. 15-16 law).
 * ``--long S``: one run until each ball has S strikes (or one drops): per-ball apex errors after
   its first 10 strikes, the pair's phase, identity swaps, ball-ball contacts.
+* ``--kicks N``: N horizontal velocity kicks (``--kick-speed``, a direction drawn from the seed),
+  alternately to ball 0 and ball 1, each on the rise after a paddle impact (the simulator's
+  kick schedule, juggler_sim.ball_kick), ``--kick-spacing`` strikes of ball 0 apart, in one
+  run released in anti-phase; a kick is *recovered* when neither ball drops through the kicked
+  ball's next ``--window`` strikes and the last of those flights peaks within ``--tolerance``
+  of its set point horizontally. A drop ends the run; the kicks not yet landed go on in a new
+  run (the next seed).
 
 Scores from the bag's /sim/ball_truth and /sim/impacts (:mod:`juggler_bringup.two_ball_analysis`).
 """
@@ -16,17 +24,30 @@ Scores from the bag's /sim/ball_truth and /sim/impacts (:mod:`juggler_bringup.tw
 from __future__ import annotations
 
 import argparse
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
+from juggler_bringup.bag_analysis import KickOutcome, kick_outcome
 from juggler_bringup.experiments.harness import GraphRun, run_retrying, seed_overrides
+from juggler_bringup.scoring import is_drop, is_strike
 from juggler_bringup.two_ball_analysis import TwoBallAnalysis, analyze_two_ball, format_two_ball
+from juggler_sim.ball_kick import Kick
 
 SCENARIO = 'two_ball'
 #: ball 0's period at the scenario's 0.62 m apex (0.55 m above the impact height), s
 PERIOD = 0.67
 #: the release comes after ball 0's 4th impact: ~2.8-3.4 s
 RELEASE_BY = 3.5
+#: the first kick comes on the rise after ball 0's 14th strike (ball 1 has ~9 by then)
+FIRST_KICK = 14
+#: ball 1's paddle impacts trail ball 0's by this many: released after ball 0's 4th impact, it
+#: is first struck between ball 0's 5th and 6th (anti-phase release)
+BALL1_TRAILS = 5
+#: runs of the kick experiment at most (a drop ends a run; the rest go on in the next one)
+KICK_RUNS = 3
 
 
 @dataclass
@@ -100,7 +121,105 @@ def _releases(args: argparse.Namespace, phase_gain: float, tag: str) -> list[Tri
     return trials
 
 
+@dataclass
+class KickTrial:
+    ball: int
+    delta_velocity: tuple[float, float, float]
+    outcome: KickOutcome
+    other_dropped: bool
+    run: str
+
+    @property
+    def recovered(self) -> bool:
+        return self.outcome.recovered and not self.other_dropped
+
+
+def _window_end(impacts, t: float, window: int) -> float:
+    """Time of the ``window``-th strike after ``t`` (inf if the run ended first)."""
+    strikes = [i.t for i in impacts if i.t > t and is_strike(i.body)]
+    return strikes[window - 1] if len(strikes) >= window else math.inf
+
+
+def _dropped_between(impacts, t0: float, t1: float) -> bool:
+    previous = None
+    for i in impacts:
+        if t0 < i.t <= t1 and is_drop(previous, i.body):
+            return True
+        previous = i.body
+    return False
+
+
+def _kick_run(args: argparse.Namespace, name: str, seed: int,
+              plan: list[tuple[int, tuple[float, float, float]]]) -> list[KickTrial]:
+    """One run with ``plan``'s kicks (ball, dv); the trials of the kicks that landed."""
+    kicks = [Kick(ball, FIRST_KICK + j * args.kick_spacing - (BALL1_TRAILS if ball else 0), dv)
+             for j, (ball, dv) in enumerate(plan)]
+    end_at = FIRST_KICK + (len(plan) - 1) * args.kick_spacing + args.window + 2
+    overrides = [*seed_overrides(seed), f'juggler_sim.release_phase={args.release_phase}',
+                 f'mirror_law.phase_gain={args.phase_gain}']
+
+    def attempt():
+        with GraphRun(name, overrides, args.out, scenario=SCENARIO, kicks=kicks) as run:
+            run.until(lambda: run.probe.drops + run.probe.other_drops > 0
+                      or run.probe.strikes >= end_at,
+                      max_sim=RELEASE_BY + (end_at + 2) * PERIOD)
+            return run.finish(None)
+
+    result = run_retrying(attempt)
+    return score_kicks(analyze_two_ball(result.bag), result.probe_kicks, result.kicked_balls,
+                       [dv for _, dv in plan], name, args.window, args.tolerance)
+
+
+def score_kicks(a: TwoBallAnalysis, times: list[float], balls: list[int],
+                delta_velocities: list[tuple[float, float, float]], name: str,
+                window: int = 10, tolerance: float = 0.02) -> list[KickTrial]:
+    """One trial per kick that landed (sim time, ball), in the order they landed."""
+    trials = []
+    for t, ball, dv in zip(times, balls, delta_velocities):
+        mine, other = a.run.balls[ball], a.run.balls.get(1 - ball)
+        o = kick_outcome(mine.impacts, mine.apexes, t, a.balls[ball].set_point,
+                         window=window, tolerance=tolerance)
+        end = _window_end(mine.impacts, t, window)
+        other_dropped = other is not None and _dropped_between(
+            other.impacts, t, end if math.isfinite(end) else a.run.t_end)
+        trials.append(KickTrial(ball, dv, o, other_dropped, name))
+    return trials
+
+
+def _kicks(args: argparse.Namespace) -> list[KickTrial]:
+    rng = np.random.default_rng(args.seed)
+    angles = rng.uniform(-math.pi, math.pi, args.kicks)
+    plan = [(k % 2, (args.kick_speed * math.cos(a), args.kick_speed * math.sin(a), 0.0))
+            for k, a in enumerate(angles)]
+    trials: list[KickTrial] = []
+    for r in range(KICK_RUNS):
+        if len(trials) == len(plan):
+            break
+        trials += _kick_run(args, f'kicks_{r}', args.seed + r, plan[len(trials):])
+    print(f'\ntwo_ball kicks: {args.kick_speed} m/s horizontal, random direction (seed '
+          f'{args.seed}), alternately to ball 0 and ball 1 while rising; recovered = neither '
+          f'ball drops within the kicked ball\'s next {args.window} strikes and the last flight '
+          f'of them within {args.tolerance * 100:.0f} cm of its set point horizontally')
+    print('  trial  ball  run       t kick s  peak xy err cm  final xy err cm  drop  other '
+          'drop  recovered')
+    for k, tr in enumerate(trials):
+        o = tr.outcome
+        peak = 'n/a' if o.peak_horizontal_error is None else f'{100 * o.peak_horizontal_error:.2f}'
+        final = ('n/a' if o.final_horizontal_error is None
+                 else f'{100 * o.final_horizontal_error:.2f}')
+        print(f'  {k + 1:5d}  {tr.ball:4d}  {tr.run:8s}  {o.t_kick:8.2f}  {peak:>14}  '
+              f'{final:>15}  {"yes" if o.dropped else "no":>4}  '
+              f'{"yes" if tr.other_dropped else "no":>10}  '
+              f'{"yes" if tr.recovered else ("INCOMPLETE" if not o.complete else "no"):>9}')
+    print(f'  recovered with both balls up: {sum(t.recovered for t in trials)} of {len(plan)} '
+          f'({len(plan) - len(trials)} kicks never landed)', flush=True)
+    return trials
+
+
 def exp_two_ball(args: argparse.Namespace) -> int:
+    if args.kicks:
+        _kicks(args)
+        return 0
     if args.long:
         strikes = args.long
         name = f'long_{strikes}'
@@ -146,9 +265,19 @@ def add_parser(add) -> None:
     )
     p.add_argument('--long', type=int, default=0, metavar='STRIKES',
                    help='one long run to STRIKES strikes of each ball instead of the releases')
-    p.add_argument('--release-phase', type=float, default=0.5, help='--long: release phase (0.5)')
+    p.add_argument('--release-phase', type=float, default=0.5,
+                   help='--long, --kicks: release phase (0.5)')
     p.add_argument('--max-wall', type=float, help='--long: stop after this many wall minutes')
     p.add_argument('--plots', action='store_true', help='--long: heights and phase plots')
+    p.add_argument('--kicks', type=int, default=0, metavar='N',
+                   help='N kicks, alternately to ball 0 and ball 1, instead of the releases')
+    p.add_argument('--kick-speed', type=float, default=0.2, help='--kicks: m/s (0.2)')
+    p.add_argument('--kick-spacing', type=int, default=12,
+                   help='--kicks: strikes of ball 0 between kicks (12)')
+    p.add_argument('--window', type=int, default=10,
+                   help='--kicks: strikes of the kicked ball without a drop (10)')
+    p.add_argument('--tolerance', type=float, default=0.02,
+                   help='--kicks: horizontal error of the last flight, m (0.02)')
 
 
-__all__ = ['Trial', 'add_parser', 'exp_two_ball', 'trial']
+__all__ = ['KickTrial', 'Trial', 'add_parser', 'exp_two_ball', 'trial']

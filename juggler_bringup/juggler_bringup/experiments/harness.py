@@ -65,6 +65,7 @@ class RunResult:
     wall_time: float
     analysis: RunAnalysis
     probe_kicks: list[float] = field(default_factory=list)
+    kicked_balls: list[int] = field(default_factory=list)
 
     @property
     def ball(self):
@@ -171,12 +172,12 @@ class GraphRun:
         """Stop the graph, close the bag and analyse it."""
         sim_time = self.monitor.node.sim_time
         wall = time.monotonic() - self._wall0
-        kicks = list(self.probe.kick_times)
+        kicks, kicked = list(self.probe.kick_times), list(self.probe.kicked_balls)
         print(self.progress(), flush=True)
         self.__exit__()
         _ensure_closed(self.bag)
         analysis = analyze_bag(self.bag, apex_set_point=set_point.xyz if set_point else None)
-        return RunResult(self.name, self.bag, sim_time, wall, analysis, kicks)
+        return RunResult(self.name, self.bag, sim_time, wall, analysis, kicks, kicked)
 
 
 def _ensure_closed(bag: Path) -> None:
