@@ -7,11 +7,20 @@ import numpy as np
 import pytest
 
 from juggler_bringup.harness.two_ball_ideal_sim import released_pair_run
-from juggler_control.two_juggle import PhaseRegulation, TwoJuggleLaw, blade_apex_positions
+from juggler_control.two_juggle import (
+    PhaseRegulation,
+    SwitchGains,
+    TwoJuggleLaw,
+    blade_apex_positions,
+)
 
 POSITIONS = blade_apex_positions((0.0, 0.45), 0.2)
 LAW = TwoJuggleLaw.at(POSITIONS)
-PURE = TwoJuggleLaw.at(POSITIONS, regulation=PhaseRegulation(gain=0.0))
+#: eqs. 15-16 as printed: no phase regulation, no close-impacts rule
+PURE = TwoJuggleLaw.at(POSITIONS, regulation=PhaseRegulation(gain=0.0),
+                       switch_gains=SwitchGains(min_gap=0.0))
+#: the close-impacts rule alone (the graph's --phase-gain 0 ablation)
+UNREGULATED = TwoJuggleLaw.at(POSITIONS, regulation=PhaseRegulation(gain=0.0))
 
 
 def _tail_error(
@@ -39,8 +48,11 @@ def test_anti_phase_is_a_stable_fixed_point() -> None:
 def test_pure_eqs_15_16_keep_a_bad_release() -> None:
     """Without phase regulation the phase error is neutral: released near in-phase (0.05 period
     apart) the balls stay near in-phase (they fall almost together, which a real arm cannot serve);
-    with it they reach anti-phase in the same time."""
+    with it they reach anti-phase in the same time. The close-impacts rule alone moves the
+    phase while the impacts are close, then the error is neutral again, far from anti-phase."""
     err_pure, _ = _tail_error(PURE, 0.05)
     err_reg, _ = _tail_error(LAW, 0.05)
+    err_rule, _ = _tail_error(UNREGULATED, 0.05)
     assert err_pure[-4:].min() > 0.4
     assert err_reg[-4:].max() < 0.03
+    assert err_rule[-4:].min() > 0.1 and np.ptp(err_rule[-4:]) < 2e-3

@@ -53,7 +53,7 @@ from juggler_msgs.msg import BallState, BallStateArray, JointReference
 
 _GAIN_NAMES = ('kappa0', 'kappa1', 'kappa00', 'kappa01', 'kappa10', 'kappa11')
 _TWO_BALL_NAMES = ('second_apex_position', 'phase_gain', 'phase_max_trim', 'switch_ka', 'switch_kb',
-                   'switch_kc')
+                   'switch_kc', 'switch_min_gap')
 _TRIM_NAMES = ('apex_trim_gain', 'apex_trim_gate', 'apex_trim_max')
 
 
@@ -87,6 +87,9 @@ class MirrorLawNode(Node):
                 float(getattr(SwitchGains(), name)),
                 _d(f"urgency sigma shape {name}"),
             )
+        p('switch_min_gap', SwitchGains().min_gap, _d(
+            'impacts of the two balls predicted closer than this are struck with one pose blended '
+            'toward the mean of their laws, s (0 = eq. 16 alone)'))
         trim = ApexTrim()
         p('apex_trim_gain', trim.gain, _d('apex trim gain k of (T1) per flight (0 = off)'))
         p('apex_trim_gate', trim.gate, _d('apex errors larger than this are not integrated, m'))
@@ -144,7 +147,8 @@ class MirrorLawNode(Node):
         return TwoJuggleLaw(
             laws=laws,
             switch_gains=SwitchGains(
-                ka=float(get("switch_ka")), kb=float(get("switch_kb")), kc=float(get("switch_kc"))
+                ka=float(get("switch_ka")), kb=float(get("switch_kb")), kc=float(get("switch_kc")),
+                min_gap=float(get("switch_min_gap")),
             ),
             regulation=PhaseRegulation(
                 gain=float(get("phase_gain")), max_trim=float(get("phase_max_trim"))

@@ -26,6 +26,22 @@ Recovered from the OCR'd text (the prose beside it fixes every symbol):
   there. Near an impact of ball i, 1 - sigma_i ~ 1 / z^2 -> 0 faster than any power of the time to
   impact of eps, so s -> (i == 0) with zero slope: at the impact the paddle moves exactly as m_i
   says.
+* **Close impacts (what broke the in-phase release).** When the two balls come down a few tens of
+  ms apart, s swings from 1 to 0 between their impacts and the reference swings the paddle from
+  ball 0's pose to ball 1's in that time: faster than the arm can follow, so ball 1 meets a paddle
+  still rolling (seen: 15 ms apart, the normal 74 mrad off, ball 1 sent 0.52 m/s sideways). With
+  d_i = (1 - |eps_i|) T_i / 2 the time from ball i to its nearest impact (past or next; continuous,
+  0 at an impact), delta = d_0 + d_1 equals the gap between the two impacts while the paddle is
+  between them and is larger everywhere else. The switch is compressed toward 1/2 while delta is
+  shorter than ``min_gap`` (the shortest swing from one ball's pose to the other's the law asks of
+  the arm):
+
+      s' = 1/2 + (s - 1/2) r(delta / min_gap),   r(u) = 3 u^2 - 2 u^3 (u < 1), 1 (u >= 1),
+
+  so both balls of a close pair are struck with poses near the mean of their two laws (at
+  simultaneous impacts exactly the mean, as eq. 16's corner already gave) and the reference stays
+  continuous (r is C1); impacts further apart than ``min_gap`` (all of steady two-juggling,
+  T / 2 apart) see eq. (16) unchanged.
 
 **Phase regulation (what sec. 4 says is missing).** With each mirror law driving its ball's energy
 to its set point, the two flight times are equal, T, and nothing acts on the *timing* of the two
@@ -115,6 +131,8 @@ class SwitchGains:
     kb: float = 0.3
     kc: float = 1.0
     switch_floor: float = 1e-6
+    #: impacts of the two balls closer than this (s) are struck with one blended pose (0: off)
+    min_gap: float = 0.05
 
 
 def urgency(eps: float, g: SwitchGains = SwitchGains()) -> float:
@@ -129,6 +147,19 @@ def urgency(eps: float, g: SwitchGains = SwitchGains()) -> float:
 def switch(sigma0: float, sigma1: float, floor: float = SwitchGains.switch_floor) -> float:
     """s of eq. (16): 1 when sigma0 = 1, 0 when sigma1 = 1 (regularized at the 0/0 corner)."""
     return (1.0 - sigma1 + floor) / (2.0 - sigma0 - sigma1 + 2.0 * floor)
+
+
+def close_impact_blend(s: float, delta: float, min_gap: float) -> float:
+    """s' of the close-impacts rule: s pulled toward 1/2 while delta < min_gap (C1 in delta)."""
+    if min_gap <= 0.0 or delta >= min_gap:
+        return s
+    u = max(delta, 0.0) / min_gap
+    return 0.5 + (s - 0.5) * u * u * (3.0 - 2.0 * u)
+
+
+def time_to_nearest_impact(w: Array, z_c: float, gravity: float = GRAVITY) -> float:
+    """d = (1 - |eps|) T / 2: time from the ball to its nearest impact, past or next (s)."""
+    return 0.5 * (1.0 - abs(phase(w, z_c, gravity))) * flight_time(w, z_c, gravity)
 
 
 def wrap_phase(e: float) -> float:
@@ -219,9 +250,15 @@ class TwoJuggleLaw:
         )
 
     def switch_value(self, w0: Array, w1: Array) -> float:
+        """s of eq. (16), with the close-impacts rule (module docstring)."""
         g = self.switch_gains
-        return switch(urgency(phase(w0, self.z_c, self.gravity), g),
-                      urgency(phase(w1, self.z_c, self.gravity), g), g.switch_floor)
+        s = switch(urgency(phase(w0, self.z_c, self.gravity), g),
+                   urgency(phase(w1, self.z_c, self.gravity), g), g.switch_floor)
+        if g.min_gap <= 0.0:
+            return s
+        delta = (time_to_nearest_impact(w0, self.z_c, self.gravity)
+                 + time_to_nearest_impact(w1, self.z_c, self.gravity))
+        return close_impact_blend(s, delta, g.min_gap)
 
     def position(self, w0: Array, w1: Array) -> Array:
         """q = m_II(w0, w1), eq. (15)."""
@@ -273,12 +310,14 @@ __all__ = [
     'TwoJuggleLaw',
     'anti_phase_error',
     'blade_apex_positions',
+    'close_impact_blend',
     'flight_time',
     'impact_height',
     'phase',
     'predicted_phase_at_impact',
     'relative_energy',
     'switch',
+    'time_to_nearest_impact',
     'urgency',
     'wrap_phase',
 ]

@@ -14,6 +14,7 @@ from juggler_control.two_juggle import (
     SwitchGains,
     TwoJuggleLaw,
     blade_apex_positions,
+    close_impact_blend,
     phase,
     predicted_phase_at_impact,
     switch,
@@ -67,3 +68,36 @@ def test_paddle_follows_the_ball_about_to_be_struck() -> None:
     np.testing.assert_allclose(q, q0, atol=1e-5)
     np.testing.assert_allclose(qd, qd0, atol=2e-3)
     assert predicted_phase_at_impact(w0, w1, z_c) == pytest.approx(0.0, abs=1e-3)   # anti-phase
+
+
+def _falling(position, t_to_impact: float, z_c: float) -> np.ndarray:
+    """A ball on the 0.62 m flight, ``t_to_impact`` s before it reaches z_c (negative: after)."""
+    v0 = math.sqrt(2 * GRAVITY * (0.62 - z_c))
+    struck = np.array([position[0], position[1], z_c, 0.0, 0.0, v0])
+    return predict_ball(struck, 2 * v0 / GRAVITY - t_to_impact)
+
+
+def test_close_impacts_are_struck_with_a_blended_pose() -> None:
+    """Two balls 15 ms apart (the in-phase release's second impacts): eq. (16) alone swings s
+    from 1 to 0 between the impacts; with the close-impacts rule s stays near 1/2 and moves
+    continuously; T / 2 apart (two-juggling) the rule changes nothing."""
+    z_c = LAW.z_c
+    gap = 0.015
+    off = TwoJuggleLaw.at(POSITIONS, switch_gains=SwitchGains(min_gap=0.0))
+    ts = np.arange(-0.04, 0.04 + 1e-9, 0.001)          # ball 0's impact at 0, ball 1's at gap
+    pairs = [(_falling(POSITIONS[0], -t, z_c), _falling(POSITIONS[1], gap - t, z_c)) for t in ts]
+    pure = np.array([off.switch_value(a, b) for a, b in pairs])
+    blended = np.array([LAW.switch_value(a, b) for a, b in pairs])
+    between = (ts >= -1e-9) & (ts <= gap + 1e-9)
+    # eq. (16) alone holds ball 0's law until ball 1 is a ms away, then swings in one step
+    assert np.abs(np.diff(pure[between])).max() > 0.3
+    u = gap / SwitchGains().min_gap
+    assert np.abs(blended[between] - 0.5).max() <= 0.5 * u * u * (3 - 2 * u) + 1e-12
+    assert np.abs(np.diff(blended)).max() < 0.05                   # continuous, no jump
+    half = 0.5 * 2 * math.sqrt(2 * GRAVITY * (0.62 - z_c)) / GRAVITY
+    for t in (-0.1, 0.0, 0.001, 0.2):
+        a, b = _falling(POSITIONS[0], -t, z_c), _falling(POSITIONS[1], half - t, z_c)
+        assert LAW.switch_value(a, b) == off.switch_value(a, b)
+    assert close_impact_blend(0.9, 0.0, 0.05) == 0.5
+    assert close_impact_blend(0.9, 0.05, 0.05) == 0.9
+    assert close_impact_blend(0.9, 0.025, 0.05) == pytest.approx(0.5 + 0.4 * 0.5)
