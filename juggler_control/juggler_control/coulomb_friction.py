@@ -22,7 +22,7 @@ torque, and the PD alone must break the stiction, which leaves the joint stuck w
 Kp m_jj |e| < Fc. For a light joint that is a wide dead band: the wall arm's racket-roll joint
 (m ~ 0.004 kg m^2 through the task-space Kp = 625 /s^2, so 2.5 N m/rad) with Fc = 0.3 N m stays up
 to 0.3 / 2.5 = 120 mrad off, and was measured 108-128 mrad off at the racket hits of the perturbed
-rig (the racket still, 7 deg wrong in theta_Rx: the ball leaves at up to 1 m/s sideways and is
+rig (the racket still, 5.8-6.6 deg wrong in theta_Rx: the ball leaves at up to 1 m/s sideways and is
 lost; with the rig's true files as much as with the calibrated ones). The error term gives the
 stuck joint the friction torque in the direction it must move; it is no negative damping (it
 does not depend on qd) but a position term, Fc tanh(lambda e / v_s), saturating: of slope
