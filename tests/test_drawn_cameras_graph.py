@@ -50,11 +50,6 @@ def test_juggles_with_bayer_distorted_free_running_cameras(drawn_run):
     assert offsets == {0, 4_000_000} and sensitive > 400
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'known observer weakness, not fixed: a frame exposed across or within ~1 ms of an impact '
-    '(here the left exposure 2 ms before the 5.019 s impact, the right one 2 ms after) is fed to '
-    'the impact re-fit as a point on one flight; the states of the next frame period are then '
-    '4.5 m/s off (vz 7.6 for 3.1 m/s), corrected by the next frame (docs/results.md, issue 12)'))
 def test_first_frame_after_an_impact_is_fitted(drawn_run):
     # each image is the truth of its own exposure: the ball struck between the two exposures
     # is seen struck by the right camera (drawn on its pre-impact flight, this was 172 cm/s)

@@ -146,6 +146,7 @@ class UpdateResult:
     impact_suspected: bool = False  # this measurement opened (or continued) an impact re-fit
     impact: ImpactEstimate | None = None  # current best impact estimate while re-fitting
     impact_committed: bool = False  # the re-fit ended with this measurement
+    in_contact: bool = False  # left out: exposed across or within a predicted contact
 
 
 class BallFilter(ImpactRefit):
@@ -196,9 +197,13 @@ class BallFilter(ImpactRefit):
         return float(y @ _inv3(h @ p @ h.T + r)[0] @ y)
 
     def update(self, t: float, z: np.ndarray, r: np.ndarray,
-               contact: ContactFinder | None = None, b: np.ndarray | None = None) -> UpdateResult:
+               contact: ContactFinder | None = None, b: np.ndarray | None = None,
+               exposures: tuple[float, float] | None = None) -> UpdateResult:
         """Apply a position measurement z (covariance r) taken at time t; b: its velocity
-        sensitivity (z = p + b v: cameras exposed at different times), None: z = p.
+        sensitivity (z = p + b v: cameras exposed at different times), None: z = p;
+        exposures: the (left, right) exposure times b is for (None: both at t). An impact
+        re-fit needs them for an impact between the two exposures (a split frame, modelled in
+        impact_refit; b alone would fit the two images to one flight).
 
         contact: asked once when an impact re-fit opens, for when the pre-impact flight met a
         striking surface (None: the vision-only re-fit).
@@ -210,7 +215,12 @@ class BallFilter(ImpactRefit):
         z = np.asarray(z, dtype=float)
         r = np.asarray(r, dtype=float)
         nis = self.nis(t, z, r, b)
-        rec = Record(t, z, r, self.x, self.p, self.t, b)
+        if exposures is not None and (b is None or exposures[0] == exposures[1]):
+            exposures = None  # one exposure time: nothing to split
+        if self._refit is None and self._in_contact(t, exposures, contact):
+            return UpdateResult(nis, in_contact=True)
+        rec = Record(t, z, r, self.x, self.p, self.t, b,
+                     None if exposures is None else (float(exposures[0]), float(exposures[1])))
         if self._refit is None and (nis <= self.cfg.gate_chi2 or self.n_updates < 3) \
                 and not self._contact_before(t, z, r, contact):
             self.x, self.p, _ = kf_step(
@@ -286,6 +296,35 @@ class BallFilter(ImpactRefit):
             return x, p
         t_turn, x_after, p_after = self._turned(c, e)
         return self._carry(x_after, p_after, t - t_turn) if t_turn < t else (x, p)
+
+    def _in_contact(self, t: float, exposures: tuple[float, float] | None,
+                    finder: ContactFinder | None) -> bool:
+        """Was frame t exposed across or within the contact the joint states predict next?
+
+        A frame whose two exposures straddle the impact, or one exposed while the ball is on
+        the face (the turn comes 0..contact_duration after the touch; a real ball is in contact
+        for about that long, deformed), is neither a point of the flight before nor of the one
+        after: taken as one (the re-fit's split model assumes an instantaneous jump), its
+        state for the next frame period was metres per second off (issue 12's drawn cameras:
+        vz 7.6 for 3.1 m/s). It tells nearly nothing about the velocity after the impact, so
+        it is left out: the published states are carried through the contact by eq. (3)
+        (`predict_through`), and the next frame opens the re-fit as after any impact. Only
+        for a contact whose surface has a restitution law (else nothing would carry the
+        states through), within the touch time's uncertainty (contact_time_sigmas).
+        """
+        if finder is None or self.n_updates < 3:
+            return False
+        first, last = (t, t) if exposures is None else (min(exposures), max(t, *exposures))
+        # A touch predicted up to contact_duration after the frame may be its own (the
+        # prediction's margin); the joint states may end at the frame's stamp: extrapolate.
+        reach = self.cfg.contact_duration
+        c = finder.first_contact(self.x, self.t, self.t, last + reach, last - first + 2 * reach)
+        if self._restitution(c) is None:
+            return False
+        p_pos = self.predict(c.time)[1][:3, :3]
+        margin = self.cfg.contact_time_sigmas * math.sqrt(
+            float(c.normal @ p_pos @ c.normal)) / c.closing_speed
+        return first <= c.time + self.cfg.contact_duration + margin and last >= c.time - margin
 
     def _contact_before(self, t: float, z: np.ndarray, r: np.ndarray,
                         finder: ContactFinder | None) -> bool:

@@ -33,6 +33,9 @@ update with the track's predicted velocity; against the drawn cameras (3 ms offs
 synchronized MuJoCo cameras: 14 / 1.4), because the post-impact frames of a re-fit kept their
 pre-impact correction (B dv ~ 1 cm at dv ~ 6 m/s). With H = [I, B]: 172 / 1.7 / 2.1 cm/s after
 1 / 2 / 3 frames (in flight 1.69 mm, 1.25 cm/s; MuJoCo cameras 1.56 mm, 1.02 cm/s).
+The two exposure times go to the filter too (`update`'s exposures): B assumes one flight
+between them, and a frame exposed across an impact is not on one (ball_filter._in_contact,
+impact_refit's split frames).
 """
 
 from __future__ import annotations
@@ -170,12 +173,14 @@ class BallTracker:
         return cost
 
     def update(
-        self, t_exposure: float, measurements, contact: ContactFinder | None = None
+        self, t_exposure: float, measurements, contact: ContactFinder | None = None,
+        exposures: tuple[float, float] | None = None,
     ) -> FrameReport:
         """Process one stereo frame's measurements (all with exposure time t_exposure).
 
         contact: where the striker is (striker_contact.StrikerContact), for the impact re-fits;
-        None: vision only.
+        None: vision only. exposures: the left and right cameras' own exposure times (their
+        mean is t_exposure, each measurement's velocity_sensitivity is for them); None: one.
         """
         t = float(t_exposure)
         rep = FrameReport(t)
@@ -213,7 +218,7 @@ class BallTracker:
                 j = free[c]
                 taken.add(j)
                 res = tr.filt.update(t, meas[j].position, meas[j].covariance, contact,
-                                     meas[j].velocity_sensitivity)
+                                     meas[j].velocity_sensitivity, exposures)
                 tr.hits += 1
                 tr.last_t = t
                 tr.status = TrackStatus.TRACKING

@@ -260,9 +260,12 @@ class BallObserverNode(Node):
             except ValueError as exc:
                 self.diag.reject('bad_measurement', str(exc))
                 ms = []
+            left, right = to_ns(msg.left_stamp), to_ns(msg.right_stamp)
+            exposures = (self._core_time(left), self._core_time(right)) \
+                if left and right and left != right else None  # (unset stamps: one exposure)
             report = self.tracker.update(t, [Measurement(m.position, m.covariance, m.id,
                                                          m.velocity_sensitivity)
-                                             for m in ms], self.contact)
+                                             for m in ms], self.contact, exposures)
             if report.rejected_frame:
                 self.diag.reject('rejected_frame', report.rejected_frame)
             self.diag.count('frames')

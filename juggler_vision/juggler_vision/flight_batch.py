@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from juggler_interfaces.ballistics import impact_velocity, predict_ball
+from juggler_interfaces.ballistics import GRAVITY, impact_velocity, predict_ball
 
 LOG_2PI = math.log(2.0 * math.pi)
 _I3 = np.eye(3)
@@ -84,6 +84,49 @@ def plane_update(x: np.ndarray, p: np.ndarray, n: np.ndarray, target: np.ndarray
     return x, p, -0.5 * (y * y / s + np.log(s) + LOG_2PI)
 
 
+def split_update(x_pre: np.ndarray, p_pre: np.ndarray, x_post: np.ndarray, p_post: np.ndarray,
+                 cross: np.ndarray, s_l: np.ndarray, s_r: np.ndarray, b_l: np.ndarray,
+                 b_r: np.ndarray, z: np.ndarray, r: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A frame whose two exposures straddle the velocity jump, for every candidate (K).
+
+    The left camera saw the flight before the jump at t_l = t_i + s_l (s_l < 0), the right one
+    the flight after it at t_r = t_i + s_r (s_r > 0), each by eq. (2) from the state at t_i:
+    x_pre = [p; v-] and x_post = [p; v+] (K, 6), covariances p_pre, p_post and cross =
+    Cov(x_post, x_pre) (K, 6, 6). To first order the triangulated point is
+    z = B_l b(t_l) + B_r b(t_r) (kalman_flight.camera_sensitivities), so the frame is one linear
+    measurement of the pair; the update conditions the post-jump state on it (the pre-jump one
+    is not needed after the jump). Returns x_post, p_post updated and the log-likelihood (K,).
+    """
+    k = len(s_l)
+    eye = np.broadcast_to(_I3, (k, 3, 3))
+    h_l = np.concatenate([eye, s_l[:, None, None] * eye], axis=2)  # (K, 3, 6): b(t_l) from x_pre
+    h_r = np.concatenate([eye, s_r[:, None, None] * eye], axis=2)
+    h_l, h_r = b_l @ h_l, b_r @ h_r
+    g = np.array([0.0, 0.0, -GRAVITY])
+    zp = (np.einsum('kij,kj->ki', h_l, x_pre) + np.einsum('kij,kj->ki', h_r, x_post)
+          + 0.5 * ((s_l**2)[:, None] * (b_l @ g) + (s_r**2)[:, None] * (b_r @ g)))
+    c_hl = cross @ h_l.transpose(0, 2, 1)  # Cov(x_post, b(t_l) part), (K, 6, 3)
+    pz = c_hl + p_post @ h_r.transpose(0, 2, 1)  # Cov(x_post, z)
+    s = (h_l @ p_pre @ h_l.transpose(0, 2, 1) + h_r @ pz
+         + (h_r @ c_hl).transpose(0, 2, 1) + r)
+    s = 0.5 * (s + s.transpose(0, 2, 1))
+    s_inv = np.linalg.inv(s)
+    y = z - zp
+    gain = pz @ s_inv
+    x = x_post + np.einsum('kij,kj->ki', gain, y)
+    p = p_post - gain @ pz.transpose(0, 2, 1)
+    p = 0.5 * (p + p.transpose(0, 2, 1))
+    nis = np.einsum('ki,kij,kj->k', y, s_inv, y)
+    return x, p, -0.5 * (nis + np.log(np.linalg.det(s)) + 3 * LOG_2PI)
+
+
+def restitution_map(n: np.ndarray, e: float) -> np.ndarray:
+    """Eq. (3)'s Jacobian M = I - (1 + e) n n^T (3x3): impact_velocity's image of the unit
+    velocities against a still face."""
+    return impact_velocity(_I3, np.zeros(3), np.asarray(n, dtype=float), e).T
+
+
 def restitution_jump(x: np.ndarray, p: np.ndarray, n: np.ndarray, e: float, u_n: float,
                      var: float) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (3) applied to the pre-impact state of every candidate (K, 6) / (K, 6, 6).
@@ -97,7 +140,7 @@ def restitution_jump(x: np.ndarray, p: np.ndarray, n: np.ndarray, e: float, u_n:
     continuous and untouched.
     """
     n = np.asarray(n, dtype=float)
-    m = impact_velocity(_I3, np.zeros(3), n, e).T
+    m = restitution_map(n, e)
     x = x.copy()
     x[:, 3:] = impact_velocity(x[:, 3:], u_n * n, n, e)
     p = p.copy()

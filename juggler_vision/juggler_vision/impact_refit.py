@@ -4,17 +4,23 @@ At an impact (Rizzi & Koditschek 1992, eq. 3) the velocity jumps and the flight 
 eq. (2) breaks; :class:`ImpactRefit` (the re-fitting half of ball_filter.BallFilter) replays
 the frames around the flagged one under each velocity-jump hypothesis and impact time and
 averages them by marginal likelihood (see ball_filter's module docstring for the model).
+
+Free-running cameras expose the two images of a frame a few ms apart; an impact time tried
+between them splits the frame (one image before the jump, one after). That frame is then one
+linear measurement of both flights (flight_batch.split_update), not a point of the flight after
+the jump: the jump comes before the first frame with an exposure after it. (A frame across or
+on a contact the joint states predict is left out before it gets here: BallFilter._in_contact.)
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from . import flight_batch
-from .kalman_flight import Record, flight_transition, kf_step, process_noise
+from .kalman_flight import camera_sensitivities, flight_transition, kf_step
 from .striker_contact import Contact, ContactFinder
 
 
@@ -148,39 +154,52 @@ class ImpactRefit:
         6)."""
         return self._eq3(x, p, self._contact.contact, self._contact.restitution)
 
+    def _jump(self, x: np.ndarray, p: np.ndarray, s: np.ndarray, t_is: np.ndarray,
+              jump_covs: np.ndarray, anchored: np.ndarray | None, law: np.ndarray | None):
+        """Eq. (2) over s (K,) to the impact times t_is, then the jump, for K candidates.
+
+        anchored: the contact's plane measurement at t_i first (`_anchor`); law: eq. (3)'s map
+        before the jump covariance is added (`_law_jump`). Returns (the pre-jump states and
+        covariances at t_i, the post-jump ones, Cov(post, pre), the anchor's log-likelihoods).
+        """
+        x, p = flight_batch.predict(x, p, s, self.cfg.accel_noise_density)
+        ll = np.zeros(len(t_is))
+        if anchored is not None and anchored.any():
+            n, target, var = self._anchor(t_is[anchored])
+            x[anchored], p[anchored], ll[anchored] = flight_batch.plane_update(
+                x[anchored], p[anchored], n, target, var)
+        xj, pj, cross = x.copy(), p.copy(), p.copy()
+        if law is not None and law.any():
+            xj[law], pj[law] = self._law_jump(x[law], p[law])
+            c = self._contact.contact
+            m = flight_batch.restitution_map(c.normal, self._contact.restitution)
+            cross[law, 3:, :] = m @ p[law, 3:, :]  # Cov(M v- + ..., [p; v-])
+        pj[:, 3:, 3:] += jump_covs
+        return x, p, xj, pj, cross, ll
+
     def _replay(self, jump_cov: np.ndarray | None, t_i: float, skip: int = -1, keep: bool = False,
                 anchored: bool = False, law: bool = False):
         """Run the buffered measurements from the base state, adding jump_cov to the velocity
         covariance at t_i (None: no jump) and leaving out record `skip`; anchored: the contact's
         plane measurement at t_i first (`_anchor`); law: eq. (3)'s map before the jump
-        (`_law_jump`).
+        (`_law_jump`). A frame whose exposures straddle t_i is the split measurement of both
+        flights (flight_batch.split_update).
 
         Returns (log-likelihood of the used measurements, x, p, kept records).
         """
+        if jump_cov is not None:
+            ll, x, p, kept = self._replay_batch(jump_cov[None], np.array([t_i]),
+                                                np.array([anchored]), np.array([law]), keep)
+            return float(ll[0]), x[0], p[0], kept
         q = self.cfg.accel_noise_density
         recs = self._refit
         x, p, t = recs[0].x_before, recs[0].p_before, recs[0].t_before
-        total, jumped, kept = 0.0, jump_cov is None, []
+        total, kept = 0.0, []
         for k, rec in enumerate(recs):
-            if not jumped and rec.t > t_i:
-                # Eq. (2) to the impact, then the velocity jump of eq. (3) with unknown n, alpha, v.
-                a, b = flight_transition(t_i - t)
-                x = a @ x + b
-                p = a @ p @ a.T + process_noise(t_i - t, q)
-                if anchored:
-                    n, target, var = self._anchor(np.array([t_i]))
-                    xs, ps, ll = flight_batch.plane_update(x[None], p[None], n, target, var)
-                    x, p, total = xs[0], ps[0], total + float(ll[0])
-                if law:
-                    xs, ps = self._law_jump(x[None], p[None])
-                    x, p = xs[0], ps[0]
-                p = p.copy()
-                p[3:, 3:] += jump_cov
-                t, jumped = t_i, True
             if k == skip:
                 continue
             if keep:
-                kept.append(Record(rec.t, rec.z, rec.r, x, p, t, rec.b))
+                kept.append(replace(rec, x_before=x, p_before=p, t_before=t))
             x, p, ll = kf_step(x, p, t, rec.t, rec.z, rec.r, q, rec.b)
             t = rec.t
             total += ll
@@ -192,11 +211,14 @@ class ImpactRefit:
         t_is: np.ndarray,
         anchored: np.ndarray | None = None,
         law: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        keep: bool = False,
+    ):
         """`_replay` for K (jump covariance (K, 3, 3), impact time (K,), anchored (K,) bool,
         law (K,) bool) candidates at once.
 
         Returns (log-likelihoods (K,), states (K, 6), covariances (K, 6, 6)); see flight_batch.
+        keep: also the records of candidate 0 with the states before each (a split frame, taken
+        in at the jump, is not among them: its information is in the states after it).
         """
         q = self.cfg.accel_noise_density
         recs = self._refit
@@ -206,25 +228,37 @@ class ImpactRefit:
         t = np.full(k, recs[0].t_before)
         jumped = np.zeros(k, dtype=bool)
         total = np.zeros(k)
+        kept = []
         for rec in recs:
-            now = ~jumped & (rec.t > t_is)
+            # The jump comes before the first frame one of whose exposures is after it.
+            now = ~jumped & (rec.t_last > t_is)
+            split = np.zeros(k, dtype=bool)
             if now.any():
-                # Eq. (2) to the impact (position continuous), then eq. (3)'s velocity jump.
-                xj, pj = flight_batch.predict(x[now], p[now], t_is[now] - t[now], q)
-                if anchored is not None and (now & anchored).any():
-                    at = anchored[now]
-                    n, target, var = self._anchor(t_is[now][at])
-                    xj[at], pj[at], ll = flight_batch.plane_update(xj[at], pj[at], n, target, var)
-                    total[np.flatnonzero(now)[at]] += ll
-                if law is not None and (now & law).any():
-                    lw = law[now]
-                    xj[lw], pj[lw] = self._law_jump(xj[lw], pj[lw])
-                pj[:, 3:, 3:] += jump_covs[now]
+                xa, pa, xj, pj, cross, ll = self._jump(
+                    x[now], p[now], t_is[now] - t[now], t_is[now], jump_covs[now],
+                    None if anchored is None else anchored[now], None if law is None else law[now])
+                total[now] += ll
+                if rec.exposures is not None:
+                    split = now & (t_is > min(rec.exposures)) & (t_is < max(rec.exposures))
+                sp = split[now]
+                if sp.any():
+                    b_l, b_r = camera_sensitivities(rec)
+                    ts = t_is[now][sp]
+                    xj[sp], pj[sp], ll = flight_batch.split_update(
+                        xa[sp], pa[sp], xj[sp], pj[sp], cross[sp], rec.exposures[0] - ts,
+                        rec.exposures[1] - ts, b_l, b_r, rec.z, rec.r)
+                    total[np.flatnonzero(now)[sp]] += ll
                 x[now], p[now], t[now], jumped[now] = xj, pj, t_is[now], True
+            if keep and not split[0]:
+                kept.append(replace(rec, x_before=x[0].copy(), p_before=p[0].copy(),
+                                    t_before=float(t[0])))
             x, p = flight_batch.predict(x, p, rec.t - t, q)
-            x, p, ll = flight_batch.update(x, p, rec.z, rec.r, rec.b)
+            xu, pu, ll = flight_batch.update(x, p, rec.z, rec.r, rec.b)
+            x, p = np.where(split[:, None], x, xu), np.where(split[:, None, None], p, pu)
+            total += np.where(split, 0.0, ll)
             t[:] = rec.t
-            total += ll
+        if keep:
+            return total, x, p, kept
         return total, x, p
 
     def _peak_time(
@@ -267,7 +301,8 @@ class ImpactRefit:
         """
         cfg, recs = self.cfg, self._refit
         i_flag = len(recs) - self._n_after_flag
-        lo, hi = recs[0].t_before, recs[i_flag].t
+        # an impact up to the flagged frame's later exposure shows in it (a split frame)
+        lo, hi = recs[0].t_before, recs[i_flag].t_last
         # candidates: (log weight, x, p, name, t_i)
         cands = []
         ll, x, p, _ = self._replay(None, math.inf)

@@ -48,6 +48,28 @@ class Record:
     p_before: np.ndarray
     t_before: float
     b: np.ndarray | None = None  # velocity sensitivity: z = p + b v (None: z = p)
+    # The two cameras' exposure times (left, right; None: both at t). A velocity jump between
+    # them splits the frame: one camera saw the flight before it, the other after.
+    exposures: tuple[float, float] | None = None
+
+    @property
+    def t_last(self) -> float:
+        """The later exposure: a jump before it reaches at least one of the two images."""
+        return self.t if self.exposures is None else max(self.t, *self.exposures)
+
+
+def camera_sensitivities(rec: Record) -> tuple[np.ndarray, np.ndarray]:
+    """(B_l, B_r), 3x3 each: the triangulated point is B_l x(t_l) + B_r x(t_r) to first order.
+
+    With dt = t_cam - t, triangulation.velocity_sensitivity's B is dt_l B_l + dt_r B_r and
+    B_l + B_r = I (both are (J^T J)^-1 J^T D_cam J, D_cam selecting one camera's rows), so B
+    and the two offsets give both: B_r = (B - dt_l I) / (dt_r - dt_l).
+    """
+    if rec.exposures is None or rec.b is None or rec.exposures[0] == rec.exposures[1]:
+        raise ValueError('a split frame needs two different exposure times and its B')
+    dt_l, dt_r = rec.exposures[0] - rec.t, rec.exposures[1] - rec.t
+    b_r = (rec.b - dt_l * _I3) / (dt_r - dt_l)
+    return _I3 - b_r, b_r
 
 
 def kf_step(
@@ -81,4 +103,5 @@ def kf_step(
     return x, p, loglik
 
 
-__all__ = ['ACCEL', 'LOG_2PI', 'Record', 'flight_transition', 'kf_step', 'process_noise']
+__all__ = ['ACCEL', 'LOG_2PI', 'Record', 'camera_sensitivities', 'flight_transition', 'kf_step',
+           'process_noise']

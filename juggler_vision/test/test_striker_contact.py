@@ -276,7 +276,10 @@ def test_frame_just_after_the_turn_opens_the_refit():
             f = BallFilter(times[0], z[0], cov)
             for k in range(1, k_first + 1):
                 f.update(times[k], z[k], cov, finder)
-            errs[use_striker].append(float(np.linalg.norm(f.x[3:] - vel[k_first])))
+            # the published state (a frame on the face is left out, the state carried
+            # through the contact by eq. 3)
+            v = f.predict_through(times[k_first], finder)[0][3:]
+            errs[use_striker].append(float(np.linalg.norm(v - vel[k_first])))
     assert np.sum(np.array(errs[False]) > 3.0) >= 5  # m/s: the jump, not seen
     assert max(errs[True]) < 2.0 and np.sqrt(np.mean(np.square(errs[True]))) < 0.5
 
