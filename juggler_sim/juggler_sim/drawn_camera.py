@@ -15,6 +15,7 @@ coincide, the image is only distorted). No ROS import.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -26,6 +27,8 @@ from juggler_sim.stereo_geometry import CameraModel, StereoGeometry
 DEFAULT_DISTORTION = (-0.12, 0.05, 0.0005, -0.0004, 0.0)
 BALL_RGB = (255, 140, 0)  # orange: grey 151 after BT.601, above the processor's threshold 128
 SHIFT = 4  # cv2 drawing with 4 fractional bits: 1/16 px positions and radii
+BACKGROUND = 8  # the dark background's grey level, in every channel
+PATCH_PAD = 4  # px beyond a disc's radius: its antialiased edge reaches ~1 px past it
 
 
 def mosaic_rggb(rgb: np.ndarray) -> np.ndarray:
@@ -76,26 +79,69 @@ class DrawnStereo:
 
     def draw(self, index: int, positions_world: np.ndarray) -> np.ndarray:
         """(H, W) bayer_rggb8 image of camera ``index`` (0 left, 1 right) seeing the balls."""
+        model = self.cameras[index].model
+        return paint(self.discs(index, positions_world), model.height, model.width)
+
+    def discs(self, index: int, positions_world: np.ndarray) -> list[Disc]:
+        """The discs camera ``index`` sees of balls at ``positions_world`` (with its jitter)."""
         cam = self.cameras[index]
-        rgb = np.full((cam.model.height, cam.model.width, 3), 8, np.uint8)
         pts = np.atleast_2d(np.asarray(positions_world, float))
         pts = pts[np.all(np.isfinite(pts), axis=1)]
-        if len(pts):
-            optical = self.geometry.to_left_optical(pts)
-            uv, depth = cam.raw_pixels(optical)
-            uv = uv + self.rng.normal(0.0, self.pixel_sigma, uv.shape) if self.pixel_sigma else uv
-            for (u, v), z, x in zip(uv, depth, optical):
-                if z <= 0:
-                    continue
-                r = cam.model.K[0, 0] * self.radius / z
-                # Only a ball whose pinhole image meets the frame: the lens polynomial folds
-                # far-off points back into the image, and cv2 refuses centres beyond int range
-                # (a ball flown far away killed the driver in real time)
-                pin = cam.model.K @ ((x - np.array([cam.baseline_offset, 0.0, 0.0])) / z)
-                margin = r + 0.25 * cam.model.width
-                if not (-margin <= pin[0] <= cam.model.width + margin
-                        and -margin <= pin[1] <= cam.model.height + margin):
-                    continue
-                cv2.circle(rgb, (int(round(u * 2**SHIFT)), int(round(v * 2**SHIFT))),
-                           int(round(r * 2**SHIFT)), BALL_RGB, -1, cv2.LINE_AA, SHIFT)
-        return mosaic_rggb(rgb)
+        if not len(pts):
+            return []
+        optical = self.geometry.to_left_optical(pts)
+        uv, depth = cam.raw_pixels(optical)
+        uv = uv + self.rng.normal(0.0, self.pixel_sigma, uv.shape) if self.pixel_sigma else uv
+        out = []
+        for (u, v), z, x in zip(uv, depth, optical):
+            if z <= 0:
+                continue
+            r = cam.model.K[0, 0] * self.radius / z
+            # Only a ball whose pinhole image meets the frame: the lens polynomial folds
+            # far-off points back into the image, and cv2 refuses centres beyond int range
+            # (a ball flown far away killed the driver in real time)
+            pin = cam.model.K @ ((x - np.array([cam.baseline_offset, 0.0, 0.0])) / z)
+            margin = r + 0.25 * cam.model.width
+            if not (-margin <= pin[0] <= cam.model.width + margin
+                    and -margin <= pin[1] <= cam.model.height + margin):
+                continue
+            out.append(Disc(float(u), float(v), float(r)))
+        return out
+
+
+@dataclass(frozen=True)
+class Disc:
+    """A ball's image: centre (u, v) and radius r in raw pixels."""
+
+    u: float
+    v: float
+    r: float
+
+
+def paint(discs: list[Disc], height: int, width: int, patch: bool = True) -> np.ndarray:
+    """The bayer_rggb8 image of ``discs`` (antialiased, 1/2**SHIFT px) on the dark background.
+
+    patch: draw on an RGB patch around the discs only, the rest of the frame being the uniform
+    background: the same pixels as the whole frame drawn and mosaicked (cv2's fixed-point
+    discs shifted by whole pixels; the patch starts on an even pixel, so its Bayer phase is the
+    frame's; test_drawn_camera), for a small part of the cost (~0.14 against ~0.38 ms per
+    image, docs/results.md).
+    """
+    out = np.full((height, width), BACKGROUND, np.uint8)
+    if not discs:
+        return out
+    x0, y0, x1, y1 = 0, 0, width, height
+    if patch:   # every pixel an antialiased edge may touch, from an even pixel
+        x0 = max(0, int(math.floor(min(d.u - d.r for d in discs))) - PATCH_PAD) & ~1
+        y0 = max(0, int(math.floor(min(d.v - d.r for d in discs))) - PATCH_PAD) & ~1
+        x1 = min(width, int(math.ceil(max(d.u + d.r for d in discs))) + PATCH_PAD)
+        y1 = min(height, int(math.ceil(max(d.v + d.r for d in discs))) + PATCH_PAD)
+        if x1 <= x0 or y1 <= y0:
+            return out
+    rgb = np.full((y1 - y0, x1 - x0, 3), BACKGROUND, np.uint8)
+    for d in discs:
+        centre = (int(round(d.u * 2**SHIFT)) - (x0 << SHIFT),
+                  int(round(d.v * 2**SHIFT)) - (y0 << SHIFT))
+        cv2.circle(rgb, centre, int(round(d.r * 2**SHIFT)), BALL_RGB, -1, cv2.LINE_AA, SHIFT)
+    out[y0:y1, x0:x1] = mosaic_rggb(rgb)
+    return out

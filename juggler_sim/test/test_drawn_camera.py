@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from juggler_sim.drawn_camera import DrawnStereo, mosaic_rggb
+from juggler_sim.drawn_camera import DrawnStereo, mosaic_rggb, paint
 from juggler_sim.scene import get_robot
 from juggler_sim.stereo_rig import StereoGeometry
 
@@ -56,3 +56,23 @@ def test_a_ball_far_out_of_view_is_not_drawn():
         image = stereo.draw(0, np.array([far]))
         assert image.max() <= 8, far
     assert stereo.draw(0, np.array([[0.0, 0.45, 0.6]])).max() > 100   # in view: drawn
+
+
+def test_the_patch_is_the_whole_frame_drawn():
+    """draw paints the discs on a patch around them: the same pixels as the whole frame drawn
+    and mosaicked, for 0-3 balls anywhere in and out of view, at the edges and overlapping."""
+    geometry = StereoGeometry(get_robot('buehgler').stereo)
+    stereo = DrawnStereo(geometry, pixel_sigma=0.5, seed=3)
+    rng = np.random.default_rng(0)
+    lit = 0
+    for k in range(600):
+        balls = rng.uniform([-1.5, -1.0, -0.5], [1.5, 2.0, 2.5], size=(int(rng.integers(0, 4)), 3))
+        if k % 3 == 0 and len(balls):
+            balls[0] = [0.0, 0.45, 0.6] + rng.normal(0.0, 0.05, 3)   # in view
+            balls[-1] = balls[0] + rng.normal(0.0, 0.01, 3)          # overlapping it
+        discs = stereo.discs(k % 2, balls)
+        model = stereo.cameras[k % 2].model
+        image = paint(discs, model.height, model.width)
+        np.testing.assert_array_equal(image, paint(discs, model.height, model.width, False))
+        lit += int(image.max() > 8)
+    assert lit > 150
