@@ -20,44 +20,17 @@ import numpy as np
 from juggler_control.impact_model import GRAVITY
 from juggler_control.serial_chain_dynamics import SerialChainDynamics
 from juggler_description.buehgler_kinematics import ArmDatasheet, buehgler_chain, default_datasheet
+from juggler_description.float_chain import Frame as _Frame
+from juggler_description.float_chain import Vec as _Vec
+from juggler_description.float_chain import add as _add
+from juggler_description.float_chain import add3 as _add3
+from juggler_description.float_chain import cross as _cross
+from juggler_description.float_chain import dot as _dot
+from juggler_description.float_chain import rotate as _rotate
+from juggler_description.float_chain import scale as _scale
+from juggler_description.float_chain import sub as _sub
 
 Array = np.ndarray
-_Vec = tuple[float, float, float]
-#: A rotation as its three columns (the frame's x, y, z axes in world coordinates).
-_Frame = tuple[_Vec, _Vec, _Vec]
-
-
-# Scalar 3-vector algebra for the RNEA (see ArmDynamics.rnea for why not numpy).
-def _add(a: _Vec, b: _Vec) -> _Vec:
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-def _add3(a: _Vec, b: _Vec, c: _Vec) -> _Vec:
-    return (a[0] + b[0] + c[0], a[1] + b[1] + c[1], a[2] + b[2] + c[2])
-
-
-def _sub(a: _Vec, b: _Vec) -> _Vec:
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-def _scale(a: _Vec, k: float) -> _Vec:
-    return (a[0] * k, a[1] * k, a[2] * k)
-
-
-def _dot(a: _Vec, b: _Vec) -> float:
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _cross(a: _Vec, b: _Vec) -> _Vec:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _rotate(frame: _Frame, v: _Vec) -> _Vec:
-    """R v for R given by its columns."""
-    x, y, z = frame
-    return (x[0] * v[0] + y[0] * v[1] + z[0] * v[2],
-            x[1] * v[0] + y[1] * v[1] + z[1] * v[2],
-            x[2] * v[0] + y[2] * v[1] + z[2] * v[2])
 
 
 def _inertia_times(frame: _Frame, principal: _Vec, v: _Vec) -> _Vec:

@@ -15,17 +15,19 @@ The round trip is the identity (a test checks it to 1e-9).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from juggler_description.wall_arm_kinematics import (
+    RacketMotion,
     WallArm,
     default_wall_arm,
     inverse_kinematics,
     racket_jacobian,
     racket_jacobian_dot_qd,
-    racket_pose,
+    racket_motion,
 )
 
 Array = np.ndarray
@@ -62,12 +64,13 @@ def joint_reference(pose: PoseReference, q_seed: Array, arm: WallArm | None = No
     return JointReference(q, qd, qdd)
 
 
-def pose_reference(ref: JointReference, arm: WallArm | None = None) -> PoseReference:
-    """Eq. (2)-(3) forward: x_d = h(q), xd_d = J_R qd, xdd_d = J_R qdd + Jdot_R qd."""
-    a = default_wall_arm() if arm is None else arm
-    j = racket_jacobian(ref.q, a)
-    return PoseReference(racket_pose(ref.q, a), j @ ref.qd,
-                         j @ ref.qdd + racket_jacobian_dot_qd(ref.q, ref.qd, a))
+def pose_reference(ref: JointReference, arm: WallArm | None = None,
+                   motion: Callable[[Array, Array, WallArm], RacketMotion] = racket_motion
+                   ) -> PoseReference:
+    """Eq. (2)-(3) forward: x_d = h(q), xd_d = J_R qd, xdd_d = J_R qdd + Jdot_R qd (from one
+    ``motion`` pass: the plain-float ``racket_motion`` unless told otherwise)."""
+    m = motion(ref.q, ref.qd, default_wall_arm() if arm is None else arm)
+    return PoseReference(m.x, m.jacobian @ ref.qd, m.jacobian @ ref.qdd + m.jdot_qd)
 
 
 __all__ = ['JointReference', 'PoseReference', 'joint_reference', 'pose_reference']

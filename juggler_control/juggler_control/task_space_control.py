@@ -15,6 +15,12 @@ datasheet's Coulomb friction Fc (identified by ``juggler calibrate arm``), as th
 does it: Fc tanh((qd_d + lambda e_q) / v_s) at the reference's joint velocity qd_d = J_R^-1 xd_d
 and the pose error in joint space e_q = J_R^-1 (x_d - x_R) (``coulomb_friction``). Torques clip
 at the datasheet limits.
+
+Cost (issue 11): the command runs at 500 Hz, so the racket's pose, J_R and Jdot_R qd come from
+one plain-float forward-kinematics pass (``racket_motion``) whose frames the plain-float inverse
+dynamics (``FloatChainDynamics``) reuses. ``float_path=False`` builds the same controller on the
+numpy models (``racket_motion_numpy``, ``SerialChainDynamics``): the reference a test pins it to
+and ``juggler_control.bench`` times it against.
 """
 
 from __future__ import annotations
@@ -28,14 +34,14 @@ from juggler_control.coulomb_friction import (
     DEFAULT_COULOMB_SMOOTHING,
     coulomb_compensation,
 )
-from juggler_control.serial_chain_dynamics import SerialChainDynamics
+from juggler_control.serial_chain_dynamics import FloatChainDynamics, SerialChainDynamics
 from juggler_description.wall_arm_kinematics import (
+    RacketMotion,
     WallArm,
     default_wall_arm,
     pose_error,
-    racket_jacobian,
-    racket_jacobian_dot_qd,
-    racket_pose,
+    racket_motion,
+    racket_motion_numpy,
 )
 
 Array = np.ndarray
@@ -54,10 +60,12 @@ class TaskSpaceGains:
     kd: Array = field(default_factory=lambda: _gains(25.0)[1])
 
 
-def wall_arm_dynamics(arm: WallArm | None = None) -> SerialChainDynamics:
-    """Eq. (1) for the wall arm: the datasheet's chain (racket included) and joint friction."""
+def wall_arm_dynamics(arm: WallArm | None = None, float_path: bool = True
+                      ) -> SerialChainDynamics:
+    """Eq. (1) for the wall arm: the datasheet's chain (racket included) and joint friction (RNEA
+    in plain floats unless ``float_path`` is False)."""
     a = default_wall_arm() if arm is None else arm
-    return SerialChainDynamics(a.chain, a.damping)
+    return (FloatChainDynamics if float_path else SerialChainDynamics)(a.chain, a.damping)
 
 
 class TaskSpaceController:
@@ -66,44 +74,51 @@ class TaskSpaceController:
 
     def __init__(self, arm: WallArm | None = None, gains: TaskSpaceGains | None = None,
                  coulomb_smoothing: float = DEFAULT_COULOMB_SMOOTHING,
-                 coulomb_error_rate: float = DEFAULT_COULOMB_ERROR_RATE) -> None:
+                 coulomb_error_rate: float = DEFAULT_COULOMB_ERROR_RATE,
+                 float_path: bool = True) -> None:
         self.arm = default_wall_arm() if arm is None else arm
         self.gains = TaskSpaceGains() if gains is None else gains
         self.coulomb_smoothing = coulomb_smoothing
         self.coulomb_error_rate = coulomb_error_rate
-        self.dynamics = wall_arm_dynamics(self.arm)
+        self.dynamics = wall_arm_dynamics(self.arm, float_path)
+        self._motion = racket_motion if float_path else racket_motion_numpy
+
+    def motion(self, q: Array, qd: Array) -> RacketMotion:
+        """x_R, J_R and Jdot_R qd at (q, qd), from this controller's kinematics."""
+        return self._motion(q, qd, self.arm)
 
     def pd_input(self, x_d: Array, xd_d: Array, xdd_d: Array, x: Array, xd: Array) -> Array:
         """u_R of eqs. (9)-(10): feedforward acceleration plus PD on the pose error."""
         return (np.asarray(xdd_d, float) + self.gains.kp * pose_error(x_d, x)
                 + self.gains.kd * (np.asarray(xd_d, float) - np.asarray(xd, float)))
 
-    def compensator(self, q: Array, qd: Array, u: Array) -> Array:
-        """Eq. (8), unclipped: tau = M J^-1 (u - Jdot qd) + C qd + N (+ D qd)."""
-        j = racket_jacobian(q, self.arm)
-        qdd = np.linalg.solve(j, np.asarray(u, float) - racket_jacobian_dot_qd(q, qd, self.arm))
+    def compensator(self, q: Array, qd: Array, u: Array,
+                    motion: RacketMotion | None = None) -> Array:
+        """Eq. (8), unclipped: tau = M J^-1 (u - Jdot qd) + C qd + N (+ D qd); ``motion`` is
+        ``self.motion(q, qd)`` if the caller has it."""
+        m = self.motion(q, qd) if motion is None else motion
+        qdd = np.linalg.solve(m.jacobian, np.asarray(u, float) - m.jdot_qd)
         return self.dynamics.inverse_dynamics(q, qd, qdd)
 
     def torque(self, q: Array, qd: Array, x_d: Array, xd_d: Array, xdd_d: Array) -> Array:
         """The clipped joint torques that make the racket track the reference."""
-        x = racket_pose(q, self.arm)
-        j = racket_jacobian(q, self.arm)
-        xd = j @ np.asarray(qd, float)
-        tau = self.compensator(q, qd, self.pd_input(x_d, xd_d, xdd_d, x, xd))
+        m = self.motion(q, qd)
+        xd = m.jacobian @ np.asarray(qd, float)
+        tau = self.compensator(q, qd, self.pd_input(x_d, xd_d, xdd_d, m.x, xd), m)
         if self.arm.coulomb.any():
             # the reference joint velocity and the pose error, both through J^-1 (small errors)
-            qd_d = np.linalg.solve(j, np.asarray(xd_d, float))
-            e_q = np.linalg.solve(j, pose_error(x_d, x))
+            qd_d = np.linalg.solve(m.jacobian, np.asarray(xd_d, float))
+            e_q = np.linalg.solve(m.jacobian, pose_error(x_d, m.x))
             tau = tau + coulomb_compensation(self.arm.coulomb, qd_d, e_q, self.coulomb_smoothing,
                                              self.coulomb_error_rate)
         return np.clip(tau, -self.arm.torque_max, self.arm.torque_max)
 
     def task_space_model(self, q: Array, qd: Array) -> tuple[Array, Array, Array]:
         """(M_R, C_R xdot_R, N_R) of eq. (4), for checks and analysis (friction excluded)."""
-        j = racket_jacobian(q, self.arm)
+        motion = self.motion(q, qd)
+        j, jdqd = motion.jacobian, motion.jdot_qd
         j_inv = np.linalg.inv(j)
         m = self.dynamics.mass_matrix(q)
-        jdqd = racket_jacobian_dot_qd(q, qd, self.arm)
         return (j_inv.T @ m @ j_inv, j_inv.T @ (self.dynamics.coriolis(q, qd) - m @ j_inv @ jdqd),
                 j_inv.T @ self.dynamics.gravity_torque(q))
 

@@ -20,10 +20,12 @@ import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import yaml
 
+from juggler_description.float_chain import add, add3, cross, float_chain, sub
 from juggler_description.serial_chain import (
     Joint,
     RigidBody,
@@ -168,6 +170,58 @@ def racket_jacobian_dot_qd(
     return dj @ qd
 
 
+class RacketMotion(NamedTuple):
+    """x_R = h(q) (eq. 2), J_R (eq. 3) and Jdot_R qd at one joint state."""
+
+    x: Array
+    jacobian: Array
+    jdot_qd: Array
+
+
+def racket_motion(q: Array, qd: Array, arm: WallArm | None = None) -> RacketMotion:
+    """``racket_pose``, ``racket_jacobian`` and ``racket_jacobian_dot_qd`` from one
+    forward-kinematics pass in plain floats (``float_chain``), for the torque loop: the same
+    equations, a few times cheaper than the numpy functions (a test pins them together).
+
+    Jdot_R qd is exact here (the racket's acceleration at zero joint acceleration, by the
+    Newton-Euler forward recursion), where ``racket_jacobian_dot_qd`` differences J_R. For the
+    angle rows, with ndot = omega x n and nddot = alpha x n + omega x ndot:
+    theta_Rx = atan2(n_y, n_z) has thdot = (n_z ndot_y - n_y ndot_z) / r_yz and
+    thddot = (n_z nddot_y - n_y nddot_z) / r_yz - 2 thdot (n_y ndot_y + n_z ndot_z) / r_yz,
+    r_yz = n_y^2 + n_z^2; theta_Ry = atan2(-n_x, n_z) likewise with (-n_x, n_z).
+    """
+    fc = float_chain(_arm(arm).chain)
+    frames = fc.frames(q)
+    p, n = frames.tool_origin, frames.tool_rotation[2]
+    ryz, rxz = n[1] * n[1] + n[2] * n[2], n[0] * n[0] + n[2] * n[2]
+    columns = []
+    for i in fc.active:
+        z = frames.axes[i]
+        v = cross(z, sub(p, frames.origins[i]))
+        m = cross(z, n)                              # the normal's rate per unit qd_i
+        columns.append((v[0], v[1], v[2], (n[2] * m[1] - n[1] * m[2]) / ryz,
+                        (n[0] * m[2] - n[2] * m[0]) / rxz))
+    omegas, alphas, accs = fc.motion(frames, fc.full(qd), [0.0] * fc.n)
+    w, alpha, r = omegas[-1], alphas[-1], sub(p, frames.origins[-1])
+    a = add3(accs[-1], cross(alpha, r), cross(w, cross(w, r)))
+    nd = cross(w, n)
+    ndd = add(cross(alpha, n), cross(w, nd))
+    thx_d = (n[2] * nd[1] - n[1] * nd[2]) / ryz
+    thy_d = (n[0] * nd[2] - n[2] * nd[0]) / rxz
+    thx_dd = ((n[2] * ndd[1] - n[1] * ndd[2]) - 2.0 * thx_d * (n[1] * nd[1] + n[2] * nd[2])) / ryz
+    thy_dd = ((n[0] * ndd[2] - n[2] * ndd[0]) - 2.0 * thy_d * (n[0] * nd[0] + n[2] * nd[2])) / rxz
+    return RacketMotion(
+        np.array([p[0], p[1], p[2], math.atan2(n[1], n[2]), math.atan2(-n[0], n[2])]),
+        np.array(columns).T, np.array([a[0], a[1], a[2], thx_dd, thy_dd]))
+
+
+def racket_motion_numpy(q: Array, qd: Array, arm: WallArm | None = None) -> RacketMotion:
+    """:class:`RacketMotion` from the numpy functions (Jdot_R qd by differences): the reference
+    ``racket_motion`` is checked and timed against."""
+    return RacketMotion(racket_pose(q, arm), racket_jacobian(q, arm),
+                        racket_jacobian_dot_qd(q, qd, arm))
+
+
 def pose_error(x_target: Array, x: Array) -> Array:
     """x_target - x with the two angles wrapped into (-pi, pi]."""
     e = np.asarray(x_target, dtype=float) - np.asarray(x, dtype=float)
@@ -198,6 +252,7 @@ def inverse_kinematics(x_target: Array, q_seed: Array | None = None, arm: WallAr
 
 __all__ = [
     'NOMINAL_SEED',
+    'RacketMotion',
     'WallArm',
     'default_wall_arm',
     'inverse_kinematics',
@@ -208,6 +263,8 @@ __all__ = [
     'racket_frame',
     'racket_jacobian',
     'racket_jacobian_dot_qd',
+    'racket_motion',
+    'racket_motion_numpy',
     'racket_pose',
     'rigid_body',
 ]
