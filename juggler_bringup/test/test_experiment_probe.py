@@ -88,3 +88,19 @@ def test_the_probe_follows_the_simulators_kick_schedule() -> None:
     finally:
         probe.destroy_node()
         rclpy.shutdown(context=context)
+
+
+def test_a_kick_is_recorded_by_the_impact_after_it_without_the_truth() -> None:
+    """The drop a kick causes can end the run before the probe reads the truth past the kick:
+    the impact after the kick records it (two-ball kicks once lost a kick that dropped ball 1)."""
+    from juggler_sim.ball_kick import Kick
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    probe = ExperimentProbe(context, respawn_on_drop=False, kicks=[Kick(1, 1, (0.2, 0.0, 0.0))])
+    try:
+        probe._on_impact(_impact(0.8, 'paddle', ball=1))
+        probe._on_impact(_impact(1.5, 'floor', ball=1))
+        assert probe.kicked_balls == [1] and probe.other_drops == 1
+    finally:
+        probe.destroy_node()
+        rclpy.shutdown(context=context)

@@ -76,7 +76,11 @@ class ExperimentProbe(Node):
 
     def _on_impact(self, msg: ImpactEvent) -> None:
         if self._kicks is not None:   # the simulator's schedule, on the same impacts
-            self._kicks.on_impact(int(msg.ball_id), msg.body, to_ns(msg.header.stamp) * 1e-9,
+            t_impact = to_ns(msg.header.stamp) * 1e-9
+            # a kick due before this impact has landed: record it now, not only from the truth,
+            # which may come after the impact that ends the run (a drop the kick caused)
+            self._land_kicks(t_impact)
+            self._kicks.on_impact(int(msg.ball_id), msg.body, t_impact,
                                   float(msg.ball_velocity_after.z))
         if msg.ball_id != 0:
             if is_drop(self._other_last.get(msg.ball_id), msg.body):
@@ -110,6 +114,10 @@ class ExperimentProbe(Node):
         elif not self._counted_lost and t - self._last_strike_t > LOST_AFTER_S:
             self.lost += 1
             self._dropped(t)
+        self._land_kicks(t)
+
+    def _land_kicks(self, t: float) -> None:
+        """Record the kicks the simulator has applied by sim time ``t``."""
         if self._kicks is not None:
             for s in self._kicks.due(t):
                 self.kick_times.append(s.time)
