@@ -76,9 +76,14 @@ def spin(executor: Executor, stop: threading.Event | None = None) -> None:
 
 
 def _spin_profiled(executor: Executor, stop: threading.Event, path: str) -> None:
-    """:func:`spin` under cProfile (the executor's callbacks run in this thread), dumped to path."""
+    """:func:`spin` under cProfile (the executor's callbacks run in this thread), dumped to path.
+
+    Timed by this thread's CPU clock, not the wall clock: on a shared machine a wall-clock
+    profile charges whatever function was running to the moments the process waited for a core.
+    """
     import cProfile
-    profiler = cProfile.Profile()
+    import time
+    profiler = cProfile.Profile(time.thread_time)
     profiler.enable()
     try:
         spin(executor, stop)

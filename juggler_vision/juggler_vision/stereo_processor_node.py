@@ -18,8 +18,10 @@ One node for the pair rather than one per camera: a measurement needs both image
 so splitting would only add a hop and a second pairing step; the CYCLOPS split was forced by
 Transputer compute, and one process handles a pair well within a frame (docs/results.md).
 
-Priors for the windows come from the observer's ``ball/states`` predicted to the exposure time,
-read in bulk at each frame from a reader no executor spins (the newest wins; each is checked).
+Priors for the windows come from the observer's ``ball/states`` predicted to the exposure time:
+the newest, read at each frame from a depth-1 reader no executor spins (qos.NEWEST: DDS keeps
+only the newest sample, so the burst's superseded states are never taken; what is taken is
+checked and counted).
 Real time: the images and camera_info queued when one is taken go into the pairing with it, and
 of the frames that completes only the newest is measured (the rest counted
 ``frames_skipped_stale``): a reader that fell behind catches up at once.
@@ -115,10 +117,11 @@ class StereoProcessorNode(Node):
                 (side, 'info', self.create_subscription(
                     CameraInfo, info_topic, lambda m, s=side: self._take(s, 'info', m),
                     qos.SENSOR))]
-        # The priors are needed once a frame: read in bulk then from a reader no executor
-        # spins, instead of a wake-up for every state of the observer's bursts.
+        # The priors are needed once a frame, the newest only: read then from a depth-1 reader
+        # no executor spins, instead of a wake-up (and a deserialization) for every state of
+        # the observer's bursts.
         self._priors_node, self._priors_sub = unspun_reader(
-            self, 'priors', BallStateArray, topics.BALL_STATES, qos.SENSOR)
+            self, 'priors', BallStateArray, topics.BALL_STATES, qos.NEWEST)
 
     def _ahead(self, msg, what: str) -> bool:
         lead = to_ns(msg.header.stamp) - self.get_clock().now().nanoseconds
