@@ -59,17 +59,25 @@ def _real_time_law(start_node, rclpy_node):
     return proc, node, states_pub, references
 
 
-def test_controller_uses_the_newer_frames_reference_and_skips_a_backlog(start_node,
-                                                                        rclpy_node):
-    proc = start_node('juggler_control', 'torque_controller', 'torque_controller', REALTIME)
+def _real_time_controller(start_node, rclpy_node, params=None):
+    """A real-time torque_controller process, joint-state and reference publishers to it and
+    its torque commands."""
+    proc = start_node('juggler_control', 'torque_controller', 'torque_controller',
+                      {**REALTIME, **(params or {})})
     node = rclpy_node
-    names = list(load_arm_datasheet().joints.names)
     state_pub = node.create_publisher(JointState, 'joint_states', qos.SENSOR)
     ref_pub = node.create_publisher(JointReference, 'joint_reference', qos.COMMAND)
     commands: list[JointTorqueCommand] = []
     node.create_subscription(JointTorqueCommand, 'joint_torque_cmd', commands.append,
                              qos.COMMAND)
     _matched(node, [state_pub, ref_pub], 'joint_torque_cmd')
+    return proc, node, state_pub, ref_pub, commands
+
+
+def test_controller_uses_the_newer_frames_reference_and_skips_a_backlog(start_node,
+                                                                        rclpy_node):
+    proc, node, state_pub, ref_pub, commands = _real_time_controller(start_node, rclpy_node)
+    names = list(load_arm_datasheet().joints.names)
     q = [0.0, -1.5708, 0.0]
     zero = [0.0, 0.0, 0.0]
 
@@ -99,6 +107,47 @@ def test_controller_uses_the_newer_frames_reference_and_skips_a_backlog(start_no
     assert late[-1] == stamps[-1]
     # (the first wake-up may find only part of the backlog delivered: a few, not all 40)
     assert len(late) <= 5, f'{len(late)} of {BACKLOG} queued joint states commanded'
+
+
+def _torque_past_the_newest_reference(start_node, rclpy_node, params=None):
+    """Torques for one joint state 12 ms past the newest reference (a late frame) and for the
+    same state with a reference of its own equal to that reference carried on at its constant
+    acceleration."""
+    _, node, state_pub, ref_pub, commands = _real_time_controller(start_node, rclpy_node, params)
+    names = list(load_arm_datasheet().joints.names)
+    q, qd, qdd = [0.2, -1.3, 0.1], [1.5, -0.8, 0.4], [-6.0, 9.0, 2.0]
+    dt = 0.012
+    carried = [[a + dt * v + 0.5 * dt * dt * c for a, v, c in zip(q, qd, qdd)],
+               [v + dt * c for v, c in zip(qd, qdd)], qdd]
+    tick = node.get_clock().now().nanoseconds + 1500 * MS
+    torques = []
+    for ref_stamp, ref in ((tick, (q, qd, qdd)), (tick + 200 * MS, carried)):
+        state_stamp = tick + int(dt * 1e9) if ref_stamp == tick else ref_stamp
+        ref_pub.publish(conv.joint_reference(ref_stamp, names, *ref, ref_stamp - 20 * MS))
+        spin_until(node, lambda: False, 0.5)
+        state_pub.publish(conv.joint_state(state_stamp, names, carried[0], carried[1],
+                                           [0.0] * 3))
+        assert spin_until(node, lambda: any(to_ns(c.header.stamp) == state_stamp
+                                            for c in commands), 20), 'no torque command'
+        command = next(c for c in commands if to_ns(c.header.stamp) == state_stamp)
+        assert to_ns(command.source_exposure) == ref_stamp - 20 * MS
+        torques.append(list(command.effort))
+    return torques
+
+
+def test_controller_carries_the_newest_reference_on_through_a_late_frame(start_node,
+                                                                         rclpy_node):
+    late, own = _torque_past_the_newest_reference(start_node, rclpy_node)
+    assert late == pytest.approx(own, abs=1e-9), 'a late frame\'s tick is not tracked as ' \
+        'the newest reference carried on at its constant acceleration'
+
+
+def test_controller_without_extrapolation_tracks_the_newest_reference_as_it_is(start_node,
+                                                                               rclpy_node):
+    late, own = _torque_past_the_newest_reference(start_node, rclpy_node,
+                                                  {'extrapolate_reference': False})
+    # the state is 12 ms along the swing from the reference: the PD pulls it back
+    assert max(abs(a - b) for a, b in zip(late, own)) > 1.0
 
 
 def test_mirror_law_computes_only_the_newest_burst_of_a_backlog(start_node, rclpy_node):

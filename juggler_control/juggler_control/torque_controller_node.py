@@ -22,7 +22,9 @@ holds ``hold_position`` for good (bring-up, the drop scenario).
 
 Real time: the reference stamped with the joint state's time if there is one (the observer
 publishes each frame's states ahead on the tick grid, and a newer frame's reference of the same
-tick replaces the older), else the newest one before it. The references are taken in bulk at
+tick replaces the older), else the newest one before it, carried on to the tick at its constant
+acceleration (``extrapolate_reference``, counted ``extrapolated_reference``: a late frame must
+not stop a swing). The references are taken in bulk at
 each joint state from a reader no executor spins (no wake-up per reference; one for a tick
 already commanded is counted ``late_reference``), and of the joint states queued when one is
 taken only the newest is commanded (the rest counted ``joint_state_backlog_skipped``). A
@@ -58,6 +60,7 @@ from juggler_control.coulomb_friction import (
 )
 from juggler_control.racket_reference import JointReference as JointRef
 from juggler_control.racket_reference import pose_reference
+from juggler_control.reference_extrapolation import extrapolate_reference
 from juggler_control.task_space_control import (
     TaskSpaceController,
     TaskSpaceGains,
@@ -92,6 +95,10 @@ class TorqueControllerNode(Node):
             'reference_delay', 0.002, _d('law lead: no reference exists before this, s')).value)
         self.reference_timeout_ns = sec_to_ns(p(
             'reference_timeout', 0.05, _d('real time: older reference -> hold, s')).value)
+        self.extrapolate = p('extrapolate_reference', True, _d(
+            'real time: past the newest reference (a late frame), track it carried on at its '
+            'constant acceleration (false: its position, velocity and acceleration as they '
+            'are)')).value
         self.state_timeout = p('state_timeout', 0.05,
                                _d('real time: no joint state for this long -> stop, s')).value
         self.state_timeout_ns = sec_to_ns(self.state_timeout)
@@ -302,7 +309,11 @@ class TorqueControllerNode(Node):
         if stamp - newest > self.reference_timeout_ns:
             self.diag.count('stale_reference_hold')
             return -1, self._hold(q)
-        return newest, self.references[newest]
+        if not self.extrapolate:
+            self.diag.count('older_reference')
+            return newest, self.references[newest]
+        self.diag.count('extrapolated_reference')
+        return newest, extrapolate_reference(self.references[newest], (stamp - newest) * 1e-9)
 
     def _try_command(self) -> None:
         if self.pending is None or self.stopped:
