@@ -45,7 +45,10 @@ FLIGHT_MARGIN_S = 0.02
 CHAIN = ('stereo_camera', 'stereo_processor', 'ball_observer', 'mirror_law', 'wall_law',
          'torque_controller')
 #: the counters reported as rates (per sim second): inputs (``in/...``) and these outputs
-RATE_COUNTERS = ('cycles', 'missed_cycles', 'frames', 'states_published', 'commands')
+RATE_COUNTERS = ('cycles', 'missed_cycles', 'frames', 'states_published', 'commands',
+                 # the controller's ticks without a reference of their own (a late frame)
+                 'extrapolated_reference', 'older_reference', 'stale_reference_hold',
+                 'no_reference_hold')
 
 
 def _ns(stamp: Any) -> int:
