@@ -170,6 +170,7 @@ class BallFilter(ImpactRefit):
         self._n_after_flag = 0
         self._map_kept: list[Record] = []
         self._contact: _ContactPrior | None = None  # the striker contact of the current re-fit
+        self._progress = None  # the current re-fit's replays so far (impact_refit._Progress)
         self.impacts: list[ImpactEstimate] = []  # committed impacts, the last 16
 
     @property
@@ -240,8 +241,8 @@ class BallFilter(ImpactRefit):
         self.n_updates += 1
         if self._n_after_flag == 1 and contact is not None:
             self._contact = self._find_contact(contact)
-        impact = self._refit_impact()
         done = self._n_after_flag > self.cfg.impact_refit_frames
+        impact = self._refit_impact(keep=done)
         if done:
             if impact.hypothesis not in ('none', 'outlier'):
                 self.impacts = (self.impacts + [impact])[-16:]

@@ -106,10 +106,62 @@ class _ContactPrior:
     restitution: float | None = None
 
 
+@dataclass
+class _PlainReplay:
+    """A no-jump replay's state after its first `done` records (`ImpactRefit._replay`)."""
+
+    skip: int  # the record left out (-1: none)
+    x: np.ndarray
+    p: np.ndarray
+    t: float
+    total: float = 0.0  # log-likelihood of the records taken
+    done: int = 0
+
+
+@dataclass
+class _BatchReplay:
+    """A batch replay's candidates (`ImpactRefit._replay_batch`'s arguments) and their state
+    after the first `done` records: the running sums of the loop, carried on as frames come."""
+
+    jump_covs: np.ndarray
+    t_is: np.ndarray
+    anchored: np.ndarray | None
+    law: np.ndarray | None
+    x: np.ndarray
+    p: np.ndarray
+    t: np.ndarray
+    jumped: np.ndarray
+    total: np.ndarray
+    done: int = 0
+
+    def same_candidates(self, jump_covs: np.ndarray, t_is: np.ndarray,
+                        anchored: np.ndarray | None, law: np.ndarray | None) -> bool:
+        return (np.array_equal(t_is, self.t_is) and np.array_equal(jump_covs, self.jump_covs)
+                and _same_mask(anchored, self.anchored) and _same_mask(law, self.law))
+
+
+def _same_mask(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    return (a is None) == (b is None) and (a is None or np.array_equal(a, b))
+
+
+@dataclass
+class _Progress:
+    """One re-fit's replays so far: its frames only append records, and the candidates stay
+    the same (the look-back, the flagged frame, the contact are fixed when the re-fit opens),
+    so each frame carries the replays on by its new record instead of running them again."""
+
+    records: list  # the re-fit's record list these replays belong to (identity)
+    i_flag: int
+    none: _PlainReplay
+    outlier: _PlainReplay
+    batch: _BatchReplay | None = None
+
+
 class ImpactRefit:
     """The re-fit half of BallFilter (its state: cfg, x, p, t, the re-fit's records, the contact).
 
-    Needs the host's `_carry` (eq. 2 with process noise) and `_eq3` (eq. 3 on candidates).
+    Needs the host's `_carry` (eq. 2 with process noise), `_eq3` (eq. 3 on candidates) and a
+    `_progress` attribute (None when no re-fit is open).
     """
 
     def _anchor(self, t_i: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -191,19 +243,30 @@ class ImpactRefit:
             ll, x, p, kept = self._replay_batch(jump_cov[None], np.array([t_i]),
                                                 np.array([anchored]), np.array([law]), keep)
             return float(ll[0]), x[0], p[0], kept
+        kept = [] if keep else None
+        run = self._advance_plain(self._start_plain(skip), kept)
+        return run.total, run.x, run.p, kept
+
+    def _start_plain(self, skip: int = -1) -> _PlainReplay:
+        """A no-jump replay (`_replay` with jump_cov None) at the re-fit's base state."""
+        rec = self._refit[0]
+        return _PlainReplay(skip, rec.x_before, rec.p_before, rec.t_before)
+
+    def _advance_plain(self, run: _PlainReplay, kept: list | None = None) -> _PlainReplay:
+        """Carry a no-jump replay on through the records it has not taken yet."""
         q = self.cfg.accel_noise_density
         recs = self._refit
-        x, p, t = recs[0].x_before, recs[0].p_before, recs[0].t_before
-        total, kept = 0.0, []
-        for k, rec in enumerate(recs):
-            if k == skip:
+        for k in range(run.done, len(recs)):
+            rec = recs[k]
+            if k == run.skip:
                 continue
-            if keep:
-                kept.append(replace(rec, x_before=x, p_before=p, t_before=t))
-            x, p, ll = kf_step(x, p, t, rec.t, rec.z, rec.r, q, rec.b)
-            t = rec.t
-            total += ll
-        return total, x, p, kept
+            if kept is not None:
+                kept.append(replace(rec, x_before=run.x, p_before=run.p, t_before=run.t))
+            run.x, run.p, ll = kf_step(run.x, run.p, run.t, rec.t, rec.z, rec.r, q, rec.b)
+            run.t = rec.t
+            run.total += ll
+        run.done = len(recs)
+        return run
 
     def _replay_batch(
         self,
@@ -220,16 +283,31 @@ class ImpactRefit:
         keep: also the records of candidate 0 with the states before each (a split frame, taken
         in at the jump, is not among them: its information is in the states after it).
         """
+        kept = [] if keep else None
+        run = self._advance_batch(self._start_batch(jump_covs, t_is, anchored, law), kept)
+        if keep:
+            return run.total, run.x, run.p, kept
+        return run.total, run.x, run.p
+
+    def _start_batch(self, jump_covs: np.ndarray, t_is: np.ndarray,
+                     anchored: np.ndarray | None = None,
+                     law: np.ndarray | None = None) -> _BatchReplay:
+        """K candidates (`_replay_batch`'s arguments) at the re-fit's base state."""
+        rec, k = self._refit[0], len(t_is)
+        return _BatchReplay(jump_covs, t_is, anchored, law,
+                            np.repeat(rec.x_before[None, :], k, axis=0),
+                            np.repeat(rec.p_before[None, :, :], k, axis=0),
+                            np.full(k, rec.t_before), np.zeros(k, dtype=bool), np.zeros(k))
+
+    def _advance_batch(self, run: _BatchReplay, kept: list | None = None) -> _BatchReplay:
+        """Carry a batch replay on through the records it has not taken yet; kept: collects
+        candidate 0's records with the states before each (see `_replay_batch`)."""
         q = self.cfg.accel_noise_density
         recs = self._refit
+        t_is, anchored, law, jump_covs = run.t_is, run.anchored, run.law, run.jump_covs
+        x, p, t, jumped, total = run.x, run.p, run.t, run.jumped, run.total
         k = len(t_is)
-        x = np.repeat(recs[0].x_before[None, :], k, axis=0)
-        p = np.repeat(recs[0].p_before[None, :, :], k, axis=0)
-        t = np.full(k, recs[0].t_before)
-        jumped = np.zeros(k, dtype=bool)
-        total = np.zeros(k)
-        kept = []
-        for rec in recs:
+        for rec in recs[run.done:]:
             # The jump comes before the first frame one of whose exposures is after it.
             now = ~jumped & (rec.t_last > t_is)
             split = np.zeros(k, dtype=bool)
@@ -249,7 +327,7 @@ class ImpactRefit:
                         rec.exposures[1] - ts, b_l, b_r, rec.z, rec.r)
                     total[np.flatnonzero(now)[sp]] += ll
                 x[now], p[now], t[now], jumped[now] = xj, pj, t_is[now], True
-            if keep and not split[0]:
+            if kept is not None and not split[0]:
                 kept.append(replace(rec, x_before=x[0].copy(), p_before=p[0].copy(),
                                     t_before=float(t[0])))
             x, p = flight_batch.predict(x, p, rec.t - t, q)
@@ -257,9 +335,8 @@ class ImpactRefit:
             x, p = np.where(split[:, None], x, xu), np.where(split[:, None, None], p, pu)
             total += np.where(split, 0.0, ll)
             t[:] = rec.t
-        if keep:
-            return total, x, p, kept
-        return total, x, p
+        run.x, run.p, run.done = x, p, len(recs)
+        return run
 
     def _peak_time(
         self, cov: np.ndarray, a: float, b: float, points: int = 9, levels: int = 4
@@ -279,7 +356,7 @@ class ImpactRefit:
             a, b = max(a, best - step), min(b, best + step)
         return best
 
-    def _refit_impact(self) -> ImpactEstimate:
+    def _refit_impact(self, keep: bool = True) -> ImpactEstimate:
         """Bayesian model average over {no impact, outlier, impact hypothesis x impact time}.
 
         Every candidate explains the same buffered measurements, so their log-likelihoods (the
@@ -298,19 +375,22 @@ class ImpactRefit:
         uniform over the contact duration (widened by the contact time's uncertainty), integrated on
         a grid of cfg.contact_time_steps points; jump along the contact normal (eq. 3). They take
         their priors' share of the impact probability, the vision-only hypotheses the rest.
+
+        A re-fit's frames only append records and its candidates stay the same (`_Progress`),
+        so the replays are carried on by the new record, not run again from the base. keep:
+        also the records of the most probable explanation (`_map_kept`, the next impact's
+        look-back), which only the re-fit's last frame needs.
         """
         cfg, recs = self.cfg, self._refit
         i_flag = len(recs) - self._n_after_flag
         # an impact up to the flagged frame's later exposure shows in it (a split frame)
         lo, hi = recs[0].t_before, recs[i_flag].t_last
-        # candidates: (log weight, x, p, name, t_i)
-        cands = []
-        ll, x, p, _ = self._replay(None, math.inf)
-        cands.append((ll + math.log(cfg.no_impact_prior), x, p, 'none', math.nan))
-        ll, x, p, _ = self._replay(None, math.inf, skip=i_flag)
-        cands.append(
-            (ll + math.log(cfg.outlier_prior * cfg.clutter_density), x, p, "outlier", math.nan)
-        )
+        prog = self._progress
+        if prog is None or prog.records is not recs or prog.i_flag != i_flag:
+            prog = _Progress(recs, i_flag, self._start_plain(), self._start_plain(i_flag))
+            self._progress = prog
+        none = self._advance_plain(prog.none)
+        outlier = self._advance_plain(prog.outlier)
         n = cfg.impact_time_steps * (i_flag + 1)
         width = (hi - lo) / n
         covs = {h.name: h.covariance() for h in cfg.impact_hypotheses}
@@ -341,7 +421,7 @@ class ImpactRefit:
         if vision_share > 0.0:
             for h in cfg.impact_hypotheses:
                 batches.append((h.name, covs[h.name], grid, math.log(vision_share * h.prior / n)))
-        lls, xs, ps = self._replay_batch(
+        cand = (
             np.concatenate([np.repeat(cv[None], len(g), axis=0) for _, cv, g, _ in batches]),
             np.concatenate([g for _, _, g, _ in batches]),
             np.concatenate([np.full(len(g), ":" in name) for name, _, g, _ in batches]),
@@ -349,70 +429,79 @@ class ImpactRefit:
             if laws
             else None,
         )
-        k = 0
-        for name, _, g, log_w in batches:
-            for j in range(len(g)):
-                cands.append((float(lls[k]) + log_w, xs[k], ps[k], name, float(g[j])))
-                k += 1
-        best = 2 + int(np.argmax([c[0] for c in cands[2:]]))
-        best_name = cands[best][3]
+        if prog.batch is None or not prog.batch.same_candidates(*cand):
+            prog.batch = self._start_batch(*cand)
+        run = self._advance_batch(prog.batch)
+        # The candidates in order: none, outlier, then each batch's grid.
+        names = ['none', 'outlier'] + [name for name, _, g, _ in batches for _ in range(len(g))]
+        times = np.concatenate([[math.nan, math.nan], cand[1]])
+        log_ws = np.concatenate([
+            [none.total + math.log(cfg.no_impact_prior),
+             outlier.total + math.log(cfg.outlier_prior * cfg.clutter_density)],
+            run.total + np.concatenate([np.full(len(g), log_w) for _, _, g, log_w in batches])])
+        xs = np.concatenate([none.x[None], outlier.x[None], run.x])
+        ps = np.concatenate([none.p[None], outlier.p[None], run.p])
+        best = 2 + int(np.argmax(log_ws[2:]))
+        best_name = names[best]
         if best_name in {h.name for h in cfg.impact_hypotheses}:
-            self._laplace(cands, best, lo, hi, width, vision_share)
-        log_ws = np.array([c[0] for c in cands])
+            peak = self._laplace(best_name, float(times[best]), lo, hi, width, vision_share)
+            if peak is not None:  # the grid of that hypothesis gives way to its peak
+                rest = np.array([nm != best_name for nm in names])
+                names = [nm for nm in names if nm != best_name] + [best_name]
+                times = np.append(times[rest], peak[3])
+                log_ws = np.append(log_ws[rest], peak[0])
+                xs = np.concatenate([xs[rest], peak[1][None]])
+                ps = np.concatenate([ps[rest], peak[2][None]])
         w = np.exp(log_ws - log_ws.max())
         w /= w.sum()
-        xs = np.array([c[1] for c in cands])
         x_mean = w @ xs
         dx = xs - x_mean
-        p_mean = np.einsum('k,kij->ij', w, np.array([c[2] for c in cands])) + (dx.T * w) @ dx
-        names = [c[3] for c in cands]
-        probs = {
-            nm: float(w[[k for k, q in enumerate(names) if q == nm]].sum()) for nm in set(names)
-        }
+        p_mean = np.einsum('k,kij->ij', w, ps) + (dx.T * w) @ dx
+        name_of = np.array(names)
+        probs = {nm: float(w[name_of == nm].sum()) for nm in dict.fromkeys(names)}
         map_name = max(probs, key=probs.get)
-        i_map = int(np.argmax(np.where([q == map_name for q in names], w, -1.0)))
-        t_map = cands[i_map][4]
-        # The records of the most probable explanation seed the next impact's look-back.
-        if map_name == 'none':
-            kept = self._replay(None, math.inf, keep=True)[3]
-        elif map_name == 'outlier':
-            kept = self._replay(None, math.inf, skip=i_flag, keep=True)[3]
-        else:
-            kept = self._replay(covs[map_name], t_map, keep=True, anchored=':' in map_name,
-                                law=map_name in laws)[3]
-        self._map_kept = kept[-cfg.impact_lookback :]
+        i_map = int(np.argmax(np.where(name_of == map_name, w, -1.0)))
+        t_map = float(times[i_map])
+        if keep:
+            # The records of the most probable explanation seed the next impact's look-back.
+            if map_name == 'none':
+                kept = self._replay(None, math.inf, keep=True)[3]
+            elif map_name == 'outlier':
+                kept = self._replay(None, math.inf, skip=i_flag, keep=True)[3]
+            else:
+                kept = self._replay(covs[map_name], t_map, keep=True, anchored=':' in map_name,
+                                    law=map_name in laws)[3]
+            self._map_kept = kept[-cfg.impact_lookback :]
+            self._progress = None
         self.x, self.p, self.t = x_mean, 0.5 * (p_mean + p_mean.T), recs[-1].t
         v_before = None
         if map_name not in ('none', 'outlier'):
             v_before = self.predict_base(t_map)[3:]
         return ImpactEstimate(t_map, map_name, probs[map_name], v_before, x_mean[3:].copy())
 
-    def _laplace(
-        self, cands: list, best: int, lo: float, hi: float, width: float, share: float
-    ) -> None:
-        """Replace the best vision-only hypothesis' grid by its refined peak (Laplace's method).
+    def _laplace(self, name: str, t_c: float, lo: float, hi: float, width: float, share: float
+                 ) -> tuple[float, np.ndarray, np.ndarray, float] | None:
+        """The refined peak of vision-only hypothesis `name`, best on its grid at t_c
+        (Laplace's method): (log evidence, x, P, t*) to replace its grid, or None.
 
         Maximise, then integrate when the peak is narrower than a grid cell (the usual case
         from 2 post-impact frames on). The velocity depends strongly on the impact time, so its
         uncertainty must enter the covariance: P + var_t (dx/dt)(dx/dt)^T. Without it the
         filter is overconfident in v_z.
         """
-        h = next(h for h in self.cfg.impact_hypotheses if h.name == cands[best][3])
+        h = next(h for h in self.cfg.impact_hypotheses if h.name == name)
         cov = h.covariance()
-        t_c = cands[best][4]
         t_star = self._peak_time(cov, max(lo, t_c - width), min(hi, t_c + width))
         eps = min(2e-4, 0.25 * width)
         (l0, lm, lp), (x0, xm, xp), (p0, _, _) = self._replay_batch(
             np.repeat(cov[None], 3, axis=0), np.array([t_star, t_star - eps, t_star + eps]))
         curv = (2.0 * l0 - lm - lp) / eps**2
-        if curv > 0.0 and curv * (0.5 * width) ** 2 > 1.0:
-            var_t = 1.0 / curv
-            dxdt = (xp - xm) / (2.0 * eps)
-            log_ev = (
-                l0 + math.log(share * h.prior / (hi - lo)) + 0.5 * math.log(2.0 * math.pi * var_t)
-            )
-            cands[:] = [c for c in cands if c[3] != h.name]
-            cands.append((log_ev, x0, p0 + var_t * np.outer(dxdt, dxdt), h.name, t_star))
+        if not (curv > 0.0 and curv * (0.5 * width) ** 2 > 1.0):
+            return None
+        var_t = 1.0 / curv
+        dxdt = (xp - xm) / (2.0 * eps)
+        log_ev = l0 + math.log(share * h.prior / (hi - lo)) + 0.5 * math.log(2.0 * math.pi * var_t)
+        return float(log_ev), x0, p0 + var_t * np.outer(dxdt, dxdt), t_star
 
     def predict_base(self, t: float) -> np.ndarray:
         """State of the re-fit's base (pre-impact) estimate carried to t by eq. (2)."""
