@@ -134,14 +134,23 @@ class _BatchReplay:
     total: np.ndarray
     done: int = 0
 
-    def same_candidates(self, jump_covs: np.ndarray, t_is: np.ndarray,
-                        anchored: np.ndarray | None, law: np.ndarray | None) -> bool:
-        return (np.array_equal(t_is, self.t_is) and np.array_equal(jump_covs, self.jump_covs)
-                and _same_mask(anchored, self.anchored) and _same_mask(law, self.law))
 
+@dataclass(frozen=True)
+class _Candidates:
+    """A re-fit's impact candidates (`ImpactRefit._candidates`), in the mixture's order."""
 
-def _same_mask(a: np.ndarray | None, b: np.ndarray | None) -> bool:
-    return (a is None) == (b is None) and (a is None or np.array_equal(a, b))
+    lo: float
+    hi: float
+    width: float  # the vision-only grid's cell
+    vision_share: float  # the vision-only hypotheses' share of the impact prior
+    covs: dict  # hypothesis name -> velocity-jump covariance
+    laws: frozenset  # names of the candidates with eq. (3)'s restitution prior
+    names: list  # per candidate
+    jump_covs: np.ndarray  # (K, 3, 3)
+    t_is: np.ndarray  # (K,)
+    anchored: np.ndarray  # (K,) bool
+    law: np.ndarray | None  # (K,) bool, None: no law candidate
+    log_prior: np.ndarray  # (K,)
 
 
 @dataclass
@@ -152,9 +161,11 @@ class _Progress:
 
     records: list  # the re-fit's record list these replays belong to (identity)
     i_flag: int
+    contact: _ContactPrior | None  # the contact the candidates were built for (identity)
+    cands: _Candidates
     none: _PlainReplay
     outlier: _PlainReplay
-    batch: _BatchReplay | None = None
+    batch: _BatchReplay
 
 
 class ImpactRefit:
@@ -252,11 +263,14 @@ class ImpactRefit:
         rec = self._refit[0]
         return _PlainReplay(skip, rec.x_before, rec.p_before, rec.t_before)
 
-    def _advance_plain(self, run: _PlainReplay, kept: list | None = None) -> _PlainReplay:
-        """Carry a no-jump replay on through the records it has not taken yet."""
+    def _advance_plain(self, run: _PlainReplay, kept: list | None = None,
+                       until: int | None = None) -> _PlainReplay:
+        """Carry a no-jump replay on through the records it has not taken yet (up to record
+        `until`, exclusive; None: all)."""
         q = self.cfg.accel_noise_density
         recs = self._refit
-        for k in range(run.done, len(recs)):
+        end = len(recs) if until is None else until
+        for k in range(run.done, end):
             rec = recs[k]
             if k == run.skip:
                 continue
@@ -265,7 +279,7 @@ class ImpactRefit:
             run.x, run.p, ll = kf_step(run.x, run.p, run.t, rec.t, rec.z, rec.r, q, rec.b)
             run.t = rec.t
             run.total += ll
-        run.done = len(recs)
+        run.done = end
         return run
 
     def _replay_batch(
@@ -330,13 +344,37 @@ class ImpactRefit:
             if kept is not None and not split[0]:
                 kept.append(replace(rec, x_before=x[0].copy(), p_before=p[0].copy(),
                                     t_before=float(t[0])))
-            x, p = flight_batch.predict(x, p, rec.t - t, q)
-            xu, pu, ll = flight_batch.update(x, p, rec.z, rec.r, rec.b)
-            x, p = np.where(split[:, None], x, xu), np.where(split[:, None, None], p, pu)
-            total += np.where(split, 0.0, ll)
+            fresh = np.flatnonzero(~jumped)
+            if len(fresh) > 2:
+                # The candidates not yet jumped are all on the base flight, alike: two of them
+                # stand for the rest (a batch of two or more rows gives each row the bits it
+                # gets in any larger one, a batch of one does not).
+                rows = np.concatenate([fresh[:2], np.flatnonzero(jumped)])
+                x, p, total = self._step(x, p, t, total, split, rec, rows, fresh)
+            else:
+                xp, pp = flight_batch.predict(x, p, rec.t - t, q)
+                xu, pu, ll = flight_batch.update(xp, pp, rec.z, rec.r, rec.b)
+                x, p = np.where(split[:, None], xp, xu), np.where(split[:, None, None], pp, pu)
+                total += np.where(split, 0.0, ll)
             t[:] = rec.t
         run.x, run.p, run.done = x, p, len(recs)
         return run
+
+    def _step(self, x: np.ndarray, p: np.ndarray, t: np.ndarray, total: np.ndarray,
+              split: np.ndarray, rec, rows: np.ndarray, fresh: np.ndarray):
+        """`_advance_batch`'s eq. (2) and measurement update of record rec on candidates
+        `rows` only, rows[0] copied to the `fresh` ones (not jumped: alike); split candidates
+        keep their prediction (the split frame is taken in at the jump)."""
+        q = self.cfg.accel_noise_density
+        xp, pp = flight_batch.predict(x[rows], p[rows], rec.t - t[rows], q)
+        xu, pu, ll = flight_batch.update(xp, pp, rec.z, rec.r, rec.b)
+        sp = split[rows]
+        x, p = np.empty_like(x), np.empty_like(p)
+        x[rows], p[rows] = np.where(sp[:, None], xp, xu), np.where(sp[:, None, None], pp, pu)
+        x[fresh], p[fresh] = xu[0], pu[0]
+        total[rows] += np.where(sp, 0.0, ll)
+        total[fresh[2:]] += ll[0]
+        return x, p, total
 
     def _peak_time(
         self, cov: np.ndarray, a: float, b: float, points: int = 9, levels: int = 4
@@ -386,59 +424,26 @@ class ImpactRefit:
         # an impact up to the flagged frame's later exposure shows in it (a split frame)
         lo, hi = recs[0].t_before, recs[i_flag].t_last
         prog = self._progress
-        if prog is None or prog.records is not recs or prog.i_flag != i_flag:
-            prog = _Progress(recs, i_flag, self._start_plain(), self._start_plain(i_flag))
+        if prog is None or prog.records is not recs or prog.i_flag != i_flag \
+                or prog.contact is not self._contact:
+            cands = self._candidates(lo, hi, i_flag)
+            none = self._advance_plain(self._start_plain(), until=i_flag)
+            # 'outlier' leaves out the flagged record: up to it, it is 'none'
+            outlier = replace(none, skip=i_flag)
+            prog = _Progress(recs, i_flag, self._contact, cands, none, outlier, self._start_batch(
+                cands.jump_covs, cands.t_is, cands.anchored, cands.law))
             self._progress = prog
+        cands = prog.cands
         none = self._advance_plain(prog.none)
         outlier = self._advance_plain(prog.outlier)
-        n = cfg.impact_time_steps * (i_flag + 1)
-        width = (hi - lo) / n
-        covs = {h.name: h.covariance() for h in cfg.impact_hypotheses}
-        grid = lo + (np.arange(n) + 0.5) * width
-        # Candidate batches: (hypothesis, its covariance, its impact-time grid, log prior per
-        # point).
-        vision_share = 1.0
-        batches = []
-        laws: set[str] = set()  # names of the candidates with eq. (3)'s restitution prior
-        if self._contact is not None and cfg.contact_hypotheses:
-            c, sigma_t = self._contact.contact, self._contact.sigma_t
-            m, spread = cfg.contact_time_steps, cfg.contact_time_sigmas * sigma_t
-            t0, t1 = max(lo, c.time - spread), min(hi, c.time + cfg.contact_duration + spread)
-            if t1 > t0:
-                share = sum(h.prior for h in cfg.contact_hypotheses)
-                vision_share = max(0.0, 1.0 - share)
-                used = [h for h in cfg.contact_hypotheses
-                        if not h.restitution_law or self._contact.restitution is not None]
-                # A law-less surface: the contact hypotheses left keep the contacts' share.
-                scale = share / max(sum(h.prior for h in used), 1e-300)
-                c_grid = t0 + (np.arange(m) + 0.5) * ((t1 - t0) / m)
-                for h in used:
-                    name = f'{h.name}:{c.surface}'
-                    covs[name] = _jump_covariance(h, c.normal)
-                    if h.restitution_law:
-                        laws.add(name)
-                    batches.append((name, covs[name], c_grid, math.log(scale * h.prior / m)))
-        if vision_share > 0.0:
-            for h in cfg.impact_hypotheses:
-                batches.append((h.name, covs[h.name], grid, math.log(vision_share * h.prior / n)))
-        cand = (
-            np.concatenate([np.repeat(cv[None], len(g), axis=0) for _, cv, g, _ in batches]),
-            np.concatenate([g for _, _, g, _ in batches]),
-            np.concatenate([np.full(len(g), ":" in name) for name, _, g, _ in batches]),
-            np.concatenate([np.full(len(g), name in laws) for name, _, g, _ in batches])
-            if laws
-            else None,
-        )
-        if prog.batch is None or not prog.batch.same_candidates(*cand):
-            prog.batch = self._start_batch(*cand)
         run = self._advance_batch(prog.batch)
-        # The candidates in order: none, outlier, then each batch's grid.
-        names = ['none', 'outlier'] + [name for name, _, g, _ in batches for _ in range(len(g))]
-        times = np.concatenate([[math.nan, math.nan], cand[1]])
+        width, vision_share, covs, laws = cands.width, cands.vision_share, cands.covs, cands.laws
+        names = ['none', 'outlier', *cands.names]
+        times = np.concatenate([[math.nan, math.nan], cands.t_is])
         log_ws = np.concatenate([
             [none.total + math.log(cfg.no_impact_prior),
              outlier.total + math.log(cfg.outlier_prior * cfg.clutter_density)],
-            run.total + np.concatenate([np.full(len(g), log_w) for _, _, g, log_w in batches])])
+            run.total + cands.log_prior])
         xs = np.concatenate([none.x[None], outlier.x[None], run.x])
         ps = np.concatenate([none.p[None], outlier.p[None], run.p])
         best = 2 + int(np.argmax(log_ws[2:]))
@@ -478,6 +483,51 @@ class ImpactRefit:
         if map_name not in ('none', 'outlier'):
             v_before = self.predict_base(t_map)[3:]
         return ImpactEstimate(t_map, map_name, probs[map_name], v_before, x_mean[3:].copy())
+
+    def _candidates(self, lo: float, hi: float, i_flag: int) -> _Candidates:
+        """The impact candidates of a re-fit on [lo, hi] flagged at record i_flag: (hypothesis,
+        impact time) batches, each hypothesis with its covariance, grid and log prior per
+        point; with a predicted striker contact (self._contact) the contact hypotheses first."""
+        cfg = self.cfg
+        n = cfg.impact_time_steps * (i_flag + 1)
+        width = (hi - lo) / n
+        covs = {h.name: h.covariance() for h in cfg.impact_hypotheses}
+        grid = lo + (np.arange(n) + 0.5) * width
+        # Candidate batches: (hypothesis, its covariance, its impact-time grid, log prior per
+        # point).
+        vision_share = 1.0
+        batches = []
+        laws: set[str] = set()  # names of the candidates with eq. (3)'s restitution prior
+        if self._contact is not None and cfg.contact_hypotheses:
+            c, sigma_t = self._contact.contact, self._contact.sigma_t
+            m, spread = cfg.contact_time_steps, cfg.contact_time_sigmas * sigma_t
+            t0, t1 = max(lo, c.time - spread), min(hi, c.time + cfg.contact_duration + spread)
+            if t1 > t0:
+                share = sum(h.prior for h in cfg.contact_hypotheses)
+                vision_share = max(0.0, 1.0 - share)
+                used = [h for h in cfg.contact_hypotheses
+                        if not h.restitution_law or self._contact.restitution is not None]
+                # A law-less surface: the contact hypotheses left keep the contacts' share.
+                scale = share / max(sum(h.prior for h in used), 1e-300)
+                c_grid = t0 + (np.arange(m) + 0.5) * ((t1 - t0) / m)
+                for h in used:
+                    name = f'{h.name}:{c.surface}'
+                    covs[name] = _jump_covariance(h, c.normal)
+                    if h.restitution_law:
+                        laws.add(name)
+                    batches.append((name, covs[name], c_grid, math.log(scale * h.prior / m)))
+        if vision_share > 0.0:
+            for h in cfg.impact_hypotheses:
+                batches.append((h.name, covs[h.name], grid, math.log(vision_share * h.prior / n)))
+        return _Candidates(
+            lo, hi, width, vision_share, covs, frozenset(laws),
+            [name for name, _, g, _ in batches for _ in range(len(g))],
+            np.concatenate([np.repeat(cv[None], len(g), axis=0) for _, cv, g, _ in batches]),
+            np.concatenate([g for _, _, g, _ in batches]),
+            np.concatenate([np.full(len(g), ":" in name) for name, _, g, _ in batches]),
+            np.concatenate([np.full(len(g), name in laws) for name, _, g, _ in batches])
+            if laws else None,
+            np.concatenate([np.full(len(g), log_w) for _, _, g, log_w in batches]))
 
     def _laplace(self, name: str, t_c: float, lo: float, hi: float, width: float, share: float
                  ) -> tuple[float, np.ndarray, np.ndarray, float] | None:
