@@ -15,7 +15,7 @@ on a contact the joint states predict is left out before it gets here: BallFilte
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -166,6 +166,9 @@ class _Progress:
     none: _PlainReplay
     outlier: _PlainReplay
     batch: _BatchReplay
+    # The base flight (no jump) as two alike rows: fresh[j] is its (x, p, t, log-likelihood)
+    # before record j, the start of any batch whose first jump comes at record j.
+    fresh: list = field(default_factory=list)
 
 
 class ImpactRefit:
@@ -298,7 +301,10 @@ class ImpactRefit:
         in at the jump, is not among them: its information is in the states after it).
         """
         kept = [] if keep else None
-        run = self._advance_batch(self._start_batch(jump_covs, t_is, anchored, law), kept)
+        if keep or len(t_is) < 2 or self._progress is None:
+            run = self._advance_batch(self._start_batch(jump_covs, t_is, anchored, law), kept)
+        else:
+            run = self._advance_batch(self._start_fresh(jump_covs, t_is, anchored, law))
         if keep:
             return run.total, run.x, run.p, kept
         return run.total, run.x, run.p
@@ -313,7 +319,31 @@ class ImpactRefit:
                             np.repeat(rec.p_before[None, :, :], k, axis=0),
                             np.full(k, rec.t_before), np.zeros(k, dtype=bool), np.zeros(k))
 
-    def _advance_batch(self, run: _BatchReplay, kept: list | None = None) -> _BatchReplay:
+    def _start_fresh(self, jump_covs: np.ndarray, t_is: np.ndarray,
+                     anchored: np.ndarray | None = None,
+                     law: np.ndarray | None = None) -> _BatchReplay:
+        """`_start_batch`, carried to the first record at which one of the K >= 2 candidates
+        jumps: up to there each is the base flight, which the open re-fit keeps (`_Progress`
+        fresh; computed once, the peak search's batches all start from it)."""
+        recs, fresh, k = self._refit, self._progress.fresh, len(t_is)
+        first = min(t_is)
+        j0 = next((j for j, rec in enumerate(recs) if rec.t_last > first), len(recs))
+        if not fresh:
+            run = self._start_batch(np.zeros((2, 3, 3)), np.full(2, math.inf))
+            fresh.append((run.x, run.p, float(run.t[0]), run.total.copy()))
+        while len(fresh) <= j0:
+            x, p, t, total = fresh[-1]
+            run = _BatchReplay(None, np.full(2, math.inf), None, None, x, p, np.full(2, t),
+                               np.zeros(2, dtype=bool), total.copy(), len(fresh) - 1)
+            run = self._advance_batch(run, until=len(fresh))
+            fresh.append((run.x, run.p, float(run.t[0]), run.total.copy()))
+        x, p, t, total = fresh[j0]
+        return _BatchReplay(jump_covs, t_is, anchored, law, np.repeat(x[:1], k, axis=0),
+                            np.repeat(p[:1], k, axis=0), np.full(k, t),
+                            np.zeros(k, dtype=bool), np.full(k, total[0]), j0)
+
+    def _advance_batch(self, run: _BatchReplay, kept: list | None = None,
+                       until: int | None = None) -> _BatchReplay:
         """Carry a batch replay on through the records it has not taken yet; kept: collects
         candidate 0's records with the states before each (see `_replay_batch`)."""
         q = self.cfg.accel_noise_density
@@ -321,7 +351,8 @@ class ImpactRefit:
         t_is, anchored, law, jump_covs = run.t_is, run.anchored, run.law, run.jump_covs
         x, p, t, jumped, total = run.x, run.p, run.t, run.jumped, run.total
         k = len(t_is)
-        for rec in recs[run.done:]:
+        end = len(recs) if until is None else until
+        for rec in recs[run.done:end]:
             # The jump comes before the first frame one of whose exposures is after it.
             now = ~jumped & (rec.t_last > t_is)
             split = np.zeros(k, dtype=bool)
@@ -357,7 +388,7 @@ class ImpactRefit:
                 x, p = np.where(split[:, None], xp, xu), np.where(split[:, None, None], pp, pu)
                 total += np.where(split, 0.0, ll)
             t[:] = rec.t
-        run.x, run.p, run.done = x, p, len(recs)
+        run.x, run.p, run.done = x, p, end
         return run
 
     def _step(self, x: np.ndarray, p: np.ndarray, t: np.ndarray, total: np.ndarray,
