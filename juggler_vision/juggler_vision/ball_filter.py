@@ -168,7 +168,7 @@ class BallFilter(ImpactRefit):
         self._history: deque[Record] = deque(maxlen=cfg.impact_lookback)
         self._refit: list[Record] | None = None  # records replayed in an impact re-fit
         self._n_after_flag = 0
-        self._map_kept: list[Record] = []
+        self._kept = None  # the last committed re-fit's explanation (impact_refit._KeptReplay)
         self._contact: _ContactPrior | None = None  # the striker contact of the current re-fit
         self._progress = None  # the current re-fit's replays so far (impact_refit._Progress)
         self.impacts: list[ImpactEstimate] = []  # committed impacts, the last 16
@@ -233,7 +233,7 @@ class BallFilter(ImpactRefit):
             return UpdateResult(nis)
         if self._refit is None:
             # Impact suspected: re-fit from before the last few (possibly post-impact) measurements.
-            self._refit = list(self._history)
+            self._refit = self.look_back(self._history)
             self._n_after_flag = 0
             self._contact = None
         self._refit.append(rec)
@@ -247,7 +247,7 @@ class BallFilter(ImpactRefit):
             if impact.hypothesis not in ('none', 'outlier'):
                 self.impacts = (self.impacts + [impact])[-16:]
             # A later impact's look-back must start from re-fitted (post-impact) states.
-            self._history = deque(self._map_kept, maxlen=self.cfg.impact_lookback)
+            self._history = deque(self.kept_history(), maxlen=self.cfg.impact_lookback)
             self._refit = None
         return UpdateResult(nis, True, impact, done)
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import flight_batch
-from .kalman_flight import camera_sensitivities, flight_transition, kf_step
+from .kalman_flight import Record, camera_sensitivities, flight_transition, kf_step
 from .striker_contact import Contact, ContactFinder
 
 
@@ -169,6 +169,27 @@ class _Progress:
     # The base flight (no jump) as two alike rows: fresh[j] is its (x, p, t, log-likelihood)
     # before record j, the start of any batch whose first jump comes at record j.
     fresh: list = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class _KeptReplay:
+    """A committed re-fit's most probable explanation, as `ImpactRefit._replay`'s arguments
+    on its records and contact: its records (the states before each) seed the next impact's
+    look-back. They are replayed only when that look-back is taken (`ImpactRefit.look_back`):
+    a look-back is cfg.impact_lookback frames, so after that many plain frames they are gone
+    unused, which is the usual case."""
+
+    records: list
+    contact: _ContactPrior | None
+    jump_cov: np.ndarray | None
+    t_i: float
+    skip: int = -1
+    anchored: bool = False
+    law: bool = False
+
+
+#: stands in the filter's history for a record of `_KeptReplay` not replayed yet
+KEPT = object()
 
 
 class ImpactRefit:
@@ -447,8 +468,8 @@ class ImpactRefit:
 
         A re-fit's frames only append records and its candidates stay the same (`_Progress`),
         so the replays are carried on by the new record, not run again from the base. keep:
-        also the records of the most probable explanation (`_map_kept`, the next impact's
-        look-back), which only the re-fit's last frame needs.
+        the re-fit's last frame: also the replay of the most probable explanation whose records
+        seed the next impact's look-back (`_kept`, replayed by `look_back` when it is used).
         """
         cfg, recs = self.cfg, self._refit
         i_flag = len(recs) - self._n_after_flag
@@ -500,14 +521,12 @@ class ImpactRefit:
         t_map = float(times[i_map])
         if keep:
             # The records of the most probable explanation seed the next impact's look-back.
-            if map_name == 'none':
-                kept = self._replay(None, math.inf, keep=True)[3]
-            elif map_name == 'outlier':
-                kept = self._replay(None, math.inf, skip=i_flag, keep=True)[3]
+            if map_name in ('none', 'outlier'):
+                self._kept = _KeptReplay(recs, self._contact, None, math.inf,
+                                         i_flag if map_name == 'outlier' else -1)
             else:
-                kept = self._replay(covs[map_name], t_map, keep=True, anchored=':' in map_name,
-                                    law=map_name in laws)[3]
-            self._map_kept = kept[-cfg.impact_lookback :]
+                self._kept = _KeptReplay(recs, self._contact, covs[map_name], t_map, -1,
+                                         ':' in map_name, map_name in laws)
             self._progress = None
         self.x, self.p, self.t = x_mean, 0.5 * (p_mean + p_mean.T), recs[-1].t
         v_before = None
@@ -584,6 +603,39 @@ class ImpactRefit:
         log_ev = l0 + math.log(share * h.prior / (hi - lo)) + 0.5 * math.log(2.0 * math.pi * var_t)
         return float(log_ev), x0, p0 + var_t * np.outer(dxdt, dxdt), t_star
 
+    def kept_history(self) -> list:
+        """The look-back a committed re-fit leaves (its cfg.impact_lookback last records, as
+        `KEPT` placeholders when `look_back` can replay them later)."""
+        n = self.cfg.impact_lookback
+        # an explanation leaves out at most one record (the outlier or a split frame)
+        if n <= len(self._kept.records) - 1:
+            return [KEPT] * n
+        return self._replay_kept()[-n:] if n > 0 else []
+
+    def look_back(self, history) -> list[Record]:
+        """The records of `history` (a re-fit's look-back), the `KEPT` placeholders at its
+        start replaced by the committed explanation's records."""
+        recs = list(history)
+        n = sum(1 for rec in recs if rec is KEPT)
+        if n == 0:
+            return recs
+        if any(rec is KEPT for rec in recs[n:]):
+            raise ValueError('the kept records must be the oldest of the look-back')
+        kept = self._replay_kept()
+        return kept[len(kept) - n:] + recs[n:]
+
+    def _replay_kept(self) -> list[Record]:
+        """`_replay` of the committed explanation `_kept` (on its own records and contact) with
+        the states before each record."""
+        k = self._kept
+        state = self._refit, self._contact, self._progress
+        self._refit, self._contact, self._progress = k.records, k.contact, None
+        try:
+            return self._replay(k.jump_cov, k.t_i, skip=k.skip, keep=True, anchored=k.anchored,
+                                law=k.law)[3]
+        finally:
+            self._refit, self._contact, self._progress = state
+
     def predict_base(self, t: float) -> np.ndarray:
         """State of the re-fit's base (pre-impact) estimate carried to t by eq. (2)."""
         rec = self._refit[0]
@@ -591,5 +643,5 @@ class ImpactRefit:
         return a @ rec.x_before + b
 
 
-__all__ = ['DEFAULT_CONTACTS', 'DEFAULT_IMPACTS', 'ImpactEstimate', 'ImpactHypothesis',
+__all__ = ['DEFAULT_CONTACTS', 'DEFAULT_IMPACTS', 'KEPT', 'ImpactEstimate', 'ImpactHypothesis',
            'ImpactRefit']
