@@ -55,33 +55,44 @@ def load(bag: str):
     return frames, joints
 
 
-def synthetic(seconds: float = 6.0):
-    """`python -m juggler_vision.bench`'s 60 Hz juggle (no striker: the vision-only re-fit, the
-    one that refines its peak by Laplace's method) as frames of one exposure each."""
-    from juggler_vision.synthetic import bouncing_ball, make_rig, noisy_measurements
+def synthetic(striker: bool):
+    """`python -m juggler_vision.bench`'s 6 s juggle at 60 Hz as frames of one exposure each;
+    striker: with its paddle's joint states and surface (the graph's re-fit, with contact
+    candidates), else vision only (the re-fit's peak search by Laplace's method)."""
     from types import SimpleNamespace
+
+    from juggler_vision.bench import PADDLE_E, PADDLE_Z, juggle_paddle
+    from juggler_vision.synthetic import bouncing_ball, make_rig, noisy_measurements
     rig = make_rig()[0]
-    times = np.arange(0.0, seconds, 1.0 / 60.0)
-    truth = bouncing_ball(np.array([0.0, 0.0, 0.8]), np.array([0.05, -0.03, 0.0]), times)
+    times = np.arange(0.0, 6.0, 1.0 / 60.0)
+    p0 = np.array([0.0, 0.0, 0.8])
+    truth = bouncing_ball(p0, np.array([0.05, -0.03, 0.0]), times, PADDLE_Z, PADDLE_E)
     meas = noisy_measurements(rig, truth.position, 0.5, np.random.default_rng(0))
-    return [(int(round(t * 1e9)), [SimpleNamespace(position=z, covariance=r, id=-1,
-                                                   velocity_sensitivity=None)], None)
-            for t, (z, r) in zip(times, meas)], None
+    frames = [(int(round(t * 1e9)), [SimpleNamespace(position=z, covariance=r, id=-1,
+                                                     velocity_sensitivity=None)], None)
+              for t, (z, r) in zip(times, meas)]
+    if not striker:
+        return frames, None, None
+    surface, ticks, heights = juggle_paddle(p0[2], truth.impact_times)
+    return frames, [(int(round(t * 1e9)), [h]) for t, h in zip(ticks, heights)], surface
 
 
-def run(vision: str, frames, joints):
+def run(vision: str, frames, joints, surface=None):
     """One pass of the core; returns (plain, refit, states_at CPU s lists, outputs)."""
     obs = importlib.import_module(f'{vision}.ball_observer')
     sc = importlib.import_module(f'{vision}.striker_contact')
-    from juggler_description.striker_surface import striker_model
     from dataclasses import replace
+
+    from juggler_description.striker_surface import striker_model
     model = striker_model('buehgler')
     striker = model.surface(np.zeros(len(model.joint_names))).name
     fcfg = obs.FilterConfig()
     fcfg = replace(fcfg, restitution=((striker, 0.8), *((s.name, 0.91) for s in model.static)))
     tracker = obs.BallTracker(obs.TrackerConfig(filter=fcfg))
-    contact = None if joints is None else sc.StrikerContact(
-        model.surface, len(model.joint_names), model.static, sc.BALL_RADIUS)
+    contact = None if joints is None else sc.StrikerContact(model.surface, len(model.joint_names),
+                                                            model.static, sc.BALL_RADIUS)
+    if surface is not None:  # the bench juggle's paddle
+        contact = sc.StrikerContact(surface, 1)
     plain, refit, states_t, out, impacts, nth = [], [], [], [], [], []
     j, next_tick = 0, 0
     for stamp, ms, exposures in frames:
@@ -121,11 +132,16 @@ def stats(xs: list[float]) -> str:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('bag', help="a lockstep bag, or 'synthetic' (the bench's juggle)")
+    ap.add_argument('bag', help="a lockstep bag, or 'synthetic' / 'synthetic-striker' (the "
+                    "bench's juggle, vision only / with its paddle)")
     ap.add_argument('old_tree', nargs='?', help='a checkout whose juggler_vision to compare')
     ap.add_argument('--rounds', type=int, default=2)
     args = ap.parse_args(argv)
-    frames, joints = synthetic() if args.bag == 'synthetic' else load(args.bag)
+    surface = None
+    if args.bag.startswith('synthetic'):
+        frames, joints, surface = synthetic(args.bag == 'synthetic-striker')
+    else:
+        frames, joints = load(args.bag)
     trees = {'new': 'juggler_vision'}
     if args.old_tree:
         tmp = Path(tempfile.mkdtemp(prefix='observer_replay_'))
@@ -137,7 +153,7 @@ def main(argv: list[str] | None = None) -> None:
     outputs = {}
     for _ in range(args.rounds):
         for name, pkg in trees.items():
-            plain, refit, states_t, out, impacts, nth = run(pkg, frames, joints)
+            plain, refit, states_t, out, impacts, nth = run(pkg, frames, joints, surface)
             for lst, new in zip(acc[name], (plain, refit, states_t, nth)):
                 lst.extend(new)
             outputs[name] = (out, impacts)

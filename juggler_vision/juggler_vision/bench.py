@@ -2,9 +2,11 @@
 juggler_vision.bench`).
 
 Stereo pair (640x480 mono8, one ball, synthetic rig at 2 m): window path and full-frame path of
-blob detection + pairing + triangulation. Observer: `BallTracker.update` per frame (plain
-Kalman updates and, separately, the frames of an impact re-fit) and `states_at` per call,
-without and with the striker (the contact search that carries a state through an impact).
+blob detection + pairing + triangulation. Observer: `BallTracker.update`'s CPU time per frame
+of a 6 s juggle, plain Kalman updates and, separately, the frames of an impact re-fit (median
+and max), vision only and with the striker's joint states (a paddle that meets the ball: the
+graph's re-fit, with contact candidates); `states_at` per call, without and with the striker
+(the contact search that carries a state through an impact).
 Image path (one 640x480 image): a Bayer mosaic demosaiced to grey (image_encoding), the whole
 image rectified with cv2.remap against one blob centroid mapped by LensModel (lens_distortion),
 and the connected components of a thresholded image with 16-bit and 32-bit labels
@@ -14,17 +16,22 @@ and the connected components of a thresholded image with 16-bit and 32-bit label
 from __future__ import annotations
 
 import argparse
+import math
 import time
+from typing import Callable
 
 import cv2
 import numpy as np
+
+from juggler_description.striker_surface import Surface
+from juggler_interfaces.ballistics import GRAVITY
 
 from . import flight_batch
 from .ball_observer import BallTracker
 from .image_encoding import mosaic, to_mono8
 from .lens_distortion import LensModel
 from .stereo_matching import StereoBallDetector
-from .striker_contact import StrikerContact
+from .striker_contact import BALL_RADIUS, StrikerContact
 from .synthetic import bouncing_ball, make_rig, noisy_measurements, render_stereo
 
 
@@ -50,6 +57,35 @@ def _median_cpu_us(fn, repeats: int) -> float:
     return 1e6 * float(np.median(times))
 
 
+PADDLE_Z, PADDLE_E = 0.3, 0.8  # the bench juggle's paddle plane (ball centre at impact), e
+
+
+def _refitting(tracker: BallTracker) -> bool:
+    return any(tr.filt.refitting for tr in tracker._tracks)
+
+
+def juggle_paddle(apex_z: float, impacts: list[float]) -> tuple[Callable[[np.ndarray], Surface],
+                                                                 np.ndarray, np.ndarray]:
+    """A horizontal paddle, one joint (its height), that meets the bench juggle's ball at each
+    impact moving up at the speed synthetic.bouncing_ball gives it (the periodic juggle: eq. 3
+    returns v_z to -v_z) and stands still between impacts: its surface (for StrikerContact) and
+    joint states (500 Hz times, heights), which the loop feeds up to each frame as the node
+    does."""
+    vz = -math.sqrt(2.0 * GRAVITY * (apex_z - PADDLE_Z))
+    speed = vz * (1.0 - 2.0 / (1.0 + PADDLE_E))
+    face_z = PADDLE_Z - BALL_RADIUS
+    axes = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
+
+    def surface(q) -> Surface:
+        return Surface('paddle', np.array([0.0, 0.0, q[0]]), np.array([0.0, 0.0, 1.0]), axes,
+                       (0.3, 0.3))
+
+    ticks = np.arange(0.0, 6.0, 0.002)
+    hits = np.asarray(impacts)
+    s = ticks - hits[np.argmin(np.abs(ticks[:, None] - hits[None, :]), axis=1)]
+    return surface, ticks, face_z + speed * np.clip(s, -0.03, 0.03)
+
+
 def bench(repeats: int = 200, balls: int = 1) -> dict[str, float]:
     rig = make_rig()[0]
     xs = [np.array([0.1 - 0.2 * k, 0.05, 0.8 - 0.1 * k]) for k in range(balls)]
@@ -66,21 +102,36 @@ def bench(repeats: int = 200, balls: int = 1) -> dict[str, float]:
 
     out['stereo_window_us'] = _median_us(window, repeats)
 
-    # Observer: a 60 Hz juggle, timing every update, split into plain and re-fit frames.
+    # Observer: a 60 Hz juggle, every update's CPU time, split into plain frames and the frames
+    # of an impact re-fit (each frame one is open in, its last included); vision only (the
+    # re-fit's peak search) and with a paddle the joint states move (the graph's re-fit, whose
+    # contact candidates replace the peak search).
     times = np.arange(0.0, 6.0, 1.0 / 60.0)
-    truth = bouncing_ball(np.array([0.0, 0.0, 0.8]), np.array([0.05, -0.03, 0.0]), times)
+    p0 = np.array([0.0, 0.0, 0.8])
+    truth = bouncing_ball(p0, np.array([0.05, -0.03, 0.0]), times, PADDLE_Z, PADDLE_E)
     meas = noisy_measurements(rig, truth.position, 0.5, np.random.default_rng(0))
     tracker = BallTracker()
-    plain, refit = [], []
-    for k, t in enumerate(times):
-        t0 = time.perf_counter()
-        tracker.update(t, [meas[k]])
-        dt = time.perf_counter() - t0
-        tracks = tracker._tracks
-        (refit if tracks and tracks[0].filt.refitting else plain).append(dt)
-    out['observer_update_us'] = 1e6 * float(np.median(plain))
-    out['observer_update_refit_us'] = 1e6 * float(np.median(refit)) if refit else float('nan')
-    out['observer_update_mean_us'] = 1e6 * float(np.mean(plain + refit))
+    paddle, ticks, heights = juggle_paddle(p0[2], truth.impact_times)
+    for label, finder in (('', None), ('_striker', StrikerContact(paddle, 1))):
+        trk = BallTracker()
+        plain, refit = [], []
+        j = 0
+        for k, t in enumerate(times):
+            while finder is not None and j < len(ticks) and ticks[j] <= t:
+                finder.add_joint_state(float(ticks[j]), [float(heights[j])])
+                j += 1
+            before = _refitting(trk)
+            t0 = time.process_time()
+            trk.update(t, [meas[k]], finder)
+            dt = time.process_time() - t0
+            (refit if before or _refitting(trk) else plain).append(dt)
+        out[f'observer_update{label}_cpu_us'] = 1e6 * float(np.median(plain))
+        for stat, fn in (('', np.median), ('_max', np.max)):
+            out[f'observer_update_refit{label}{stat}_cpu_us'] = (
+                1e6 * float(fn(refit)) if refit else float('nan'))
+        out[f'observer_update{label}_mean_cpu_us'] = 1e6 * float(np.mean(plain + refit))
+        if finder is None:
+            tracker = trk
     t_last = times[-1]
     out['observer_states_at_us'] = _median_us(lambda: tracker.states_at(t_last + 0.01), repeats)
     # With the striker (the node's default, predict_impacts): the Buehgler paddle's forward

@@ -169,6 +169,8 @@ class _Progress:
     # The base flight (no jump) as two alike rows: fresh[j] is its (x, p, t, log-likelihood)
     # before record j, the start of any batch whose first jump comes at record j.
     fresh: list = field(default_factory=list)
+    # The other batch replays of this re-fit (the peak search's), by their candidates.
+    batches: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -325,7 +327,15 @@ class ImpactRefit:
         if keep or len(t_is) < 2 or self._progress is None:
             run = self._advance_batch(self._start_batch(jump_covs, t_is, anchored, law), kept)
         else:
-            run = self._advance_batch(self._start_fresh(jump_covs, t_is, anchored, law))
+            # The peak search asks for the same candidates again on the next frame while its
+            # peak stays in the same cells: their replay is then carried on by the new record.
+            key = (t_is.tobytes(), jump_covs.tobytes(),
+                   None if anchored is None else anchored.tobytes(),
+                   None if law is None else law.tobytes())
+            runs = self._progress.batches
+            if key not in runs:
+                runs[key] = self._start_fresh(jump_covs, t_is, anchored, law)
+            run = self._advance_batch(runs[key])
         if keep:
             return run.total, run.x, run.p, kept
         return run.total, run.x, run.p

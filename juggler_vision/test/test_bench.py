@@ -8,7 +8,9 @@ from juggler_vision.bench import bench, bench_image_path
 
 def test_bench_figures_are_plausible():
     out = bench(repeats=3)
-    assert set(out) >= {'stereo_window_us', 'stereo_full_frame_us', 'observer_update_us',
+    assert set(out) >= {'stereo_window_us', 'stereo_full_frame_us', 'observer_update_cpu_us',
+                        'observer_update_refit_cpu_us', 'observer_update_refit_max_cpu_us',
+                        'observer_update_refit_striker_cpu_us',
                         'observer_states_at_us', 'observer_states_at_striker_us'}
     # medians of microseconds: above a clock tick, below half a second even on a loaded machine
     for name, us in out.items():
