@@ -158,6 +158,9 @@ class StrikerContact:
         self.radius = ball_radius
         self.margin = edge_margin
         self.history = JointHistory(dof, capacity)
+        # The face at a joint position, by its bytes: every published state's contact search
+        # asks for the faces of about the same few ticks (the kinematics are a pure function).
+        self._faces: dict[bytes, SurfaceLike] = {}
 
     def add_joint_state(self, t: float, q: Sequence[float]) -> None:
         self.history.append(t, q)
@@ -172,6 +175,15 @@ class StrikerContact:
         found = [c for c in (self._striker_contact(x, t, lo, hi, horizon),
                              *(self._static_contact(s, x, t, lo, hi) for s in self.static)) if c]
         return min(found, key=lambda c: c.time) if found else None
+
+    def _face(self, q: np.ndarray) -> SurfaceLike:
+        key = q.tobytes()
+        surf = self._faces.get(key)
+        if surf is None:
+            if len(self._faces) >= 256:
+                self._faces.clear()
+            surf = self._faces[key] = self.surface(q)
+        return surf
 
     def _gap(self, surf: SurfaceLike, b: np.ndarray) -> float:
         """Signed distance of the ball's surface from the face plane (> 0: in front of it)."""
@@ -191,7 +203,7 @@ class StrikerContact:
 
         def gap(k: int) -> float:
             if k not in cache:
-                surf = self.surface(qs[k])
+                surf = self._face(qs[k])
                 cache[k] = (surf, self._gap(surf, _flight(x, t0, ts[k])))
             return cache[k][1]
 
