@@ -151,6 +151,16 @@ class _Candidates:
     anchored: np.ndarray  # (K,) bool
     law: np.ndarray | None  # (K,) bool, None: no law candidate
     log_prior: np.ndarray  # (K,)
+    # name -> the indices of its candidates in the mixture (none, outlier, then these K)
+    groups: dict = field(default_factory=dict)
+
+
+def _groups(names: list[str]) -> dict[str, np.ndarray]:
+    """Each name's indices in `names`, the names in order of first appearance."""
+    out: dict[str, list[int]] = {}
+    for k, name in enumerate(names):
+        out.setdefault(name, []).append(k)
+    return {name: np.array(idx) for name, idx in out.items()}
 
 
 @dataclass
@@ -500,7 +510,7 @@ class ImpactRefit:
         outlier = self._advance_plain(prog.outlier)
         run = self._advance_batch(prog.batch)
         width, vision_share, covs, laws = cands.width, cands.vision_share, cands.covs, cands.laws
-        names = ['none', 'outlier', *cands.names]
+        names = full_names = ['none', 'outlier', *cands.names]
         times = np.concatenate([[math.nan, math.nan], cands.t_is])
         log_ws = np.concatenate([
             [none.total + math.log(cfg.no_impact_prior),
@@ -524,10 +534,10 @@ class ImpactRefit:
         x_mean = w @ xs
         dx = xs - x_mean
         p_mean = np.einsum('k,kij->ij', w, ps) + (dx.T * w) @ dx
-        name_of = np.array(names)
-        probs = {nm: float(w[name_of == nm].sum()) for nm in dict.fromkeys(names)}
+        groups = cands.groups if names is full_names else _groups(names)
+        probs = {nm: float(w[idx].sum()) for nm, idx in groups.items()}
         map_name = max(probs, key=probs.get)
-        i_map = int(np.argmax(np.where(name_of == map_name, w, -1.0)))
+        i_map = int(groups[map_name][np.argmax(w[groups[map_name]])])
         t_map = float(times[i_map])
         if keep:
             # The records of the most probable explanation seed the next impact's look-back.
@@ -587,7 +597,8 @@ class ImpactRefit:
             np.concatenate([np.full(len(g), ":" in name) for name, _, g, _ in batches]),
             np.concatenate([np.full(len(g), name in laws) for name, _, g, _ in batches])
             if laws else None,
-            np.concatenate([np.full(len(g), log_w) for _, _, g, log_w in batches]))
+            np.concatenate([np.full(len(g), log_w) for _, _, g, log_w in batches]),
+            _groups(['none', 'outlier'] + [name for name, _, g, _ in batches for _ in g]))
 
     def _laplace(self, name: str, t_c: float, lo: float, hi: float, width: float, share: float
                  ) -> tuple[float, np.ndarray, np.ndarray, float] | None:
