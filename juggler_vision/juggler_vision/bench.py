@@ -184,7 +184,7 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     results = {**bench(args.repeats, args.balls), **bench_image_path(args.repeats)}
     for name, us in results.items():
-        print(f'{name:28s} {us:10.1f} us')
+        print(f'{name:40s} {us:10.1f} us')
 
 
 if __name__ == '__main__':
