@@ -22,6 +22,8 @@ is skipped, as a camera drops a frame it cannot read out in time: counted as
 
 from __future__ import annotations
 
+import array
+
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
@@ -53,7 +55,11 @@ def image_msg(image: np.ndarray, frame_id: str, stamp_ns: int) -> Image:
                 step=image.shape[1])
     msg.header.stamp = from_ns(stamp_ns)
     msg.header.frame_id = frame_id
-    msg.data = image.tobytes()
+    # One copy of the pixels into the array the message holds (``data = image.tobytes()`` made
+    # two: the bytes, then the field's array.array from them)
+    data = array.array('B')
+    data.frombytes(np.ascontiguousarray(image, np.uint8))
+    msg.data = data
     return msg
 
 

@@ -12,18 +12,35 @@ in the full frame (the test compares the two).
 Cost on this machine: a 640 x 480 render with llvmpipe is dominated by its pixels; a 64 x 64
 window costs a small part of it (``juggler bench`` measures both). A ball too near the cameras
 for its disc to fit a window, and a ball outside the image, fall back to the full frame.
+
+A window's render is dominated by its geoms instead: llvmpipe spends ~0.1-0.25 ms CPU on each
+geom it is handed (its vertices, its draw call), whether or not any of it lands in the 64 x 64
+pixels (the Buehgler arm's eight geoms: ~1 ms a window, 0.1 ms with none;
+``scripts/frame_chain_cpu.py``). So each window is drawn with only the geoms whose bounding
+sphere (``geom_rbound`` about ``geom_xpos``) reaches into the window's own frustum, the pyramid
+through its four edges (widened by a margin); a geom wholly outside one of those planes has no
+pixel in the window, so the image is the same (the test compares with the full render, arm
+occluding the ball included).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from juggler_sim.stereo_rig import _PIXEL_PITCH, StereoRenderer, _shift_to_principal
+from juggler_sim.stereo_rig import (
+    _HIDDEN_GROUP,
+    _PIXEL_PITCH,
+    StereoRenderer,
+    _shift_to_principal,
+)
 
 #: default window side, px: a ball of radius 0.02 m at fx 700 px fits it beyond ~0.5 m
 DEFAULT_WINDOW = 64
 #: pixels kept between a ball's disc and the window's border
 _MARGIN_PX = 4
+#: pixels the frustum a geom is culled against is widened by on every side (beyond the image
+#: shift of the jitter noise): rasterisation rules and rounding never reach that far
+_CULL_MARGIN_PX = 2.0
 
 
 class WindowedStereoRenderer(StereoRenderer):
@@ -42,8 +59,15 @@ class WindowedStereoRenderer(StereoRenderer):
         self._small_rgb = np.empty((self.window, self.window, 3), np.uint8)
         self._sensor0 = self.model.cam_sensorsize[self._cam_ids].copy()
         self._balls = np.zeros((0, 3))
+        # the geoms a window may be drawn with: those the cameras draw at all (the floor and the
+        # wall are hidden), with their bounding spheres; the groups, to restore after culling
+        m = self.model
+        self._drawn = np.flatnonzero(m.geom_group != _HIDDEN_GROUP)
+        self._rbound = m.geom_rbound[self._drawn].copy()
+        self._group0 = m.geom_group.copy()
         self.windows_rendered = 0
         self.full_renders = 0
+        self.geoms_culled = 0
 
     def close(self) -> None:
         if getattr(self, '_small', None) is not None:
@@ -86,6 +110,27 @@ class WindowedStereoRenderer(StereoRenderer):
                 origins.append((u0, v0))
         return origins
 
+    def _outside_window(self, index: int, u0: int, v0: int,
+                        shift: tuple[float, float]) -> np.ndarray:
+        """Of ``self._drawn``, the geoms whose bounding sphere lies wholly outside one of the
+        four planes through camera ``index``'s centre and the window's edges.
+
+        A point X (optical frame, z forward) shows at u = fx X_x / X_z + cx + du: it is right of
+        the edge u = a where fx X_x + (cx + du - a) X_z >= 0, a plane through the centre with
+        normal (fx, 0, cx + du - a); likewise the other three edges.
+        """
+        cam = self.geometry.cameras[index]
+        fx, cx, cy = cam.K[0, 0], cam.K[0, 2], cam.K[1, 2]
+        w, du, dv = self.window, shift[0], shift[1]
+        margin = _CULL_MARGIN_PX + abs(du) + abs(dv)   # whatever the jitter's sign convention
+        u_lo, u_hi = u0 - 0.5 - margin, u0 + w - 0.5 + margin
+        v_lo, v_hi = v0 - 0.5 - margin, v0 + w - 0.5 + margin
+        x = (self.data.geom_xpos[self._drawn] - cam.position) @ cam.R_world_optical
+        normals = np.array([[fx, 0.0, cx - u_lo], [-fx, 0.0, u_hi - cx],
+                            [0.0, fx, cy - v_lo], [0.0, -fx, v_hi - cy]])
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        return np.any(x @ normals.T < -self._rbound[:, None], axis=1) & (self._rbound > 0)
+
     def render_camera(self, index: int, shift: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
         origins = self._window_origins(index, shift)
         if origins is None:
@@ -105,7 +150,13 @@ class WindowedStereoRenderer(StereoRenderer):
                 # there is the principal point moving the other way (_shift_to_principal)
                 du, dv = u0 + w / 2.0 - W / 2.0, v0 + w / 2.0 - H / 2.0
                 m.cam_intrinsic[cid, 2:4] = principal - _shift_to_principal((du, dv))
-                self._small.update_scene(self.data, camera=cid, scene_option=self._vopt)
+                culled = self._drawn[self._outside_window(index, u0, v0, shift)]
+                m.geom_group[culled] = _HIDDEN_GROUP
+                try:
+                    self._small.update_scene(self.data, camera=cid, scene_option=self._vopt)
+                finally:
+                    m.geom_group[culled] = self._group0[culled]
+                self.geoms_culled += len(culled)
                 self._small.render(out=self._small_rgb)
                 patch = image[v0:v0 + w, u0:u0 + w]
                 np.maximum(patch, self._small_rgb[:, :, 0], out=patch)

@@ -141,7 +141,12 @@ def _image_array(image: Any, info: Any, side: str) -> np.ndarray:
                          f'says {info.width}x{info.height}')
     data = image.data
     if not isinstance(data, (bytes, bytearray, np.ndarray)):
-        data = bytes(data)
+        # rclpy's array.array('B'): read in place (bytes(data) copied the whole image); a plain
+        # sequence (a message built by hand) is converted
+        try:
+            data = np.frombuffer(memoryview(data).cast('B'), np.uint8)
+        except TypeError:
+            data = bytes(data)
     try:
         return to_mono8(data, image.encoding, image.width, image.height, image.step,
                         bool(image.is_bigendian))
