@@ -1,6 +1,6 @@
 """A/B timing of the one_ball graph: two source trees, alternating runs, medians.
 
-    .venv/bin/python scripts/ab_graph_bench.py OLD_TREE NEW_TREE [REPEATS] [SIM_SECONDS]
+    .venv/bin/python scripts/ab_graph_bench.py OLD_TREE NEW_TREE [REPEATS] [SIM_SECONDS] [SCENARIO]
 
 A tree is a checkout (e.g. ``git worktree add /tmp/old fb2aa28``); its packages go first on
 PYTHONPATH, so the installed executables and messages are shared and only the Python code
@@ -17,17 +17,19 @@ import statistics
 import subprocess
 import sys
 
-PACKAGES = ['juggler_sim', 'juggler_vision', 'juggler_control', 'juggler_bringup', 'juggler_msgs']
+PACKAGES = ['juggler_sim', 'juggler_vision', 'juggler_control', 'juggler_bringup', 'juggler_msgs',
+            'juggler_description']
 CODE = (
-    "import json; from juggler_bringup.graph_bench import graph_rtf; r = graph_rtf('one_ball', "
+    "import json; from juggler_bringup.graph_bench import graph_rtf; r = graph_rtf({scenario!r}, "
     "{s});"
     "print('RESULT', json.dumps([r.rtf, r.rss_mb, r.cpu_per_sim_s]))"
 )
 
 
-def run(tree: str, seconds: float) -> tuple[float, float, dict[str, float]]:
+def run(tree: str, seconds: float, scenario: str = 'one_ball'
+        ) -> tuple[float, float, dict[str, float]]:
     env = dict(os.environ, PYTHONPATH=':'.join(f'{tree}/{p}' for p in PACKAGES))
-    out = subprocess.run([sys.executable, '-c', CODE.format(s=seconds)], env=env,
+    out = subprocess.run([sys.executable, '-c', CODE.format(s=seconds, scenario=scenario)], env=env,
                          capture_output=True, text=True, check=True).stdout
     rtf, rss, cpu = json.loads(next(l for l in out.splitlines() if l.startswith('RESULT'))[7:])
     return rtf, rss, cpu
@@ -37,10 +39,11 @@ def main() -> int:
     old, new = sys.argv[1], sys.argv[2]
     repeats = int(sys.argv[3]) if len(sys.argv) > 3 else 3
     seconds = float(sys.argv[4]) if len(sys.argv) > 4 else 12.0
+    scenario = sys.argv[5] if len(sys.argv) > 5 else 'one_ball'
     runs: dict[str, list] = {old: [], new: []}
     for _ in range(repeats):
         for tree in (old, new):
-            rtf, rss, cpu = run(tree, seconds)
+            rtf, rss, cpu = run(tree, seconds, scenario)
             runs[tree].append((rtf, rss, cpu))
             print(f'{tree}: RTF {rtf:.2f}, {rss:.0f} MB, CPU-s per sim-s {sum(cpu.values()):.2f} '
                   + ' '.join(f'{k} {v:.2f}' for k, v in cpu.items()), flush=True)

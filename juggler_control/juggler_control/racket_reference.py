@@ -11,6 +11,11 @@ so the two conversions live here, once:
     derivative)
 
 The round trip is the identity (a test checks it to 1e-9).
+
+Both run at the control rate, so both take their kinematics from the plain-float pass
+(``racket_motion``, ``solve_ik``; issue 11): pose, J_R and the exact Jdot_R qd. ``float_path=False``
+gives the numpy formulation (``racket_pose`` / ``racket_jacobian`` in the IK, Jdot_R qd by a
+central difference of J_R), the reference a test pins the float path to.
 """
 
 from __future__ import annotations
@@ -27,7 +32,9 @@ from juggler_description.wall_arm_kinematics import (
     inverse_kinematics,
     racket_jacobian,
     racket_jacobian_dot_qd,
+    racket_jacobian_dot_qd_exact,
     racket_motion,
+    solve_ik,
 )
 
 Array = np.ndarray
@@ -53,14 +60,20 @@ class JointReference:
 
 
 def joint_reference(pose: PoseReference, q_seed: Array, arm: WallArm | None = None,
-                    ik_tol: float = 1e-10) -> JointReference:
+                    ik_tol: float = 1e-10, float_path: bool = True) -> JointReference:
     """Eq. (3) inverted: IK from ``q_seed`` (raises ValueError if it fails), then
     qd = J_R^-1 xd, qdd = J_R^-1 (xdd - Jdot_R qd)."""
     a = default_wall_arm() if arm is None else arm
-    q = inverse_kinematics(pose.x, q_seed, a, tol=ik_tol)
-    j = racket_jacobian(q, a)
-    qd = np.linalg.solve(j, np.asarray(pose.xd, float))
-    qdd = np.linalg.solve(j, np.asarray(pose.xdd, float) - racket_jacobian_dot_qd(q, qd, a))
+    if float_path:
+        q, j = solve_ik(pose.x, q_seed, a, tol=ik_tol)
+        qd = np.linalg.solve(j, np.asarray(pose.xd, float))
+        jdot_qd = racket_jacobian_dot_qd_exact(q, qd, a)
+    else:
+        q = inverse_kinematics(pose.x, q_seed, a, tol=ik_tol, float_path=False)
+        j = racket_jacobian(q, a)
+        qd = np.linalg.solve(j, np.asarray(pose.xd, float))
+        jdot_qd = racket_jacobian_dot_qd(q, qd, a)
+    qdd = np.linalg.solve(j, np.asarray(pose.xdd, float) - jdot_qd)
     return JointReference(q, qd, qdd)
 
 

@@ -33,6 +33,7 @@ law).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -128,41 +129,48 @@ def racket_matrices(theta_ry: float, e: float) -> tuple[Array, Array]:
     return a, np.eye(2) - a
 
 
+def _outgoing(vx: float, vz: float, theta_ry: float, k_h: float, e: float
+              ) -> tuple[float, float]:
+    """Eq. (14) in plain floats: (v'_bx, v'_bz)."""
+    sin2, c2 = math.sin(2.0 * theta_ry), math.cos(theta_ry) ** 2
+    return ((1.0 - (1.0 + e) * math.sin(theta_ry) ** 2) * vx
+            + 0.5 * (1.0 + e) * (1.0 + k_h) * sin2 * vz,
+            0.5 * (1.0 + e) * sin2 * vx + (1.0 - (1.0 + e) * (1.0 + k_h) * c2) * vz)
+
+
+def _outgoing_jacobian(vx: float, vz: float, theta_ry: float, k_h: float, e: float
+                       ) -> tuple[tuple[float, float], tuple[float, float]]:
+    """d(v'_bx, v'_bz) / d(theta_Ry, k_h) of eq. (14) in plain floats (rows v'x, v'z)."""
+    sin2, cos2, c2 = math.sin(2.0 * theta_ry), math.cos(2.0 * theta_ry), math.cos(theta_ry) ** 2
+    return ((-(1.0 + e) * sin2 * vx + (1.0 + e) * (1.0 + k_h) * cos2 * vz,
+             0.5 * (1.0 + e) * sin2 * vz),
+            ((1.0 + e) * cos2 * vx + (1.0 + e) * (1.0 + k_h) * sin2 * vz,
+             -(1.0 + e) * c2 * vz))
+
+
+def _product_gradient(vx: float, vz: float, theta_ry: float, k_h: float, e: float
+                      ) -> tuple[float, float]:
+    """B = [b1, b2] of eq. (17) in plain floats (the product rule on eq. (14))."""
+    vo = _outgoing(vx, vz, theta_ry, k_h, e)
+    jx, jz = _outgoing_jacobian(vx, vz, theta_ry, k_h, e)
+    return vo[1] * jx[0] + vo[0] * jz[0], vo[1] * jx[1] + vo[0] * jz[1]
+
+
 def outgoing_velocity(v_b: Array, theta_ry: float, k_h: float, e: float) -> Array:
     """Eq. (14): (v'_bx, v'_bz) after a hit with V_R = (0, -k_h v_bz) (eq. 13); v_b = (v_bx,
     v_bz)."""
-    vx, vz = float(v_b[0]), float(v_b[1])
-    sin2, c2 = math.sin(2.0 * theta_ry), math.cos(theta_ry) ** 2
-    return np.array(
-        [
-            (1.0 - (1.0 + e) * math.sin(theta_ry) ** 2) * vx
-            + 0.5 * (1.0 + e) * (1.0 + k_h) * sin2 * vz,
-            0.5 * (1.0 + e) * sin2 * vx + (1.0 - (1.0 + e) * (1.0 + k_h) * c2) * vz,
-        ]
-    )
+    return np.array(_outgoing(float(v_b[0]), float(v_b[1]), theta_ry, k_h, e))
 
 
 def outgoing_jacobian(v_b: Array, theta_ry: float, k_h: float, e: float) -> Array:
     """d(v'_bx, v'_bz) / d(theta_Ry, k_h) of eq. (14), analytic (rows v'x, v'z)."""
-    vx, vz = float(v_b[0]), float(v_b[1])
-    sin2, cos2, c2 = math.sin(2.0 * theta_ry), math.cos(2.0 * theta_ry), math.cos(theta_ry) ** 2
-    return np.array(
-        [
-            [
-                -(1.0 + e) * sin2 * vx + (1.0 + e) * (1.0 + k_h) * cos2 * vz,
-                0.5 * (1.0 + e) * sin2 * vz,
-            ],
-            [(1.0 + e) * cos2 * vx + (1.0 + e) * (1.0 + k_h) * sin2 * vz, -(1.0 + e) * c2 * vz],
-        ]
-    )
+    return np.array(_outgoing_jacobian(float(v_b[0]), float(v_b[1]), theta_ry, k_h, e))
 
 
 def product_gradient(v_b: Array, theta_ry: float, k_h: float, e: float) -> Array:
     """B = [b1, b2] of eq. (17): d(v'_bx v'_bz) / d(theta_Ry, k_h), by the product rule on eq.
     (14)."""
-    vo = outgoing_velocity(v_b, theta_ry, k_h, e)
-    jac = outgoing_jacobian(v_b, theta_ry, k_h, e)
-    return vo[1] * jac[0] + vo[0] * jac[1]
+    return np.array(_product_gradient(float(v_b[0]), float(v_b[1]), theta_ry, k_h, e))
 
 
 def hit_point_transition(x_b: float, v_out: Array, p: WallLawParams) -> float:
@@ -202,19 +210,42 @@ def x_bd_range(p: WallLawParams) -> tuple[float, float]:
     return (1.0 + p.e_w) * p.wall_x / (2.0 + p.e_w), (1.0 + p.e_w) * p.wall_x / p.e_w
 
 
-def _newton(residual, jacobian, z0: Array, lo: Array, hi: Array, tol: float = 1e-12) -> Array:
-    """Newton's method, iterates clipped to the box [lo, hi]; raises Unreachable if it stalls."""
-    z = np.array(z0, dtype=float)
+def _clip(v: float, lo: float, hi: float) -> float:
+    """np.clip of one float (without numpy's per-call cost)."""
+    return min(max(v, lo), hi)
+
+
+def _newton(residual: Callable[[list[float]], list[float]],
+            jacobian: Callable[[list[float]], list[list[float]]], z0: list[float],
+            lo: list[float], hi: list[float], tol: float = 1e-12) -> list[float]:
+    """Newton's method in one or two unknowns, plain floats (it runs every control tick: numpy's
+    per-call cost on 2x2 systems was most of the law's own CPU, issue 11), iterates clipped to
+    the box [lo, hi]; raises Unreachable if it stalls or its Jacobian is singular."""
+    z = [float(v) for v in z0]
     for _ in range(30):
         r = residual(z)
-        if float(np.max(np.abs(r))) < tol:
+        if max(abs(v) for v in r) < tol:
             return z
-        j = jacobian(z)
         try:
-            z = np.clip(z - np.linalg.solve(j, r), lo, hi)
-        except np.linalg.LinAlgError as err:
+            dz = _solve(jacobian(z), r)
+        except ZeroDivisionError as err:
             raise Unreachable(f'singular hit Jacobian at {z}') from err
+        z = [_clip(v - d, a, b) for v, d, a, b in zip(z, dz, lo, hi)]
     raise Unreachable(f'no (theta_Ry, k_h) meets the targets (residual {residual(z)})')
+
+
+def _solve(j: list[list[float]], r: list[float]) -> list[float]:
+    """j^-1 r for a 1x1 or 2x2 j: Gaussian elimination with partial pivoting (LAPACK's way);
+    ZeroDivisionError when j is singular."""
+    if len(r) == 1:
+        return [r[0] / j[0][0]]
+    (a, b), (c, d) = j
+    r0, r1 = r
+    if abs(c) > abs(a):                  # pivot: the larger first-column entry leads
+        a, b, c, d, r0, r1 = c, d, a, b, r1, r0
+    m = c / a
+    x1 = (r1 - m * r0) / (d - m * b)
+    return [(r0 - b * x1) / a, x1]
 
 
 def wall_hit_angles(x_hat: float, v_b: Array, p: WallLawParams) -> tuple[float, float]:
@@ -227,29 +258,33 @@ def wall_hit_angles(x_hat: float, v_b: Array, p: WallLawParams) -> tuple[float, 
     """
     lo, hi = -p.theta_limit, p.theta_limit
     p_eq = equilibrium_product(p)
+    vx, vz = float(v_b[0]), float(v_b[1])
     if p.apex_height is None:
-        theta_eq = _newton(lambda z: [np.prod(outgoing_velocity(v_b, z[0], p.k_h, p.e)) - p_eq],
-                           lambda z: [[product_gradient(v_b, z[0], p.k_h, p.e)[0]]],
+        def product(z: list[float]) -> list[float]:
+            vo = _outgoing(vx, vz, z[0], p.k_h, p.e)
+            return [vo[0] * vo[1] - p_eq]
+
+        theta_eq = _newton(product,
+                           lambda z: [[_product_gradient(vx, vz, z[0], p.k_h, p.e)[0]]],
                            [p.theta_ry_bar], [lo], [hi])[0]
-        b1 = product_gradient(v_b, theta_eq, p.k_h, p.e)[0]
-        return float(np.clip(theta_eq - gain_kx(b1, p) * (x_hat - p.x_bd), lo, hi)), p.k_h
+        b1 = _product_gradient(vx, vz, theta_eq, p.k_h, p.e)[0]
+        return _clip(theta_eq - gain_kx(b1, p) * (x_hat - p.x_bd), lo, hi), p.k_h
     vz_d = math.sqrt(2.0 * p.gravity * (p.apex_height - p.p_h))
     box_lo, box_hi = [lo, p.k_h_min], [hi, p.k_h_max]
 
-    def residual(z: Array, target_p: float) -> Array:
-        vo = outgoing_velocity(v_b, z[0], z[1], p.e)
-        return np.array([vo[0] * vo[1] - target_p, vo[1] - vz_d])
+    def residual(z: list[float], target_p: float) -> list[float]:
+        vo = _outgoing(vx, vz, z[0], z[1], p.e)
+        return [vo[0] * vo[1] - target_p, vo[1] - vz_d]
 
-    def jacobian(z: Array) -> Array:
-        return np.vstack(
-            [product_gradient(v_b, z[0], z[1], p.e), outgoing_jacobian(v_b, z[0], z[1], p.e)[1]]
-        )
+    def jacobian(z: list[float]) -> list[list[float]]:
+        return [list(_product_gradient(vx, vz, z[0], z[1], p.e)),
+                list(_outgoing_jacobian(vx, vz, z[0], z[1], p.e)[1])]
 
     z_eq = _newton(lambda z: residual(z, p_eq), jacobian, [p.theta_ry_bar, p.k_h], box_lo, box_hi)
-    b1 = product_gradient(v_b, *z_eq, p.e)[0]
+    b1 = _product_gradient(vx, vz, z_eq[0], z_eq[1], p.e)[0]
     d_p = -b1 * gain_kx(b1, p) * (x_hat - p.x_bd)
     z = _newton(lambda z: residual(z, p_eq + d_p), jacobian, z_eq, box_lo, box_hi)
-    return float(z[0]), float(z[1])
+    return z[0], z[1]
 
 
 # --- the y loop: eqs. (25)-(26)
@@ -269,9 +304,7 @@ def y_transition(v_b0: float, p: WallLawParams) -> tuple[Array, Array]:
 
 def theta_rx_law(y_b: float, theta_b: float, p: WallLawParams) -> float:
     """Eq. (26): theta_Rx[i] = -k_yp (y_b[i] - y_bd) - k_ytheta theta_b[i]."""
-    return float(
-        np.clip(-p.k_yp * (y_b - p.y_bd) - p.k_ytheta * theta_b, -p.theta_limit, p.theta_limit)
-    )
+    return _clip(-p.k_yp * (y_b - p.y_bd) - p.k_ytheta * theta_b, -p.theta_limit, p.theta_limit)
 
 
 # --- prediction: eqs. (27)-(29)
@@ -328,8 +361,8 @@ def paddle_hit_command(pred: HitPrediction, p: WallLawParams) -> HitCommand:
     pumps)."""
     theta_bx = math.atan2(pred.velocity[0], -pred.velocity[2])
     # theta_Ry turns the face about -y: the x analogue of eq. (26) has the opposite sign.
-    theta_ry = float(np.clip(p.k_yp * (pred.position[0] - p.x_bd) + p.k_ytheta * theta_bx,
-                             -p.theta_limit, p.theta_limit))
+    theta_ry = _clip(float(p.k_yp * (pred.position[0] - p.x_bd) + p.k_ytheta * theta_bx),
+                     -p.theta_limit, p.theta_limit)
     theta_rx = theta_rx_law(pred.position[1], pred.theta_b, p)
     k_h = p.k_h
     if p.apex_height is not None:  # v'z of eq. (14) is affine in k_h: solve it
@@ -339,7 +372,7 @@ def paddle_hit_command(pred: HitPrediction, p: WallLawParams) -> HitCommand:
         k_h = (0.5 * (1 + p.e) * math.sin(2 * theta_ry) * vx + vz - vz_d) / (
             (1 + p.e) * c2 * vz
         ) - 1.0
-        k_h = float(np.clip(k_h, p.k_h_min, p.k_h_max))
+        k_h = _clip(float(k_h), p.k_h_min, p.k_h_max)
     return HitCommand(theta_rx, theta_ry, k_h, float(pred.position[0]))
 
 

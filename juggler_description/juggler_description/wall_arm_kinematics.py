@@ -178,6 +178,37 @@ class RacketMotion(NamedTuple):
     jdot_qd: Array
 
 
+def _pose_and_columns(fc, frames) -> tuple[list[float], list[tuple[float, ...]]]:
+    """x_R and the columns of J_R (one per active joint) from one pass's frames, plain floats."""
+    p, n = frames.tool_origin, frames.tool_rotation[2]
+    ryz, rxz = n[1] * n[1] + n[2] * n[2], n[0] * n[0] + n[2] * n[2]
+    columns = []
+    for i in fc.active:
+        z = frames.axes[i]
+        v = cross(z, sub(p, frames.origins[i]))
+        m = cross(z, n)                              # the normal's rate per unit qd_i
+        columns.append((v[0], v[1], v[2], (n[2] * m[1] - n[1] * m[2]) / ryz,
+                        (n[0] * m[2] - n[2] * m[0]) / rxz))
+    return [p[0], p[1], p[2], math.atan2(n[1], n[2]), math.atan2(-n[0], n[2])], columns
+
+
+def _jdot_qd(fc, frames, qd: Array) -> list[float]:
+    """Jdot_R qd, exact: the racket's acceleration at zero joint acceleration (see
+    :func:`racket_motion`)."""
+    p, n = frames.tool_origin, frames.tool_rotation[2]
+    ryz, rxz = n[1] * n[1] + n[2] * n[2], n[0] * n[0] + n[2] * n[2]
+    omegas, alphas, accs = fc.motion(frames, fc.full(qd), [0.0] * fc.n)
+    w, alpha, r = omegas[-1], alphas[-1], sub(p, frames.origins[-1])
+    a = add3(accs[-1], cross(alpha, r), cross(w, cross(w, r)))
+    nd = cross(w, n)
+    ndd = add(cross(alpha, n), cross(w, nd))
+    thx_d = (n[2] * nd[1] - n[1] * nd[2]) / ryz
+    thy_d = (n[0] * nd[2] - n[2] * nd[0]) / rxz
+    thx_dd = ((n[2] * ndd[1] - n[1] * ndd[2]) - 2.0 * thx_d * (n[1] * nd[1] + n[2] * nd[2])) / ryz
+    thy_dd = ((n[0] * ndd[2] - n[2] * ndd[0]) - 2.0 * thy_d * (n[0] * nd[0] + n[2] * nd[2])) / rxz
+    return [a[0], a[1], a[2], thx_dd, thy_dd]
+
+
 def racket_motion(q: Array, qd: Array, arm: WallArm | None = None) -> RacketMotion:
     """``racket_pose``, ``racket_jacobian`` and ``racket_jacobian_dot_qd`` from one
     forward-kinematics pass in plain floats (``float_chain``), for the torque loop: the same
@@ -192,27 +223,21 @@ def racket_motion(q: Array, qd: Array, arm: WallArm | None = None) -> RacketMoti
     """
     fc = float_chain(_arm(arm).chain)
     frames = fc.frames(q)
-    p, n = frames.tool_origin, frames.tool_rotation[2]
-    ryz, rxz = n[1] * n[1] + n[2] * n[2], n[0] * n[0] + n[2] * n[2]
-    columns = []
-    for i in fc.active:
-        z = frames.axes[i]
-        v = cross(z, sub(p, frames.origins[i]))
-        m = cross(z, n)                              # the normal's rate per unit qd_i
-        columns.append((v[0], v[1], v[2], (n[2] * m[1] - n[1] * m[2]) / ryz,
-                        (n[0] * m[2] - n[2] * m[0]) / rxz))
-    omegas, alphas, accs = fc.motion(frames, fc.full(qd), [0.0] * fc.n)
-    w, alpha, r = omegas[-1], alphas[-1], sub(p, frames.origins[-1])
-    a = add3(accs[-1], cross(alpha, r), cross(w, cross(w, r)))
-    nd = cross(w, n)
-    ndd = add(cross(alpha, n), cross(w, nd))
-    thx_d = (n[2] * nd[1] - n[1] * nd[2]) / ryz
-    thy_d = (n[0] * nd[2] - n[2] * nd[0]) / rxz
-    thx_dd = ((n[2] * ndd[1] - n[1] * ndd[2]) - 2.0 * thx_d * (n[1] * nd[1] + n[2] * nd[2])) / ryz
-    thy_dd = ((n[0] * ndd[2] - n[2] * ndd[0]) - 2.0 * thy_d * (n[0] * nd[0] + n[2] * nd[2])) / rxz
-    return RacketMotion(
-        np.array([p[0], p[1], p[2], math.atan2(n[1], n[2]), math.atan2(-n[0], n[2])]),
-        np.array(columns).T, np.array([a[0], a[1], a[2], thx_dd, thy_dd]))
+    x, columns = _pose_and_columns(fc, frames)
+    return RacketMotion(np.array(x), np.array(columns).T, np.array(_jdot_qd(fc, frames, qd)))
+
+
+def racket_pose_jacobian(q: Array, arm: WallArm | None = None) -> tuple[Array, Array]:
+    """``racket_pose`` and ``racket_jacobian`` from one plain-float pass (``racket_motion``'s)."""
+    fc = float_chain(_arm(arm).chain)
+    x, columns = _pose_and_columns(fc, fc.frames(q))
+    return np.array(x), np.array(columns).T
+
+
+def racket_jacobian_dot_qd_exact(q: Array, qd: Array, arm: WallArm | None = None) -> Array:
+    """Jdot_R qd exactly (``racket_motion``'s), in plain floats."""
+    fc = float_chain(_arm(arm).chain)
+    return np.array(_jdot_qd(fc, fc.frames(q), qd))
 
 
 def racket_motion_numpy(q: Array, qd: Array, arm: WallArm | None = None) -> RacketMotion:
@@ -230,13 +255,19 @@ def pose_error(x_target: Array, x: Array) -> Array:
 
 
 def inverse_kinematics(x_target: Array, q_seed: Array | None = None, arm: WallArm | None = None,
-                       tol: float = 1e-12, max_iter: int = 100, damping: float = 1e-4) -> Array:
+                       tol: float = 1e-12, max_iter: int = 100, damping: float = 1e-4,
+                       float_path: bool = True) -> Array:
     """q with racket_pose(q) = x_target, by damped Newton (Levenberg-Marquardt) from q_seed.
 
     Step dq = (J^T J + lambda^2 I)^-1 J^T e, lambda = damping; each step is limited to 0.3 rad so a
     far seed does not jump to another branch. The damping only matters near singularities; at
     convergence the error is below tol (metres / radians, max norm). Raises ValueError otherwise.
+    The pose and J_R of each iterate come from one plain-float pass (:func:`solve_ik`);
+    ``float_path=False`` takes the numpy ``racket_pose`` / ``racket_jacobian`` (the reference a
+    test pins the float path to).
     """
+    if float_path:
+        return solve_ik(x_target, q_seed, arm, tol, max_iter, damping)[0]
     a = _arm(arm)
     q = np.array(NOMINAL_SEED if q_seed is None else q_seed, dtype=float)
     for _ in range(max_iter):
@@ -248,6 +279,33 @@ def inverse_kinematics(x_target: Array, q_seed: Array | None = None, arm: WallAr
         step = float(np.max(np.abs(dq)))
         q = q + (dq * (0.3 / step) if step > 0.3 else dq)
     raise ValueError(f'IK did not converge to {x_target} (error {e}) from seed {q_seed}')
+
+
+def solve_ik(x_target: Array, q_seed: Array | None = None, arm: WallArm | None = None,
+             tol: float = 1e-12, max_iter: int = 100, damping: float = 1e-4
+             ) -> tuple[Array, Array]:
+    """:func:`inverse_kinematics` with each iterate's pose and J_R from one plain-float pass
+    (numpy's per-call overhead on the chain's 3-vectors was most of the wall law's CPU, issue
+    11); returns q and J_R at q (the pass that found it converged), which eq. (3)'s rates need.
+    """
+    a = _arm(arm)
+    fc = float_chain(a.chain)
+    target = [float(v) for v in x_target]
+    q = np.array(NOMINAL_SEED if q_seed is None else q_seed, dtype=float)
+    reg = damping**2 * np.eye(len(q))
+    for _ in range(max_iter):
+        x, columns = _pose_and_columns(fc, fc.frames(q))
+        e = [t - v for t, v in zip(target, x)]
+        # the angles wrapped into (-pi, pi], as pose_error (Python's % is numpy's remainder)
+        e[3] = (e[3] + math.pi) % (2.0 * math.pi) - math.pi
+        e[4] = (e[4] + math.pi) % (2.0 * math.pi) - math.pi
+        j = np.array(columns).T
+        if max(abs(v) for v in e) < tol:
+            return q, j
+        dq = np.linalg.solve(j.T @ j + reg, j.T @ np.array(e))
+        step = float(np.max(np.abs(dq)))
+        q = q + (dq * (0.3 / step) if step > 0.3 else dq)
+    raise ValueError(f'IK did not converge to {x_target} (error {np.array(e)}) from seed {q_seed}')
 
 
 __all__ = [
@@ -263,8 +321,11 @@ __all__ = [
     'racket_frame',
     'racket_jacobian',
     'racket_jacobian_dot_qd',
+    'racket_jacobian_dot_qd_exact',
     'racket_motion',
     'racket_motion_numpy',
     'racket_pose',
+    'racket_pose_jacobian',
     'rigid_body',
+    'solve_ik',
 ]
