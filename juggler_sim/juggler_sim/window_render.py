@@ -13,14 +13,15 @@ Cost on this machine: a 640 x 480 render with llvmpipe is dominated by its pixel
 window costs a small part of it (``juggler bench`` measures both). A ball too near the cameras
 for its disc to fit a window, and a ball outside the image, fall back to the full frame.
 
-A window's render is dominated by its geoms instead: llvmpipe spends ~0.1-0.25 ms CPU on each
-geom it is handed (its vertices, its draw call), whether or not any of it lands in the 64 x 64
-pixels (the Buehgler arm's eight geoms: ~1 ms a window, 0.1 ms with none;
-``scripts/frame_chain_cpu.py``). So each window is drawn with only the geoms whose bounding
-sphere (``geom_rbound`` about ``geom_xpos``) reaches into the window's own frustum, the pyramid
-through its four edges (widened by a margin); a geom wholly outside one of those planes has no
-pixel in the window, so the image is the same (the test compares with the full render, arm
-occluding the ball included).
+A window's render still hands llvmpipe every geom the cameras draw, and each costs its vertex
+work and draw call whether or not any of it lands in the 64 x 64 pixels. So each window is drawn
+with only the geoms whose bounding sphere (``geom_rbound`` about ``geom_xpos``) reaches into the
+window's own frustum, the pyramid through its four edges (widened by a margin); a geom wholly
+outside one of those planes has no pixel in the window, so the image is the same (the test
+compares with the full render, the striker hiding part of a ball included). Measured
+(``render_pair``, 50 random states near the start pose, same process, process_time, load ~20):
+1.93 -> 1.77 ms per pair for the Buehgler arm (7 of its 8 geoms culled per window), 2.26 ->
+1.77 ms for the wall arm (~10 of 11).
 """
 
 from __future__ import annotations
