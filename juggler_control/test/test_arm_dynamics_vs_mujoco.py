@@ -8,7 +8,9 @@ from __future__ import annotations
 import numpy as np
 
 from juggler_control.arm_dynamics import ArmDynamics
+from juggler_control.impact_model import GRAVITY
 from juggler_control.task_space_control import wall_arm_dynamics
+from juggler_description.float_chain import float_chain
 from juggler_description.robot_models import robot_model_path
 from juggler_description.wall_arm_kinematics import default_wall_arm
 
@@ -69,3 +71,43 @@ def test_wall_arm_mass_matrix_bias_and_damping_match_serial_chain_dynamics() -> 
     for q in np.random.default_rng(2).uniform(arm.position_min, arm.position_max, size=(20, 5)):
         assert_matches_mujoco(mujoco, model, d, qadr, dof, dyn, arm.damping, q,
                               rng.normal(size=5) * 2.0)
+
+
+class _FloatPath:
+    """The plain-float model (``float_chain``: composite-rigid-body M, float RNEA) as
+    ``assert_matches_mujoco`` takes a model; the numpy hardware driver integrates it."""
+
+    def __init__(self, chain) -> None:
+        self.fc = float_chain(chain)
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        return np.array(self.fc.mass_matrix(q))
+
+    def rnea(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        return np.array(self.fc.rnea(q, qd, qdd, GRAVITY))
+
+
+def test_float_forward_dynamics_matches_mujoco() -> None:
+    """Both arms: M and the bias of the float path equal MuJoCo's, and its forward dynamics is
+    MuJoCo's unconstrained acceleration (qacc_smooth) under an applied joint torque."""
+    mujoco = _mujoco()
+    wall, arm = default_wall_arm(), ArmDynamics()
+    for robot, chain, damping, names in (
+            ('buehgler', arm.chain, arm.damping, ('joint1', 'joint2', 'joint3')),
+            ('wall_arm', wall.chain, wall.damping, wall.names)):
+        model = mujoco.MjModel.from_xml_path(str(robot_model_path(robot)))
+        data = mujoco.MjData(model)
+        qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in names])
+        dof = np.array([model.jnt_dofadr[model.joint(n).id] for n in names])
+        fast = _FloatPath(chain)
+        rng = np.random.default_rng(5)
+        for _ in range(20):
+            q = rng.uniform(-2.5, 2.5, len(names))
+            qd, tau = rng.normal(size=len(names)) * 2.0, rng.normal(size=len(names)) * 10.0
+            assert_matches_mujoco(mujoco, model, data, qadr, dof, fast, damping, q, qd)
+            data.qfrc_applied[:] = 0.0
+            data.qfrc_applied[dof] = tau
+            mujoco.mj_forward(model, data)
+            qdd = fast.fc.forward_dynamics(q, qd, tau, GRAVITY, damping)
+            np.testing.assert_allclose(qdd, data.qacc_smooth[dof], rtol=1e-9, atol=1e-9)
+            data.qfrc_applied[:] = 0.0

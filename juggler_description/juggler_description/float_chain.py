@@ -59,8 +59,12 @@ def rotate(frame: Frame, v: Vec) -> Vec:
 
 
 def compose(frame: Frame, local: Frame) -> Frame:
-    """R R_local (columns)."""
-    return (rotate(frame, local[0]), rotate(frame, local[1]), rotate(frame, local[2]))
+    """R R_local (columns): ``rotate(frame, column)`` of each column, written out."""
+    (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = frame
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = local
+    return ((x0 * a0 + y0 * a1 + z0 * a2, x1 * a0 + y1 * a1 + z1 * a2, x2 * a0 + y2 * a1 + z2 * a2),
+            (x0 * b0 + y0 * b1 + z0 * b2, x1 * b0 + y1 * b1 + z1 * b2, x2 * b0 + y2 * b1 + z2 * b2),
+            (x0 * c0 + y0 * c1 + z0 * c2, x1 * c0 + y1 * c1 + z1 * c2, x2 * c0 + y2 * c1 + z2 * c2))
 
 
 def axis_frame(axis: Vec, angle: float) -> Frame:
@@ -153,21 +157,30 @@ class FloatChain:
         Each joint origin is fixed in the previous link, so it is carried by that link's motion;
         then the joint adds z qd to omega and z qdd + omega x z qd to its derivative.
         """
-        omega = omega_dot = prev = ZERO
-        acc = base_acc
+        # written out per component (the same operations in the same order as with the vector
+        # helpers, so the same bits): the helpers' calls cost more than the arithmetic
+        wx = wy = wz = ax_ = ay_ = az_ = px = py = pz = 0.0      # omega, omega_dot, prev
+        gx, gy, gz = base_acc                                      # the origin's acceleration
         omegas, omega_dots, accs_out = [], [], []
+        origins, axes = frames.origins, frames.axes
         for i in range(self.n):
-            o = frames.origins[i]
-            d = sub(o, prev)
-            acc = add3(acc, cross(omega_dot, d), cross(omega, cross(omega, d)))
-            z = frames.axes[i]
-            zqd = scale(z, rates[i])
-            omega_dot = add3(omega_dot, scale(z, accs[i]), cross(omega, zqd))
-            omega = add(omega, zqd)
-            omegas.append(omega)
-            omega_dots.append(omega_dot)
-            accs_out.append(acc)
-            prev = o
+            o = origins[i]
+            dx, dy, dz = o[0] - px, o[1] - py, o[2] - pz
+            ux, uy, uz = wy * dz - wz * dy, wz * dx - wx * dz, wx * dy - wy * dx  # omega x d
+            gx = gx + (ay_ * dz - az_ * dy) + (wy * uz - wz * uy)
+            gy = gy + (az_ * dx - ax_ * dz) + (wz * ux - wx * uz)
+            gz = gz + (ax_ * dy - ay_ * dx) + (wx * uy - wy * ux)
+            zx, zy, zz = axes[i]
+            rate, acc_i = rates[i], accs[i]
+            qx, qy, qz = zx * rate, zy * rate, zz * rate
+            ax_ = ax_ + zx * acc_i + (wy * qz - wz * qy)
+            ay_ = ay_ + zy * acc_i + (wz * qx - wx * qz)
+            az_ = az_ + zz * acc_i + (wx * qy - wy * qx)
+            wx, wy, wz = wx + qx, wy + qy, wz + qz
+            omegas.append((wx, wy, wz))
+            omega_dots.append((ax_, ay_, az_))
+            accs_out.append((gx, gy, gz))
+            px, py, pz = o
         return omegas, omega_dots, accs_out
 
     def rnea(self, q: Sequence[float], qd: Sequence[float], qdd: Sequence[float],
@@ -179,16 +192,25 @@ class FloatChain:
         omegas, omega_dots, accs = self.motion(frames, self.full(qd), self.full(qdd),
                                                (0.0, 0.0, gravity))
         forces, moments, offsets = [], [], []
+        inertia_times = self._inertia_times
         for i in range(self.n):
             mass, com, inertia = self._links[i]
             r = frames.rotations[i]
             omega, omega_dot = omegas[i], omega_dots[i]
-            c = rotate(r, com)
-            f = scale(add3(accs[i], cross(omega_dot, c), cross(omega, cross(omega, c))), mass)
+            wx, wy, wz = omega
+            bx, by, bz = omega_dot
+            gx, gy, gz = accs[i]
+            c = cx, cy, cz = rotate(r, com)
+            ux, uy, uz = wy * cz - wz * cy, wz * cx - wx * cz, wx * cy - wy * cx   # omega x c
+            f = fx, fy, fz = ((gx + (by * cz - bz * cy) + (wy * uz - wz * uy)) * mass,
+                              (gy + (bz * cx - bx * cz) + (wz * ux - wx * uz)) * mass,
+                              (gz + (bx * cy - by * cx) + (wx * uy - wy * ux)) * mass)
             forces.append(f)
-            moments.append(add3(self._inertia_times(r, inertia, omega_dot),
-                                cross(omega, self._inertia_times(r, inertia, omega)),
-                                cross(c, f)))
+            ix, iy, iz = inertia_times(r, inertia, omega_dot)
+            jx, jy, jz = inertia_times(r, inertia, omega)
+            moments.append((ix + (wy * jz - wz * jy) + (cy * fz - cz * fy),
+                            iy + (wz * jx - wx * jz) + (cz * fx - cx * fz),
+                            iz + (wx * jy - wy * jx) + (cx * fy - cy * fx)))
             offsets.append(c)
         tau = [0.0] * self.n
         f_out = n_out = ZERO
@@ -201,10 +223,115 @@ class FloatChain:
             tau[i] = dot(frames.axes[i], n_out)
         return [tau[i] for i in self.active]
 
+    def mass_matrix(self, q: Sequence[float]) -> list[list[float]]:
+        """M(q) of the active joints (eq. 1's inertia matrix; ``ChainDynamics.mass_matrix``) by the
+        composite-rigid-body algorithm on the kept frames, one pass from the tip.
+
+        Composite C_j = links j..n (rigid when only joint j accelerates), kept about the world
+        origin: mass m, first moment h = sum m_k c_k and inertia J = sum I_k + m_k (|c_k|^2 E -
+        c_k c_k^T). A unit acceleration of joint j (axis z_j through o_j, the chain at rest)
+        needs the force F_j = z_j x h - m (z_j x o_j) and the moment about the origin
+        N_j = J z_j - h x (z_j x o_j); joint i <= j carries M_ij = z_i . (N_j - o_i x F_j)
+        = z_i . N_j - F_j . (z_i x o_i). Locked joints' links join the composites, their
+        columns are not coordinates.
+        """
+        frames = self.frames(q)
+        mass_c, h = 0.0, ZERO
+        jxx = jyy = jzz = jxy = jxz = jyz = 0.0
+        columns: dict[int, tuple[Vec, Vec]] = {}
+        screws: dict[int, tuple[Vec, Vec]] = {}
+        active = set(self.active)
+        for i in reversed(range(self.n)):
+            mass, com, inertia = self._links[i]
+            r = frames.rotations[i]
+            cx, cy, cz = c = add(frames.origins[i], rotate(r, com))
+            ri = compose(r, inertia)             # columns of R I; R I R^T below
+            x, y, z = r
+            jxx += ri[0][0] * x[0] + ri[1][0] * y[0] + ri[2][0] * z[0] + mass * (cy * cy + cz * cz)
+            jyy += ri[0][1] * x[1] + ri[1][1] * y[1] + ri[2][1] * z[1] + mass * (cx * cx + cz * cz)
+            jzz += ri[0][2] * x[2] + ri[1][2] * y[2] + ri[2][2] * z[2] + mass * (cx * cx + cy * cy)
+            jxy += ri[0][0] * x[1] + ri[1][0] * y[1] + ri[2][0] * z[1] - mass * cx * cy
+            jxz += ri[0][0] * x[2] + ri[1][0] * y[2] + ri[2][0] * z[2] - mass * cx * cz
+            jyz += ri[0][1] * x[2] + ri[1][1] * y[2] + ri[2][1] * z[2] - mass * cy * cz
+            mass_c += mass
+            h = add(h, scale(c, mass))
+            if i not in active:
+                continue
+            a = frames.axes[i]
+            ao = cross(a, frames.origins[i])
+            ja = (jxx * a[0] + jxy * a[1] + jxz * a[2], jxy * a[0] + jyy * a[1] + jyz * a[2],
+                  jxz * a[0] + jyz * a[1] + jzz * a[2])
+            columns[i] = (sub(cross(a, h), scale(ao, mass_c)), sub(ja, cross(h, ao)))
+            screws[i] = (a, ao)
+        order = self.active
+        m = [[0.0] * len(order) for _ in order]
+        for col, j in enumerate(order):
+            force, moment = columns[j]
+            for row in range(col + 1):
+                a, ao = screws[order[row]]
+                m[row][col] = m[col][row] = dot(a, moment) - dot(force, ao)
+        return m
+
+    def forward_dynamics(self, q: Sequence[float], qd: Sequence[float], tau: Sequence[float],
+                         gravity: float, damping: Sequence[float]) -> list[float]:
+        """qdd = M^-1 (tau - C qd - N - D qd) of the active joints
+        (``ChainDynamics.forward_dynamics``): the bias by :meth:`rnea` at zero acceleration and
+        M by :meth:`mass_matrix`, both on one forward-kinematics pass, solved by Cholesky."""
+        rates = _floats(qd)
+        bias = self.rnea(q, rates, [0.0] * len(rates), gravity)
+        rhs = [t - b - d * v for t, b, d, v in zip(_floats(tau), bias, _floats(damping), rates)]
+        return solve_spd(self.mass_matrix(q), rhs)
+
     @staticmethod
     def _inertia_times(r: Frame, inertia: Frame, v: Vec) -> Vec:
-        """(R I R^T) v, without forming the world inertia."""
-        return rotate(r, rotate(inertia, (dot(r[0], v), dot(r[1], v), dot(r[2], v))))
+        """(R I R^T) v, without forming the world inertia (written out: the same operations as
+        rotate(r, rotate(inertia, (r_x . v, r_y . v, r_z . v))))."""
+        x, y, z = r
+        v0, v1, v2 = v
+        a = x[0] * v0 + x[1] * v1 + x[2] * v2
+        b = y[0] * v0 + y[1] * v1 + y[2] * v2
+        c = z[0] * v0 + z[1] * v1 + z[2] * v2
+        i0, i1, i2 = inertia
+        e0 = i0[0] * a + i1[0] * b + i2[0] * c
+        e1 = i0[1] * a + i1[1] * b + i2[1] * c
+        e2 = i0[2] * a + i1[2] * b + i2[2] * c
+        return (x[0] * e0 + y[0] * e1 + z[0] * e2,
+                x[1] * e0 + y[1] * e1 + z[1] * e2,
+                x[2] * e0 + y[2] * e1 + z[2] * e2)
+
+
+def solve_spd(m: list[list[float]], b: list[float]) -> list[float]:
+    """x with m x = b for a symmetric positive-definite m (Cholesky, m = L L^T); a matrix that is
+    not positive definite (no mass matrix is) is refused."""
+    n = len(b)
+    low: list[list[float]] = []
+    for i in range(n):
+        li = [0.0] * n
+        mi = m[i]
+        for j in range(i + 1):
+            lj = li if j == i else low[j]
+            s = mi[j]
+            for k in range(j):
+                s -= li[k] * lj[k]
+            if j < i:
+                li[j] = s / lj[j]
+            elif s > 0.0:
+                li[i] = math.sqrt(s)
+            else:
+                raise ValueError(f'not positive definite: pivot {s!r} at {i}')
+        low.append(li)
+    y = [0.0] * n
+    for i in range(n):
+        s, li = b[i], low[i]
+        for k in range(i):
+            s -= li[k] * y[k]
+        y[i] = s / li[i]
+    for i in reversed(range(n)):
+        s = y[i]
+        for k in range(i + 1, n):
+            s -= low[k][i] * y[k]
+        y[i] = s / low[i][i]
+    return y
 
 
 _CACHE: dict[int, tuple[SerialChain, FloatChain]] = {}
@@ -222,4 +349,4 @@ def float_chain(chain: SerialChain) -> FloatChain:
 
 
 __all__ = ['ChainFrames', 'FloatChain', 'Frame', 'Vec', 'add', 'add3', 'axis_frame', 'compose',
-           'cross', 'dot', 'float_chain', 'rotate', 'scale', 'sub']
+           'cross', 'dot', 'float_chain', 'rotate', 'scale', 'solve_spd', 'sub']

@@ -30,6 +30,7 @@ parameter file and the project's shared models only (no ROS):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -37,6 +38,7 @@ import numpy as np
 
 from juggler_description.buehgler_kinematics import buehgler_chain, load_arm_datasheet
 from juggler_description.chain_dynamics import ChainDynamics
+from juggler_description.float_chain import float_chain
 from juggler_description.serial_chain import SerialChain, geometric_jacobian
 from juggler_description.striker_surface import Surface, striker_model, wall
 from juggler_description.wall_arm_kinematics import load_wall_arm
@@ -97,7 +99,10 @@ class RigidBodyWorld:
                              f'{list(self.joint_names)}')
         self.chain = params.chain
         self.dynamics = ChainDynamics(params.chain, params.damping, GRAVITY)
+        self._float_chain = float_chain(params.chain)   # the same model in plain floats
+        self._damping = params.damping.tolist()
         self.torque_max = params.torque_max
+        self._torque_max = params.torque_max.tolist()
         self.timestep = float(timestep)
         self.n_balls = int(n_balls)
         self.radius = BALL_RADIUS
@@ -111,7 +116,9 @@ class RigidBodyWorld:
             the_wall = wall()
             self.faces.append(_Face('wall', float(wall_restitution), lambda q: the_wall, False))
         self.on_step: Callable[[float], None] | None = None
-        self._surface_cache: list[tuple[bytes, list[Surface]]] = [(b'', [])]
+        self._surface_cache: list[tuple[bytes, list[_Plane]]] = [(b'', [])]
+        self._fixed = [_Plane.of(face.surface(self.robot.home_q)) for face in self.faces]
+        self._reach = _StrikerReach(self.chain, striker.surface)
         self.steps = 0
         self.q = np.asarray(self.robot.home_q, float).copy()
         self.qd = np.zeros_like(self.q)
@@ -133,29 +140,35 @@ class RigidBodyWorld:
         return JointState(self.joint_names, self.q.copy(), self.qd.copy(), self.tau.copy())
 
     def clamp_torques(self, torques: Array) -> Array:
-        tau = np.asarray(torques, float).reshape(-1)
-        if tau.shape[0] != len(self.joint_names) or not np.all(np.isfinite(tau)):
+        tau = np.asarray(torques, float).reshape(-1).tolist()   # floats: numpy's calls cost more
+        if len(tau) != len(self.joint_names) or not all(map(math.isfinite, tau)):
             raise ValueError(f'expected {len(self.joint_names)} finite torques, got {torques!r}')
-        return np.clip(tau, -self.torque_max, self.torque_max)
+        return np.array([min(max(t, -m), m) for t, m in zip(tau, self._torque_max)])
 
     def step(self, torques: Array, n_steps: int = 1) -> list[ImpactEvent]:
         """Apply ``torques`` for ``n_steps`` physics steps; the impacts in them, in time order."""
         self.tau = self.clamp_torques(torques)
         h = self.timestep
         events: list[ImpactEvent] = []
-        qdd = self.dynamics.forward_dynamics(self.q, self.qd, self.tau)
+        qdd = np.array(self._float_chain.forward_dynamics(self.q, self.qd, self.tau, GRAVITY,
+                                                          self._damping))
+        # the balls the striker cannot reach in these steps skip its face (no kinematics)
+        near = self._reach.near(self._float_chain.frames(self.q).tool_origin, self.qd, qdd,
+                                n_steps * h, self.balls, self.radius)
         for _ in range(n_steps):
             q0, qd0 = self.q, self.qd
             self.qd = qd0 + h * qdd
             self.q = q0 + h * self.qd
             t0 = self.time
             self.steps += 1
-            flying = np.flatnonzero(self.active & ~self.resting)
-            if flying.size:
-                before = self._surfaces(q0)
-                after = self._surfaces(self.q)
-                for i in flying:
-                    events += self._fly(int(i), t0, q0, self.q, before, after)
+            for i in range(self.n_balls):
+                if not self.active[i] or self.resting[i]:
+                    continue
+                if near[i]:
+                    before, after = self._surfaces(q0), self._surfaces(self.q)
+                else:
+                    before = after = self._fixed
+                events += self._fly(i, t0, q0, self.q, before, after, near[i])
             if self.on_step is not None:
                 self.on_step(self.time)
         return events
@@ -188,26 +201,30 @@ class RigidBodyWorld:
         return BallStates(self.balls[:, :3].copy(), self.balls[:, 3:].copy(), self.active.copy())
 
     # --- flight and impacts -------------------------------------------------------------
-    def _surfaces(self, q: Array) -> list[Surface]:
+    def _surfaces(self, q: Array) -> list[_Plane]:
         """Each face at joint positions q (the last two q's kept: a step's end is the next
         one's start)."""
         key = q.tobytes()
         for k, faces in self._surface_cache:
             if k == key:
                 return faces
-        faces = [face.surface(q) for face in self.faces]
+        faces = [_Plane.of(face.surface(q)) if face.moving else fixed
+                 for face, fixed in zip(self.faces, self._fixed)]
         self._surface_cache = [self._surface_cache[-1], (key, faces)]
         return faces
 
-    def _fly(self, i: int, t0: float, q0: Array, q1: Array, before: list[Surface],
-             after: list[Surface]) -> list[ImpactEvent]:
+    def _fly(self, i: int, t0: float, q0: Array, q1: Array, before: list[_Plane],
+             after: list[_Plane], moving: bool) -> list[ImpactEvent]:
         """Ball ``i`` through the step from t0 (arm q0 -> q1, the faces ``before`` and
-        ``after``): flight, at most one impact."""
+        ``after``; the moving ones only if ``moving``): flight, at most one impact."""
         h, w0 = self.timestep, self.balls[i]
         w1 = predict_ball(w0, h)
-        for face, s0, s1 in zip(self.faces, before, after):
-            d0 = float(s0.normal @ (w0[:3] - s0.point))
-            d1 = float(s1.normal @ (w1[:3] - s1.point)) - self.radius
+        b0, b1 = w0[:3].tolist(), w1[:3].tolist()
+        for face, p0, p1 in zip(self.faces, before, after):
+            if face.moving and not moving:
+                continue
+            d0 = p0.distance(b0)
+            d1 = p1.distance(b1) - self.radius
             if d0 <= 0.0 or d1 > 0.0:   # centre behind the face at the start, or not touching
                 continue
             # the touch: signed distance to the radius crosses zero, linear over the step
@@ -220,17 +237,77 @@ class RigidBodyWorld:
                  else np.zeros(3))
             if not s.contains(w[:3]) or float(s.normal @ (w[3:] - v)) >= 0.0:
                 continue   # beside the face, or already separating
-            after = impact_velocity(w[3:], v, s.normal, face.restitution)
+            after_v = impact_velocity(w[3:], v, s.normal, face.restitution)
             event = ImpactEvent(i, t0 + frac * h, t0 + frac * h, face.body, face.body, -1,
-                                point, s.normal.copy(), w[3:].copy(), after, v, v)
-            if not face.moving and float(s.normal @ after) < REST_SPEED:
+                                point, s.normal.copy(), w[3:].copy(), after_v, v, v)
+            if not face.moving and float(s.normal @ after_v) < REST_SPEED:
                 self.balls[i] = np.concatenate([w[:3], np.zeros(3)])
                 self.resting[i] = True
                 return [event]
-            self.balls[i] = predict_ball(np.concatenate([w[:3], after]), (1.0 - frac) * h)
+            self.balls[i] = predict_ball(np.concatenate([w[:3], after_v]), (1.0 - frac) * h)
             return [event]
         self.balls[i] = w1
         return []
+
+
+class _Plane:
+    """A face's plane as float triples: the signed distance test of every step, without numpy's
+    per-call cost on 3-vectors."""
+
+    __slots__ = ('normal', 'offset')
+
+    def __init__(self, normal: tuple[float, float, float], offset: float) -> None:
+        self.normal, self.offset = normal, offset
+
+    @classmethod
+    def of(cls, surface: Surface) -> _Plane:
+        n = surface.normal.tolist()
+        return cls((n[0], n[1], n[2]), float(surface.normal @ surface.point))
+
+    def distance(self, b: list[float]) -> float:
+        """n . (b - point)."""
+        n = self.normal
+        return n[0] * b[0] + n[1] * b[1] + n[2] * b[2] - self.offset
+
+
+class _StrikerReach:
+    """Whether a ball can meet the striker within the next few physics steps, from the chain's
+    tool origin alone (a bound, so a ball it calls far is one the face test would not touch).
+
+    The face is rigid in the last link: its points lie within ``rho`` of the tool origin T. A
+    joint i turning by dq_i moves a point x by at most |dq_i| |x - o_i|, and |x - o_i| <=
+    ``lever[i]`` = the chain's lengths outboard of joint i + rho, whatever the configuration.
+    Over a time s under constant qdd, joint i turns by at most s (|qd_i| + s |qdd_i|), the ball
+    moves by at most s |v| + g s^2 / 2. Far: |b - T| - rho - radius - both > ``MARGIN``.
+    """
+
+    MARGIN = 0.02   # m: the face's datasheet and the chain's parameter file may differ a little
+
+    def __init__(self, chain, surface: Callable[[Array], Surface]) -> None:
+        lengths = [float(np.linalg.norm(j.offset)) for j in chain.joints]
+        tool = float(np.linalg.norm(chain.tool_offset))
+        fc = float_chain(chain)
+        rho = 0.0
+        for q in np.random.default_rng(0).uniform(-np.pi, np.pi, size=(64, chain.dof)):
+            s = surface(q)
+            corner = float(np.hypot(*s.half_size))
+            rho = max(rho, float(np.linalg.norm(s.point - fc.frames(q).tool_origin)) + corner)
+        self.rho = rho
+        self.lever = [sum(lengths[k] for k in range(i + 1, len(lengths))) + tool + rho
+                      for i in chain.active]
+
+    def near(self, tool_origin: tuple[float, float, float], qd: Array, qdd: Array, s: float,
+             balls: Array, radius: float) -> list[bool]:
+        """Per ball (rows x, y, z, vx, vy, vz): whether it may meet the face within s."""
+        face = sum(lever * s * (abs(v) + s * abs(a))
+                   for lever, v, a in zip(self.lever, qd.tolist(), qdd.tolist()))
+        slack = self.rho + radius + face + 0.5 * GRAVITY * s * s + self.MARGIN
+        tx, ty, tz = tool_origin
+        near = []
+        for x, y, z, vx, vy, vz in balls.tolist():
+            reach = slack + s * math.sqrt(vx * vx + vy * vy + vz * vz)
+            near.append((x - tx) ** 2 + (y - ty) ** 2 + (z - tz) ** 2 <= reach * reach)
+        return near
 
 
 __all__ = ['ArmParameters', 'RigidBodyWorld', 'load_arm_parameters']

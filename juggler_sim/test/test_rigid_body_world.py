@@ -19,8 +19,14 @@ LEVEL = np.array([-1.3009, -1.5708, 0.0])   # the one_ball start: paddle level u
 
 
 def held(world: RigidBodyWorld, q: np.ndarray) -> np.ndarray:
-    """The torque that holds the arm at q (gravity + a stiff PD), from the world's own model."""
-    return world.dynamics.gravity_torque(world.q) + 400.0 * (q - world.q) - 20.0 * world.qd
+    """The torque that holds the arm at q (gravity + a PD of 40 rad/s, critically damped, on
+    each joint's own inertia), from the world's own model. One stiffness for all joints is not
+    stable under the world's explicit step (qdd held 2 ms): 20 N m s on joint 3's 0.0046 kg m^2
+    is a rate of 4300 / s, and the arm only stayed put while its equilibrium was exact to the
+    last bit."""
+    inertia = np.diag(world.dynamics.mass_matrix(world.q))
+    return (world.dynamics.gravity_torque(world.q)
+            + inertia * (1600.0 * (q - world.q) - 80.0 * world.qd))
 
 
 def test_a_dropped_ball_bounces_off_the_held_paddle_by_eq3():
@@ -91,3 +97,51 @@ def test_the_driver_imports_no_mujoco():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == 'False'
+
+
+@pytest.mark.parametrize('robot', ['buehgler', 'wall_arm'])
+def test_the_striker_reach_bounds_the_face(robot):
+    """Every corner of the face, over s under constant qdd, stays within the bound the world
+    skips the face test by (rho + the joints' levers times their turns) of the tool origin."""
+    world = RigidBodyWorld(robot)
+    reach, fc = world._reach, world._float_chain
+    rng = np.random.default_rng(4)
+    surface = world.faces[0].surface
+    for _ in range(40):
+        q0 = np.asarray(world.robot.home_q) + rng.normal(scale=1.0, size=len(world.joint_names))
+        qd, qdd = rng.normal(scale=4.0, size=q0.size), rng.normal(scale=200.0, size=q0.size)
+        s = 0.004
+        tool = np.array(fc.frames(q0).tool_origin)
+        bound = reach.rho + float(np.dot(reach.lever, s * (np.abs(qd) + s * np.abs(qdd))))
+        for t in np.linspace(0.0, s, 9):
+            face = surface(q0 + qd * t + 0.5 * qdd * t * t)
+            for u in (-1.0, 1.0):
+                for v in (-1.0, 1.0):
+                    corner = (face.point + u * face.half_size[0] * face.axes[:, 0]
+                              + v * face.half_size[1] * face.axes[:, 1])
+                    assert np.linalg.norm(corner - tool) <= bound
+
+
+def test_skipping_the_unreachable_face_changes_nothing():
+    """A swinging arm under dropped balls: the same impacts and the same ball states, bit for
+    bit, with the reach skip and with the face tested at every step; and the skip did skip."""
+    worlds = [RigidBodyWorld('buehgler', alpha=0.8) for _ in range(2)]
+    worlds[1]._reach.MARGIN = np.inf            # every ball near: the face tested every step
+    skipped = []
+    near = worlds[0]._reach.near
+    worlds[0]._reach.near = lambda *a: skipped.append(near(*a)) or skipped[-1]
+    events = [[], []]
+    for world, log in zip(worlds, events):
+        world.set_arm_state(LEVEL)
+        for k in range(1500):
+            if k % 250 == 0:
+                face = buehgler_paddle(world.q)
+                world.spawn_ball(0, face.point + (world.radius + 0.3) * face.normal)
+            swing = LEVEL + np.array([0.0, 0.15 * np.sin(k * 0.02), 0.1 * np.cos(k * 0.03)])
+            log += [(e.time, e.body, e.ball_velocity_after.tolist())
+                    for e in world.step(held(world, swing), 2)]
+            log.append(world.balls.tolist())
+    assert events[0] == events[1]
+    assert sum(e[1] == 'paddle' for e in events[0] if isinstance(e, tuple)) >= 5
+    flags = [f for step in skipped for f in step]
+    assert 0 < flags.count(False) < len(flags)
