@@ -11,8 +11,11 @@ parameter file and the project's shared models only (no ROS):
   the control period and clipped at the datasheet's ``torque_max``, as MuJoCo's Euler integrator
   does; the acceleration qdd is evaluated once per ``step`` call (one control period: the
   torque is constant over it, and M(q), C, N barely change in 2 ms), which halves the cost
-  of a numpy world that must keep up with the wall clock in real time. No joint range stops
-  and no friction beyond the datasheet's viscous ``damping``.
+  of a numpy world that must keep up with the wall clock in real time. It is the same model's
+  plain-float path (``juggler_description.float_chain``: M(q) by composite rigid bodies, the
+  bias by the float RNEA, both on one forward-kinematics pass, a Cholesky solve; pinned to
+  ``ChainDynamics`` and to MuJoCo by tests), a few times cheaper than numpy on 3-vectors. No joint
+  range stops and no friction beyond the datasheet's viscous ``damping``.
 * **Balls**: eq. (2)'s exact flight (``juggler_interfaces.ballistics.predict_ball``) between
   impacts; no drag, no spin, balls do not meet each other or the arm's links.
 * **Impacts**: eq. (3) (``ballistics.impact_velocity``) with the striking face of
@@ -20,10 +23,14 @@ parameter file and the project's shared models only (no ROS):
   fixed surfaces (the wall), and the floor plane. In each physics step a ball whose centre was in
   front of a face at the step's start, is within a ball radius of it at the end, moving into it,
   and projects onto the face, touches it at the time the signed distance crosses the radius
-  (linear in the step, the face's pose interpolated in joint space); its velocity jumps by eq. (3)
-  with the face's material-point velocity there (``serial_chain.geometric_jacobian``), and it flies
-  on for the rest of the step. A ball slower than ``REST_SPEED`` into the floor comes to rest on
-  it (no stream of ever smaller bounces).
+  (linear in the step, the face's pose interpolated in joint space); eq. (3) gives the jump
+  with the face's material-point velocity there (``serial_chain.geometric_jacobian``). The
+  contact lasts to the step's end, as MuJoCo's does (a real ball's ~1 ms): the ball flies on
+  into the face and its velocity turns there, the turn uniform over a physics step after the
+  touch, as the observer's ``contact_duration`` models it. A ball slower than ``REST_SPEED``
+  into the floor comes to rest on it (no stream of ever smaller bounces). A ball the striker
+  cannot reach within a ``step`` call (a bound from the chain's tool origin, ``_StrikerReach``)
+  skips the striker's kinematics altogether.
 * **Exposures**: ``on_step`` (if set) is called after every physics step with the world time,
   so a camera can take the balls' state at its own exposure instants.
 """
@@ -237,14 +244,20 @@ class RigidBodyWorld:
                  else np.zeros(3))
             if not s.contains(w[:3]) or float(s.normal @ (w[3:] - v)) >= 0.0:
                 continue   # beside the face, or already separating
+            # The contact lasts to the step's end: the ball flies on into the face and its
+            # velocity turns there by eq. (3)'s jump at the touch (the face's velocity there).
+            # MuJoCo's contact takes one physics step, a real ball's ~1 ms; the observer models
+            # the turn uniform over contact_duration after the touch. A turn at the touch itself
+            # put its anchor ~3 mm off (closing speed x contact_duration / 2): 70-110 cm/s
+            # errors one frame after (issue 12, docs/results.md).
             after_v = impact_velocity(w[3:], v, s.normal, face.restitution)
-            event = ImpactEvent(i, t0 + frac * h, t0 + frac * h, face.body, face.body, -1,
+            event = ImpactEvent(i, t0 + frac * h, t0 + h, face.body, face.body, -1,
                                 point, s.normal.copy(), w[3:].copy(), after_v, v, v)
             if not face.moving and float(s.normal @ after_v) < REST_SPEED:
                 self.balls[i] = np.concatenate([w[:3], np.zeros(3)])
                 self.resting[i] = True
                 return [event]
-            self.balls[i] = predict_ball(np.concatenate([w[:3], after_v]), (1.0 - frac) * h)
+            self.balls[i] = np.concatenate([w1[:3], w1[3:] + (after_v - w[3:])])
             return [event]
         self.balls[i] = w1
         return []

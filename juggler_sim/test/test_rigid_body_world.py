@@ -10,7 +10,7 @@ import pytest
 
 from juggler_description.serial_chain import geometric_jacobian
 from juggler_description.striker_surface import buehgler_paddle
-from juggler_interfaces.ballistics import GRAVITY
+from juggler_interfaces.ballistics import GRAVITY, predict_ball
 from juggler_sim.free_running_exposures import FreeRunningExposures
 from juggler_sim.rigid_body_world import RigidBodyWorld
 from juggler_sim.robots import floor_height
@@ -145,3 +145,25 @@ def test_skipping_the_unreachable_face_changes_nothing():
     assert sum(e[1] == 'paddle' for e in events[0] if isinstance(e, tuple)) >= 5
     flags = [f for step in skipped for f in step]
     assert 0 < flags.count(False) < len(flags)
+
+
+def test_the_velocity_turns_at_the_end_of_the_touching_step():
+    """The contact lasts to the physics step's end (MuJoCo's one-step contact, the observer's
+    contact_duration): the ball flies on into the face over that step, then carries eq. (3)'s
+    jump at the touch; the event keeps the touch time and the velocities there."""
+    world = RigidBodyWorld('buehgler', alpha=0.8)
+    world.set_arm_state(LEVEL)
+    face = buehgler_paddle(LEVEL)
+    world.spawn_ball(0, face.point + (world.radius + 0.3) * face.normal)
+    events = []
+    while not events:
+        w_start = world.balls[0].copy()
+        events = world.step(held(world, LEVEL), 1)
+    [e] = events
+    flown = predict_ball(w_start, world.timestep)
+    assert e.time < world.time and e.end_time == pytest.approx(world.time)
+    np.testing.assert_allclose(world.balls[0, :3], flown[:3], atol=1e-15)
+    np.testing.assert_allclose(world.balls[0, 3:],
+                               flown[3:] + e.ball_velocity_after - e.ball_velocity_before,
+                               atol=1e-12)
+    assert face.normal @ (world.balls[0, :3] - buehgler_paddle(world.q).point) < world.radius
