@@ -1,7 +1,10 @@
 """Benchmark of the simulator core: physics steps/s and stereo render pairs/s (medians over
 repeats).
 
-Run ``python -m juggler_sim.bench [--repeats 5] [--steps 20000] [--pairs 100] [--balls 2]``.
+Run ``python -m juggler_sim.bench [--repeats 5] [--steps 20000] [--pairs 100] [--balls 2]``;
+``--rigid-body N``: instead, the rigid_body driver's world (``RigidBodyWorld.step`` of one 2 ms
+control period, a PD-driven swinging arm, a ball dropped past the paddle every 0.6 s), CPU time
+per call (``time.process_time``), median and mean over N calls, both robots.
 """
 
 from __future__ import annotations
@@ -13,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scene import SceneOptions
-from .stereo_rig import StereoRenderer
-from .world import SimWorld
+from juggler_sim.scene import SceneOptions
+from juggler_sim.stereo_rig import StereoRenderer
+from juggler_sim.world import SimWorld
 
 
 @dataclass
@@ -76,6 +79,30 @@ def bench_render(n_balls: int = 2, pairs: int = 100, repeats: int = 5) -> float:
     return statistics.median(rates)
 
 
+def bench_rigid_body(robot: str, calls: int) -> tuple[float, float]:
+    """(median, mean) CPU seconds of one ``RigidBodyWorld.step(tau, 2)`` (see the module doc)."""
+    import math
+
+    from juggler_sim.rigid_body_world import RigidBodyWorld
+    world = RigidBodyWorld(robot, 1)
+    q0 = np.array(world.robot.home_q, float)
+    hold = world.dynamics.gravity_torque(q0)
+    inertia = np.diag(world.dynamics.mass_matrix(q0))
+    drop = [0.05, 0.45, 1.2] if robot == 'buehgler' else [0.8, 0.0, 1.2]
+    times = []
+    for k in range(calls + 200):
+        if k % 300 == 0:
+            world.set_arm_state(q0)
+            world.spawn_ball(0, drop)
+        target = q0 + 0.2 * np.sin(2.0 * math.pi * 1.5 * k * 0.002 + np.arange(q0.size))
+        tau = hold + inertia * (900.0 * (target - world.q) - 60.0 * world.qd)
+        t0 = time.process_time()
+        world.step(tau, 2)
+        if k >= 200:   # warm-up left out
+            times.append(time.process_time() - t0)
+    return statistics.median(times), statistics.fmean(times)
+
+
 def run(n_balls: int = 2, steps: int = 20000, pairs: int = 100, repeats: int = 5) -> BenchResult:
     """Both benchmarks."""
     sps, servo, raw = bench_physics(n_balls, steps, repeats)
@@ -89,7 +116,15 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument('--steps', type=int, default=20000)
     ap.add_argument('--pairs', type=int, default=100)
     ap.add_argument('--balls', type=int, default=2)
+    ap.add_argument('--rigid-body', type=int, default=0, metavar='N',
+                    help='time the rigid_body world over N control periods instead')
     a = ap.parse_args(argv)
+    if a.rigid_body:
+        for robot in ('buehgler', 'wall_arm'):
+            median, mean = bench_rigid_body(robot, a.rigid_body)
+            print(f'rigid_body world {robot}: {median * 1e3:.3f} ms CPU median, '
+                  f'{mean * 1e3:.3f} ms mean per 2 ms control period ({a.rigid_body} periods)')
+        return
     res = run(a.balls, a.steps, a.pairs, a.repeats)
     for label, rate in (('SimWorld.step', res.steps_per_s),
                         ('SimWorld.step + Python PD servo', res.servo_steps_per_s),
