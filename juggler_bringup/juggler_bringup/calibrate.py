@@ -28,11 +28,20 @@ import argparse
 import math
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
+
+from juggler_bringup.lockstep_progress import (
+    STALL_S,
+    START_S,
+    DriverDied,
+    DriverStalled,
+    ProgressWatchdog,
+)
 
 if TYPE_CHECKING:
     from juggler_control.arm_identification import MotionData
@@ -156,12 +165,19 @@ _FAR_BALL = {
 
 
 def live_excitation(robot: str, nominal, excitation, sim_params: dict | None = None,
-                    log_dir: Path | None = None, datasheet: str = '', timeout_factor: float = 60.0):
+                    log_dir: Path | None = None, datasheet: str = '',
+                    stall_timeout: float = STALL_S, start_timeout: float = START_S,
+                    on_started: Callable[[Path, ProgressWatchdog], None] | None = None):
     """Run ``excitation`` through the real graph: the simulator and the torque controller as
     processes (lockstep), this process publishing the reference one control period ahead of each
     joint state (as a law does) and recording the states and the commands; returns (t, q, qd, tau).
 
     ``sim_params``: extra simulator parameters (the perturbed rig's ``arm_parameters``, say).
+    It waits as long as the joint states' sim time advances, however slowly (lockstep on a loaded
+    machine), printing progress every 15 s; no new state for ``stall_timeout`` wall s
+    (``start_timeout`` before the first) raises :class:`DriverStalled`, a node that exits
+    :class:`DriverDied`. ``on_started(log_dir, watchdog)`` is called once the processes are
+    started (the watchdog's ``sim_time`` is the run's progress).
     """
     import os
 
@@ -220,15 +236,30 @@ def live_excitation(robot: str, nominal, excitation, sim_params: dict | None = N
     node.create_subscription(JointTorqueCommand, topics.JOINT_TORQUE_CMD, on_torque, qos.COMMAND)
     log_dir = log_dir or launcher.default_log_dir('calibrate_arm')
     end_ns = int(excitation.duration * 1e9)
-    deadline = time.monotonic() + 30.0 + timeout_factor * excitation.duration
+    watchdog = ProgressWatchdog('calibrate arm --live: excitation', excitation.duration,
+                                start_s=start_timeout, stall_s=stall_timeout)
     try:
         with launcher.GraphProcesses(scenario, log_dir, env) as graph:
-            while not states or max(states) < end_ns:
+            if on_started is not None:
+                on_started(log_dir, watchdog)
+            newest = 0
+            while newest < end_ns:
                 rclpy.spin_once(node, timeout_sec=0.1)
-                if graph.dead():
-                    raise RuntimeError(f'a graph node died (logs in {log_dir})')
-                if time.monotonic() > deadline:
-                    raise RuntimeError(f'the excitation did not finish in time (logs in {log_dir})')
+                if states:
+                    newest = max(newest, max(states))
+                dead = graph.dead()
+                if dead:
+                    p = dead[0]
+                    raise DriverDied(
+                        f'calibrate arm --live: {p.name} exited (code {p.process.returncode}) '
+                        f'at sim {newest * 1e-9:.3f} s of {excitation.duration:.3f} s; last lines '
+                        f'of {p.log_path}:\n{p.tail()}')
+                try:
+                    line = watchdog.update(newest * 1e-9 if states else None)
+                except DriverStalled as exc:
+                    raise DriverStalled(f'{exc} (logs in {log_dir})', exc.sim_time) from None
+                if line:
+                    print(line, flush=True)
     finally:
         node.destroy_node()
         rclpy.shutdown()
@@ -251,6 +282,26 @@ def _split_held_out(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarra
     if held_out <= 0:
         return fit_data, None
     return fit_data, MotionData.from_states(t[split:], q[split:], qd[split:], tau[split:])
+
+
+#: a live run that never got its first joint state (a DDS match that never came) is started
+#: again this often in all, as the experiments' runs are
+LIVE_ATTEMPTS = 3
+
+
+def _live_retrying(args: argparse.Namespace, nominal, exc, sim_params: dict):
+    """``live_excitation``, started again while it stalls before its first sample."""
+    for k in range(1, LIVE_ATTEMPTS + 1):
+        try:
+            return live_excitation(args.robot, nominal, exc, sim_params,
+                                   datasheet=args.datasheet or '',
+                                   stall_timeout=args.stall_timeout,
+                                   start_timeout=args.start_timeout)
+        except DriverStalled as error:
+            if error.sim_time is not None or k == LIVE_ATTEMPTS:
+                raise
+            print(f'{error}; starting again ({k + 1}/{LIVE_ATTEMPTS})', flush=True)
+    raise AssertionError('not reached')
 
 
 def _perturb(args: argparse.Namespace) -> int:
@@ -320,9 +371,11 @@ def _arm(args: argparse.Namespace) -> int:
     elif args.live:
         exc, _ = design_excitation(nominal, duration=args.duration, seed=args.seed)
         sim_params = {'arm_parameters': str(Path(args.sim_arm).resolve())} if args.sim_arm else {}
-        t, q, qd, tau = live_excitation(
-            args.robot, nominal, exc, sim_params, datasheet=args.datasheet or ""
-        )
+        try:
+            t, q, qd, tau = _live_retrying(args, nominal, exc, sim_params)
+        except (DriverStalled, DriverDied) as error:
+            print(f'juggler calibrate arm: {error}', file=sys.stderr)
+            return 4
         fit_data, held = _split_held_out(t, q, qd, tau, args.held_out)
         source = f'the simulator and torque controller processes (arm {args.sim_arm or "nominal"})'
     elif args.simulate:
@@ -563,6 +616,11 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument('--duration', type=float, default=20.0, help='excitation seconds')
     a.add_argument('--seed', type=int, default=1)
     a.add_argument('--max-condition', type=float, default=1000.0)
+    a.add_argument('--stall-timeout', type=float, default=STALL_S, metavar='S',
+                   help='with --live: wall s without a new joint state before the driver counts '
+                        f'as stalled (lockstep: waits as long as sim time advances) ({STALL_S:g})')
+    a.add_argument('--start-timeout', type=float, default=START_S, metavar='S',
+                   help=f'with --live: wall s to the first joint state ({START_S:g})')
     a.add_argument(
         "--held-out", type=float, default=0.25, help="with --bag: fraction kept for validation"
     )
