@@ -54,6 +54,9 @@ class RowScores:
     wall_hit_rms_cm: tuple[float, float] | None
     sim_s: float
     wall_s: float
+    #: the simulator the row ran on: 'perturbed' (the rig calibrated), or 'nominal' (the
+    #: simulator as the nominal files say: the reference the goals compare with)
+    rig: str = 'perturbed'
 
 
 def tracking_rms(bag: Path, robot: str) -> np.ndarray:
@@ -91,7 +94,7 @@ def tracking_rms(bag: Path, robot: str) -> np.ndarray:
 
 
 def juggle(robot: str, label: str, overrides: list[str], out: Path, strikes: int,
-           seed: int, reuse: bool = False) -> tuple[RowScores, Path]:
+           seed: int, reuse: bool = False, rig: str = 'perturbed') -> tuple[RowScores, Path]:
     """Run the robot's scenario (lockstep, dropped balls put back) until ``strikes`` striker
     impacts; score it from the bag (``reuse``: the bag an earlier run left, if complete)."""
     from juggler_bringup.bag_analysis import analyze_bag, apex_stats
@@ -138,7 +141,7 @@ def juggle(robot: str, label: str, overrides: list[str], out: Path, strikes: int
         ball.strikes if ball else 0, ball.drops if ball else 0,
         None if apex is None else 100 * apex,
         None if wall_rms is None else (100 * wall_rms[0], 100 * wall_rms[1]),
-        result.sim_time, result.wall_time)
+        result.sim_time, result.wall_time, rig)
     return row, result.bag
 
 
@@ -200,9 +203,10 @@ def write_truth_files(robot: str, rig: Path) -> Path:
 
 def prove(robot: str, out: Path, strikes: int, seed: int, log: list[str],
           reuse: bool = False, restitution_strikes: int = 10,
-          truth: bool = False) -> list[RowScores]:
+          truth: bool = False, nominal_rig: bool = False) -> list[RowScores]:
     """Steps 1-6 of the module docstring for one robot; the rows nominal / calibrated (and, with
-    ``truth``, the control row: the same run with the rig's true files, :func:`write_truth_files`).
+    ``truth``, the control row: the same run with the rig's true files, :func:`write_truth_files`;
+    with ``nominal_rig``, the reference: the nominal files on the simulator they describe).
     ``reuse``: keep the files and bags an earlier proof in ``out`` left."""
     from juggler_bringup.calibrate import main as calibrate
 
@@ -240,6 +244,9 @@ def prove(robot: str, out: Path, strikes: int, seed: int, log: list[str],
     (rig / 'calibrated_overrides.txt').write_text('\n'.join(full) + '\n', encoding='utf-8')
     calibrated, _ = juggle(robot, 'calibrated', sim + full, runs, strikes, seed, reuse)
     rows = [nominal, calibrated]
+    if nominal_rig:
+        rows.insert(0, juggle(robot, 'nominal_rig', [], runs, strikes, seed, reuse,
+                              rig='nominal')[0])
     if truth:
         rows.append(truth_row(robot, out, strikes, seed, reuse))
     return rows
@@ -269,7 +276,8 @@ def table(rows: dict[str, list[RowScores]]) -> list[str]:
              '|---|---|---|---|---|---|---|---|---|']
     for robot, pair in rows.items():
         for r in pair:
-            lines.append(f'| {SCENARIOS[robot]}, perturbed, {r.label} | {r.tracking_mrad} | '
+            label = 'nominal files' if r.rig == 'nominal' else r.label
+            lines.append(f'| {SCENARIOS[robot]}, {r.rig}, {label} | {r.tracking_mrad} | '
                          f'{_cell(r.observer_mm, ".2f")} | {r.strikes} | {r.drops} | '
                          f'{_cell(r.apex_rms_cm, ".2f")} | {_cell(r.wall_hit_rms_cm, ".2f")} | '
                          f'{r.sim_s:.1f} | {r.wall_s:.0f} |')
@@ -290,6 +298,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--truth', action='store_true',
                         help='a third row per robot: the same run with the rig\'s true files '
                              '(arm_truth.yaml, the cameras\' true pose, the set restitutions)')
+    parser.add_argument('--nominal-rig', action='store_true',
+                        help='a reference row per robot: the nominal files on the nominal '
+                             '(unperturbed) simulator, what the calibrated row should match')
     parser.add_argument('--reuse', action='store_true',
                         help='keep the calibrated files and complete bags of an earlier proof')
     args = parser.parse_args(argv)
@@ -297,7 +308,8 @@ def main(argv: list[str] | None = None) -> int:
     wall0, cpu0 = time.monotonic(), time.process_time()
     log: list[str] = []
     rows = {robot: prove(robot, out, args.strikes, args.seed, log, args.reuse,
-                         args.restitution_strikes, args.truth) for robot in args.robot}
+                         args.restitution_strikes, args.truth, args.nominal_rig)
+            for robot in args.robot}
     lines = table(rows)
     lines.append('')
     lines += log

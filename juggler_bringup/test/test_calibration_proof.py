@@ -51,9 +51,12 @@ def test_table_has_a_row_per_run() -> None:
                          RowScores('calibrated', [0.1, 0.3, 0.5], 1.5, 25, 0, 0.4, None, 20.0,
                                    60)],
             'wall_arm': [RowScores('calibrated', [0.2] * 5, None, 23, 0, None, (0.5, 0.9), 15.0,
-                                   300)]}
+                                   300),
+                         RowScores('nominal_rig', [0.2] * 5, 1.2, 23, 0, None, (0.4, 0.3), 15.0,
+                                   300, rig='nominal')]}
     lines = table(rows)
-    assert len(lines) == 5
+    assert len(lines) == 6
+    assert lines[5].startswith('| wall, nominal, nominal files | ')
     assert '| one_ball, perturbed, nominal | [3.0, 4.0, 40.0] | 30.00 | 20 | 3 | 4.20 | - |' \
         in lines[2]
     assert '(0.50, 0.90)' in lines[4] and '| - |' in lines[4]

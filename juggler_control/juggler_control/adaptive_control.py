@@ -46,11 +46,16 @@ class AdaptiveInverseDynamics:
     lam: Array               # Lambda (1/s), per joint
     torque_max: Array
 
+    #: control periods in which a joint's torque was clipped (the estimate was held)
+    saturated: int = 0
+
     def torque(
         self, q: Array, qd: Array, q_d: Array, qd_d: Array, qdd_d: Array, dt: float
     ) -> Array:
         """The clipped torque for this control period; integrates beta_hat over dt (explicit
-        Euler)."""
+        Euler), except in a period whose torque is clipped: the adaptation law assumes tau was
+        applied, and integrating s while the drive saturates winds beta_hat up (seen on the wall
+        arm: all five joints at their limits 0.4 s in, the estimate 55x off)."""
         e, ed = q - q_d, qd - qd_d
         s = ed + self.lam * e
         v, a = qd_d - self.lam * e, qdd_d - self.lam * ed
@@ -58,8 +63,30 @@ class AdaptiveInverseDynamics:
             0
         ]
         tau = y @ self.beta - self.kd * s
-        self.beta = self.beta - dt * self.gamma * (y.T @ s)
-        return np.clip(tau, -self.torque_max, self.torque_max)
+        clipped = np.clip(tau, -self.torque_max, self.torque_max)
+        if np.array_equal(clipped, tau):
+            self.beta = self.beta - dt * self.gamma * (y.T @ s)
+        else:
+            self.saturated += 1
+        return clipped
+
+
+def adaptation_gains(y: Array, mass_diagonal: Array, bandwidth: float) -> Array:
+    """Gamma (one gain per base parameter) from the base regressor ``y`` (N, dof, p) along the
+    reference and the joints' inertias M_jj.
+
+    Near the reference each joint's sliding variable obeys M_jj s'' + K_D s' + (Y Gamma Y^T)_jj s
+    ~ 0 (the estimate's error acts as an integral of s): the adaptation is a spring of frequency
+    sqrt((Y Gamma Y^T)_jj / M_jj). With Gamma_k = bandwidth^2 / (p mean_n sum_j Y_njk^2 / M_jj)
+    that frequency is at most ``bandwidth`` on average on every joint, so the light wrist is
+    adapted as gently as the shoulder. (Normalising by mean(Y_k^2) alone, as first done for the
+    Buehgler, leaves the joint's inertia out: on the wall arm's racket-roll joint, M_jj ~ 7e-4 kg
+    m^2, the spring was ~60 rad/s against K_D / M_jj = 20 /s and the estimate diverged.)
+    """
+    y = np.asarray(y, dtype=float)
+    m = np.asarray(mass_diagonal, dtype=float)
+    weight = np.mean(np.sum(y**2 / m[None, :, None], axis=1), axis=0)
+    return bandwidth**2 / (y.shape[-1] * np.maximum(weight, 1e-12 * weight.max()))
 
 
 @dataclass
@@ -108,4 +135,4 @@ def run_adaptive(
     return run
 
 
-__all__ = ['AdaptiveInverseDynamics', 'AdaptiveRun', 'run_adaptive']
+__all__ = ['AdaptiveInverseDynamics', 'AdaptiveRun', 'adaptation_gains', 'run_adaptive']
