@@ -1,23 +1,26 @@
-"""The seed's identification beside least squares, on the perturbed numpy arm (issue 13, item 2).
+"""The seed's identification beside least squares, on the perturbed arm (issue 13, item 2).
 
     .venv/bin/python scripts/adaptive_identification.py ROBOT [--duration 20] [--rate 250]
 
 ROBOT's arm perturbed as ``juggler calibrate perturb`` does it (seed 13: masses and inertias
-+-25 %, com <= 1 cm, viscous 3x + 0.05, Coulomb 2 % of the torque limits) is the plant
-(``arm_plant.ArmPlant``). The adaptive inverse-dynamics controller (``adaptive_control``, from the
-nominal file's base parameters) tracks an excitation (``design_excitation`` seed 1) and adapts;
-least squares (``arm_identification.identify``) fits the same run's samples. Printed for each
-estimate (nominal, adaptive at the end, least squares, the truth): the relative base-parameter
-error against the truth, the held-out torque RMS (a second excitation, seed 101) and the tracking
-RMS when the same Slotine-Li controller, adaptation off, tracks the held-out excitation with it;
-and the adaptive run's own tracking RMS in its first and last quarter.
++-25 %, com <= 1 cm, viscous 3x + 0.05, Coulomb 2 % of the torque limits) is the plant (the
+MuJoCo arm, ``--plant mujoco``, or ``arm_plant.ArmPlant``). The adaptive inverse-dynamics
+controller (``adaptive_control``, from the nominal file's base parameters) tracks an excitation
+(``design_excitation`` seed 1) and adapts; least squares (``arm_identification.identify``) fits
+the same run's samples. Printed for each estimate (nominal, adaptive at the end, least squares,
+the truth): the relative base-parameter error against the truth, the held-out torque RMS (a
+second excitation, seed 101) and the tracking RMS when the same Slotine-Li controller,
+adaptation off, tracks the held-out excitation with it; and the adaptive run's own tracking RMS
+in its first and last quarter.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -46,12 +49,36 @@ def gains(nominal, base, exc, bandwidth: float, kd_scale: float, lam: float):
     return kd_scale * m, adaptation_gains(y, m, bandwidth), np.full(nominal.dof, lam)
 
 
-def track(nominal, truth, base, beta, exc, kd, lam, rate):
+def plant_maker(kind: str, robot: str, truth, workdir: Path):
+    """plant(q0) -> step(tau, dt) -> (q, qd): the numpy arm, or the MuJoCo arm of juggler_sim with
+    the truth's inertials and friction (what ``calibrate arm --simulate`` runs; ~100x cheaper
+    per period than the numpy arm's 2.5e-4 s explicit substeps)."""
+    if kind == 'numpy':
+        return lambda q0: ArmPlant(truth, q0).step
+    from juggler_control.arm_parameter_file import write_parameter_file
+    from juggler_sim.scene import SceneOptions
+    from juggler_sim.world import SimWorld
+
+    path = write_parameter_file(truth, workdir / f'{robot}_truth.yaml', '# perturbed, seed 13')
+    world = SimWorld(SceneOptions(robot=robot, n_balls=1, cameras=False),
+                     arm_parameters=str(path))
+
+    def make(q0):
+        world.set_arm_state(q0, np.zeros(len(q0)))
+
+        def step(tau, dt):
+            world.step(tau, int(round(dt / world.timestep)))
+            state = world.joint_state()
+            return state.q.copy(), state.qd.copy()
+        return step
+    return make
+
+
+def track(nominal, base, beta, exc, kd, lam, rate, plant):
     """The Slotine-Li controller with ``beta`` frozen on the truth's plant: the run's samples."""
     ctl = AdaptiveInverseDynamics(nominal.chain, base, beta.copy(), np.zeros(base.count), kd, lam,
                                   nominal.torque_max)
-    return run_adaptive(ctl, ArmPlant(truth, exc.centre).step, exc.centre,
-                        np.zeros(nominal.dof), exc, rate=rate)
+    return run_adaptive(ctl, plant(exc.centre), exc.centre, np.zeros(nominal.dof), exc, rate=rate)
 
 
 def rms(x) -> list[float]:
@@ -69,6 +96,7 @@ def main() -> None:
                         help='the adaptation spring on each joint, rad/s (5)')
     parser.add_argument('--kd', type=float, default=20.0)
     parser.add_argument('--lam', type=float, default=20.0)
+    parser.add_argument('--plant', choices=('mujoco', 'numpy'), default='mujoco')
     parser.add_argument('--json', help='write the figures here too')
     args = parser.parse_args()
     cpu0 = time.process_time()
@@ -84,8 +112,9 @@ def main() -> None:
 
     adaptive = AdaptiveInverseDynamics(nominal.chain, base, beta_nominal.copy(), gamma, kd, lam,
                                        nominal.torque_max)
-    run = run_adaptive(adaptive, ArmPlant(truth, exc.centre).step, exc.centre,
-                       np.zeros(nominal.dof), exc, rate=args.rate)
+    plant = plant_maker(args.plant, args.robot, truth, Path(tempfile.mkdtemp()))
+    run = run_adaptive(adaptive, plant(exc.centre), exc.centre, np.zeros(nominal.dof), exc,
+                       rate=args.rate)
     quarter = len(run.error) // 4
     history = np.array(run.beta)
 
@@ -94,11 +123,12 @@ def main() -> None:
 
     t, q, qd, tau = run.arrays()
     _, _, phys = identify(nominal, MotionData.from_states(t, q, qd, tau))
-    held_run = track(nominal, truth, base, beta_true, held_exc, kd, lam, args.rate)
+    held_run = track(nominal, base, beta_true, held_exc, kd, lam, args.rate, plant)
     held = MotionData.from_states(*held_run.arrays())
 
     out = {'robot': args.robot, 'base_parameters': base.count, 'condition': round(cond, 1),
            'rate_hz': args.rate, 'duration_s': args.duration, 'bandwidth': args.bandwidth,
+           'plant': args.plant, 'held_out_s': args.held_duration,
            'saturated_periods': adaptive.saturated,
            'adaptive_tracking_mrad': {'first_quarter': rms(run.error[:quarter]),
                                       'last_quarter': rms(run.error[-quarter:])},
@@ -107,8 +137,8 @@ def main() -> None:
            'estimates': {}}
     for label, beta in (('nominal', beta_nominal), ('adaptive', history[-1]),
                         ('least squares', phys.beta), ('truth', beta_true)):
-        tracked = held_run if label == 'truth' else track(nominal, truth, base, beta, held_exc,
-                                                          kd, lam, args.rate)
+        tracked = held_run if label == 'truth' else track(nominal, base, beta, held_exc, kd, lam,
+                                                          args.rate, plant)
         out['estimates'][label] = {
             'base_parameter_error': round(err(beta), 4),
             'held_out_torque_rms_nm': [round(float(v), 4)
