@@ -15,6 +15,7 @@ from collections import deque
 import numpy as np
 from test_striker_contact import SIGMA, paddle_finder, struck_flight
 
+from juggler_vision import flight_batch
 from juggler_vision.ball_filter import BallFilter, FilterConfig
 from juggler_vision.impact_refit import KEPT
 
@@ -86,3 +87,28 @@ def test_kept_records_replayed_late_equal_the_eager_ones():
         if eager is not None:
             assert _same(lazy, eager)
     assert opened_on_kept >= 3
+
+
+def test_a_row_gets_the_same_bits_in_any_batch_of_two_or_more():
+    """What the re-fit's two-row stand-ins rest on: flight_batch's steps give a candidate the
+    same bits in a batch of 2 as in one of 40 (numpy's stacked matrix products; a batch of one
+    takes another path, so the K = 1 replays are left alone)."""
+    rng = np.random.default_rng(0)
+    k = 40
+    x = rng.normal(size=(k, 6))
+    m = rng.normal(size=(k, 6, 6))
+    p = m @ m.transpose(0, 2, 1) + np.eye(6)
+    s = rng.uniform(0.0, 0.02, k)
+    z, r, b = rng.normal(size=3), 1e-4 * np.eye(3), 1e-3 * rng.normal(size=(3, 3))
+    n = np.array([0.1, 0.2, 0.97]) / np.linalg.norm([0.1, 0.2, 0.97])
+    steps = [lambda x, p, s: flight_batch.predict(x, p, s, 1e-5),
+             lambda x, p, s: flight_batch.update(x, p, z, r),
+             lambda x, p, s: flight_batch.update(x, p, z, r, b),
+             lambda x, p, s: flight_batch.plane_update(x, p, n, s, 1e-6),
+             lambda x, p, s: flight_batch.restitution_jump(x, p, n, 0.8, 0.3, 1e-4)]
+    for step in steps:
+        full = step(x, p, s)
+        for i in (0, 17, 38):
+            pair = step(x[i:i + 2], p[i:i + 2], s[i:i + 2])
+            for a, c in zip(full, pair, strict=True):
+                assert np.array_equal(a[i:i + 2], c)
