@@ -126,19 +126,56 @@ class JointHistory:
         (0.20 at 25 ms) and the face's normal speed 3.0 cm/s (docs/results.md); a quadratic did
         better on the simulator but would amplify encoder noise by 1/h^2.
         """
+        return self.ticks_ahead(lo, hi, horizon).arrays()
+
+    def ticks_ahead(self, lo: float, hi: float, horizon: float) -> Ticks:
+        """`span_ahead`'s ticks, each evaluated only when asked (a contact search reads a few)."""
         ts, qs = self.span(lo, hi)
         if horizon <= 0.0 or len(self) < 2 or (len(ts) and ts[-1] >= hi):
-            return ts, qs
+            return Ticks(ts, qs)
         t_new, q_new = float(self._t[self._end - 1]), self._q[self._end - 1]
         if len(ts) == 0:
             if not lo - horizon < t_new <= lo:
-                return ts, qs  # the history does not reach back to lo, or ends too long before
+                # the history does not reach back to lo, or ends too long before
+                return Ticks(ts, qs)
             ts, qs = np.array([t_new]), q_new[None]  # all of [lo, hi] is ahead
         h = t_new - float(self._t[self._end - 2])
         qd = (q_new - self._q[self._end - 2]) / h
-        steps = np.arange(1, int(math.ceil(min(hi - t_new, horizon) / h)) + 1) * h
-        return (np.concatenate([ts, t_new + steps]),
-                np.concatenate([qs, q_new + steps[:, None] * qd]))
+        ahead = max(0, int(math.ceil(min(hi - t_new, horizon) / h)))
+        return Ticks(ts, qs, ahead, t_new, q_new, h, qd)
+
+
+@dataclass(frozen=True)
+class Ticks:
+    """Joint ticks: the history's rows ts, qs, then `ahead` extrapolated ones, the k-th (k = 1,
+    2, ...) at t_new + k h with q_new + k h qd. `t`, `q` evaluate one tick, `arrays` all of them
+    (the same numbers either way)."""
+
+    ts: np.ndarray
+    qs: np.ndarray
+    ahead: int = 0
+    t_new: float = 0.0
+    q_new: np.ndarray | None = None
+    h: float = 0.0
+    qd: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.ts) + self.ahead
+
+    def t(self, k: int) -> float:
+        n = len(self.ts)
+        return self.ts[k] if k < n else self.t_new + (k - n + 1) * self.h
+
+    def q(self, k: int) -> np.ndarray:
+        n = len(self.ts)
+        return self.qs[k] if k < n else self.q_new + ((k - n + 1) * self.h) * self.qd
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.q_new is None:
+            return self.ts, self.qs
+        steps = np.arange(1, self.ahead + 1) * self.h
+        return (np.concatenate([self.ts, self.t_new + steps]),
+                np.concatenate([self.qs, self.q_new + steps[:, None] * self.qd]))
 
 
 class StrikerContact:
@@ -196,18 +233,18 @@ class StrikerContact:
 
     def _striker_contact(self, x: np.ndarray, t0: float, lo: float, hi: float,
                          horizon: float = 0.0) -> Contact | None:
-        ts, qs = self.history.span_ahead(lo, hi, horizon)
-        if len(ts) < 2:
+        ticks = self.history.ticks_ahead(lo, hi, horizon)
+        if len(ticks) < 2:
             return None
         cache: dict[int, tuple[SurfaceLike, float]] = {}
 
         def gap(k: int) -> float:
             if k not in cache:
-                surf = self._face(qs[k])
-                cache[k] = (surf, self._gap(surf, _flight(x, t0, ts[k])))
+                surf = self._face(ticks.q(k))
+                cache[k] = (surf, self._gap(surf, _flight(x, t0, ticks.t(k))))
             return cache[k][1]
 
-        a, b = 0, len(ts) - 1
+        a, b = 0, len(ticks) - 1
         if not (gap(a) > 0.0 and gap(b) <= 0.0):
             return (
                 None  # in front of the face all along (no contact yet), or behind it from the start
@@ -216,10 +253,11 @@ class StrikerContact:
             m = (a + b) // 2
             a, b = (m, b) if gap(m) > 0.0 else (a, m)
         ga, gb = gap(a), gap(b)
-        t_c = float(ts[a] + (ts[b] - ts[a]) * ga / (ga - gb))
+        t_a, t_b = ticks.t(a), ticks.t(b)
+        t_c = float(t_a + (t_b - t_a) * ga / (ga - gb))
         if not lo <= t_c <= hi:
             return None
-        surf = cache[a][0] if t_c - ts[a] <= ts[b] - t_c else cache[b][0]
+        surf = cache[a][0] if t_c - t_a <= t_b - t_c else cache[b][0]
         pos = _flight(x, t0, t_c)
         if not self._on_face(surf, pos):
             return None
@@ -228,10 +266,10 @@ class StrikerContact:
         # tick-mean velocity with its velocity at t_c: up to g h / 2 = 1 cm/s off).
         sa, sb = cache[a][0], cache[b][0]
         u_n = float(sa.normal @ (pos - sa.point) - sb.normal @ (pos - sb.point)) / float(
-            ts[b] - ts[a]
+            t_b - t_a
         )
         return Contact(t_c, pos, np.asarray(surf.normal, dtype=float), surf.name,
-                       float((ga - gb) / (ts[b] - ts[a])), u_n)
+                       float((ga - gb) / (t_b - t_a)), u_n)
 
     def _static_contact(self, surf: SurfaceLike, x: np.ndarray, t0: float, lo: float,
                         hi: float) -> Contact | None:
@@ -251,4 +289,4 @@ class StrikerContact:
         return None
 
 
-__all__ = ['BALL_RADIUS', 'Contact', 'ContactFinder', 'JointHistory', 'StrikerContact']
+__all__ = ['BALL_RADIUS', 'Contact', 'ContactFinder', 'JointHistory', 'StrikerContact', 'Ticks']
