@@ -14,6 +14,7 @@ on a contact the joint states predict is left out before it gets here: BallFilte
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 
@@ -42,12 +43,21 @@ class ImpactHypothesis:
     restitution_law: bool = False
 
     def covariance(self) -> np.ndarray:
-        if self.axis is None:
-            return self.sigma_axial**2 * np.eye(3)
-        a = np.asarray(self.axis, dtype=float)
+        """The jump's covariance (3x3, read-only: one array per hypothesis, made once)."""
+        return _covariance(self)
+
+
+@functools.lru_cache(maxsize=256)
+def _covariance(h: ImpactHypothesis) -> np.ndarray:
+    if h.axis is None:
+        cov = h.sigma_axial**2 * np.eye(3)
+    else:
+        a = np.asarray(h.axis, dtype=float)
         a = a / np.linalg.norm(a)
         aa = np.outer(a, a)
-        return self.sigma_axial**2 * aa + self.sigma_lateral**2 * (np.eye(3) - aa)
+        cov = h.sigma_axial**2 * aa + h.sigma_lateral**2 * (np.eye(3) - aa)
+    cov.flags.writeable = False
+    return cov
 
 
 # Defaults for paddle juggling (eq. 3 with a near-horizontal paddle: Delta along z). "tilted"
