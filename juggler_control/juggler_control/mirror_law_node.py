@@ -44,10 +44,12 @@ from juggler_control.two_juggle import PhaseRegulation, SwitchGains, TwoJuggleLa
 from juggler_description.buehgler_kinematics import inverse_kinematics, load_arm_datasheet
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
+from juggler_interfaces.cdr_views import BallStateArrayView, view_or_reject
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.pending import states_to_compute
+from juggler_interfaces.reused_messages import JointReferenceOut
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallState, BallStateArray, JointReference
 
@@ -117,8 +119,10 @@ class MirrorLawNode(Node):
         self.ages = (None if self.lockstep else
                      (self.diag.frame_age('ball_states'), self.diag.frame_age('published')))
         self.ref_pub = self.create_publisher(JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
+        self._ref_out = JointReferenceOut(self.joint_names)   # refilled per state
+        # read from their CDR bytes (juggler_interfaces.cdr_views: no message built per state)
         self._balls_sub = self.create_subscription(BallStateArray, topics.BALL_STATES,
-                                                   self._on_states, qos.SENSOR)
+                                                   self._on_states, qos.SENSOR, raw=True)
 
     # --- set points ---------------------------------------------------------------------
     def _make_law(self, changed: dict[str, object]) -> MirrorLaw:
@@ -243,7 +247,11 @@ class MirrorLawNode(Node):
         q1, q2, _ = inverse_kinematics(np.array([x, y, self.geometry.dg]), 0.0, self.geometry)
         return np.array([q1, q2, 0.0])
 
-    def _on_states(self, msg: BallStateArray) -> None:
+    def _on_states(self, data: bytes | BallStateArray) -> None:
+        msg = data if not isinstance(data, bytes) else \
+            view_or_reject(BallStateArrayView, data, self.diag, 'bad_ball_states')
+        if msg is None:
+            return
         # Real time: only the newest burst's references (a later frame's burst supersedes the
         # states of the same ticks, and the ticks before it are past): a backlog left by a busy
         # moment is skipped, not worked through. Lockstep: every tick's state, in order.
@@ -302,8 +310,7 @@ class MirrorLawNode(Node):
         else:
             q, qd, qdd = self.ready_pose(), np.zeros(3), np.zeros(3)
             self.diag.count('references_waiting')
-        self.ref_pub.publish(conv.joint_reference(stamp + self.delay_ns, self.joint_names,
-                                                  q, qd, qdd, exposure))
+        self.ref_pub.publish(self._ref_out.fill(stamp + self.delay_ns, q, qd, qdd, exposure))
         if self.ages is not None and self.ages[1].is_new(exposure):
             self.ages[1].at(self.get_clock().now().nanoseconds, exposure)
 

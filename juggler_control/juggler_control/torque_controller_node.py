@@ -71,11 +71,13 @@ from juggler_description.robot_models import home_pose
 from juggler_description.wall_arm_kinematics import load_wall_arm
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
+from juggler_interfaces.cdr_views import JointReferenceView, JointStateView, view_or_reject
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.frame_age import FrameAge
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.pending import take_pending, unspun_reader
+from juggler_interfaces.reused_messages import TorqueCommandOut
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import JointReference, JointTorqueCommand
 
@@ -140,18 +142,23 @@ class TorqueControllerNode(Node):
         self.commander_id = self.get_fully_qualified_name()
         self.cmd_pub = self.create_publisher(JointTorqueCommand, topics.JOINT_TORQUE_CMD,
                                              qos.COMMAND)
+        # refilled per tick; header.frame_id is the hardware boundary's commander check
+        self._cmd_out = TorqueCommandOut(self.joint_names, self.commander_id)
+        # Both inputs are read from their CDR bytes (juggler_interfaces.cdr_views: no message
+        # built in Python per tick, the cheaper take).
         self._state_sub = self.create_subscription(JointState, topics.JOINT_STATES,
-                                                   self._on_state, qos.SENSOR)
+                                                   self._on_state, qos.SENSOR, raw=True)
         self._reference_node: Node | None = None
         if self.lockstep:   # the command for a tick may wait for its reference: it must wake us
-            self.create_subscription(JointReference, topics.JOINT_REFERENCE, self._on_reference,
-                                     qos.COMMAND)
+            self.create_subscription(JointReference, topics.JOINT_REFERENCE,
+                                     self._on_reference_bytes, qos.COMMAND, raw=True)
         else:
             # Real time: a reference is needed only at the next control tick, so they are taken
             # in bulk at each joint state from a reader no executor spins: no wake-up for each
             # of the observer bursts' references.
             self._reference_node, self._reference_sub = unspun_reader(
-                self, 'references', JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
+                self, 'references', JointReference, topics.JOINT_REFERENCE, qos.COMMAND,
+                raw=True)
         self.references: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.exposures: dict[int, int] = {}      # reference stamp -> its source_exposure (ns)
         self.pending: tuple[int, np.ndarray, np.ndarray] | None = None
@@ -163,6 +170,7 @@ class TorqueControllerNode(Node):
         self.stopped = False
         self.newest_state = -1          # stamp of the newest joint state taken
         self.newest_commanded = -1      # stamp of the newest command sent
+        self._clock_ns = -1             # the newest reading of this node's clock (ns)
         self.max_lead_ns = sec_to_ns(self.declare_parameter('max_stamp_lead', 2.0, _d(
             'an input stamped further ahead of this node\'s clock is refused, s')).value)
 
@@ -199,7 +207,13 @@ class TorqueControllerNode(Node):
             raise ValueError(f'control_space must be "joint" or "task", got {space!r}')
 
     # --- inputs -------------------------------------------------------------------------
-    def _on_state(self, msg: JointState) -> None:
+    def _on_reference_bytes(self, data: bytes) -> None:
+        msg = view_or_reject(JointReferenceView, data, self.diag, 'bad_reference')
+        if msg is not None:
+            self._on_reference(msg)
+
+    def _on_state(self, msg: JointState | JointStateView | bytes) -> None:
+        """A joint state (the message, its view, or its CDR bytes, decoded only if commanded)."""
         self.diag.count('in/joint_states')
         if not self.lockstep:
             # Real time: only the newest joint state is commanded (a command for an older tick
@@ -210,7 +224,11 @@ class TorqueControllerNode(Node):
                 self.diag.count('joint_state_backlog_skipped', len(backlog))
                 msg = backlog[-1]
             for ref in take_pending(self._reference_sub):
-                self._on_reference(ref)
+                self._on_reference_bytes(ref)
+        if isinstance(msg, bytes):
+            msg = view_or_reject(JointStateView, msg, self.diag, 'bad_joint_state')
+            if msg is None:
+                return
         try:
             q, qd = conv.joint_state_from_msg(msg, self.joint_names)
         except ValueError as exc:
@@ -221,7 +239,7 @@ class TorqueControllerNode(Node):
             return
         self.newest_state = stamp
         if not self.lockstep and \
-                self.get_clock().now().nanoseconds - stamp > self.state_timeout_ns:
+                self._read_clock() - stamp > self.state_timeout_ns:
             self.diag.count('stale_joint_state_skipped')
             return
         self._last_state_wall = time.monotonic()
@@ -231,7 +249,7 @@ class TorqueControllerNode(Node):
         self.pending = (stamp, q, qd)
         self._try_command()
 
-    def _on_reference(self, msg: JointReference) -> None:
+    def _on_reference(self, msg: JointReference | JointReferenceView) -> None:
         self.diag.count('in/joint_reference')
         try:
             ref = conv.reference_from_msg(msg, self.joint_names)
@@ -267,6 +285,10 @@ class TorqueControllerNode(Node):
         if self.lockstep:   # real time commands at its joint states only
             self._try_command()
 
+    def _read_clock(self) -> int:
+        self._clock_ns = self.get_clock().now().nanoseconds
+        return self._clock_ns
+
     def _refused_stamp(self, stamp: int, what: str, after: int) -> bool:
         """Refuse (count) an input stamped at or before ``after`` (a repeat, out of order, far
         past: the tick it was for is decided) or far ahead of the clock."""
@@ -276,7 +298,12 @@ class TorqueControllerNode(Node):
                 f"{what} stamped {stamp * 1e-9:.4f} s; expected one after {after * 1e-9:.4f} s",
             )
             return True
-        lead = stamp - self.get_clock().now().nanoseconds
+        # The clock is read only when the newest reading would refuse: this node's clock does
+        # not run backwards, so an input within the lead of an earlier reading is within it
+        # now (two clock reads a tick were ~5 % of the node's CPU, docs/results.md issue 11).
+        if stamp - self._clock_ns > self.max_lead_ns:
+            self._clock_ns = self.get_clock().now().nanoseconds
+        lead = stamp - self._clock_ns
         if lead > self.max_lead_ns:
             self.diag.reject(f'future_{what.replace(" ", "_")}', f'{what} stamped '
                              f'{stamp * 1e-9:.4f} s, {lead * 1e-9:.3g} s ahead of the clock; '
@@ -328,9 +355,7 @@ class TorqueControllerNode(Node):
         tau = self._torque(q, qd, ref)
         exposure = self.exposures.get(ref_stamp, 0)
         self.latency.at(stamp, exposure)
-        cmd = conv.torque_command(stamp, self.joint_names, tau, exposure)
-        cmd.header.frame_id = self.commander_id   # the hardware boundary's commander check
-        self.cmd_pub.publish(cmd)
+        self.cmd_pub.publish(self._cmd_out.fill(stamp, tau, exposure))
         if not self.diag.counts['commands']:   # a (re)started controller says it is in charge
             self.get_logger().info(f'commanding: first torque command, for the joint state '
                                    f'stamped {stamp * 1e-9:.4f} s')

@@ -21,31 +21,34 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.subscription import Subscription
 
+from juggler_interfaces.cdr_views import VIEWS, view_or_reject
 from juggler_interfaces.stamps import to_ns
 
 
 def take_pending(subscription: Subscription) -> list[Any]:
-    """Every message ``subscription`` holds, oldest first (empty when there is none)."""
+    """Every message ``subscription`` holds, oldest first (empty when there is none); a raw
+    subscription's as their CDR bytes (juggler_interfaces.cdr_views)."""
     out = []
     handle = subscription.handle
     with handle:
-        while (taken := handle.take_message(subscription.msg_type, False)) is not None:
+        while (taken := handle.take_message(subscription.msg_type,
+                                            subscription.raw)) is not None:
             out.append(taken[0])
     return out
 
 
 def unspun_reader(owner: Node, suffix: str, msg_type: type, topic: str,
-                  qos: QoSProfile) -> tuple[Node, Subscription]:
+                  qos: QoSProfile, raw: bool = False) -> tuple[Node, Subscription]:
     """A subscription on a helper node named ``<owner>_<suffix>`` that no executor spins.
 
-    It is read with :func:`take_pending`; the owner destroys the helper node with itself. The
-    helper gets its own ``__node`` remap: a command line's ``-r __node:=NAME`` would otherwise
-    give both nodes one name (topic remaps still apply to it).
+    It is read with :func:`take_pending` (``raw``: as CDR bytes); the owner destroys the helper
+    node with itself. The helper gets its own ``__node`` remap: a command line's ``-r
+    __node:=NAME`` would otherwise give both nodes one name (topic remaps still apply to it).
     """
     name = f'{owner.get_name()}_{suffix}'
     helper = Node(name, namespace=owner.get_namespace(), context=owner.context,
                   cli_args=['--ros-args', '-r', f'__node:={name}'])
-    return helper, helper.create_subscription(msg_type, topic, lambda _msg: None, qos)
+    return helper, helper.create_subscription(msg_type, topic, lambda _msg: None, qos, raw=raw)
 
 
 def newest_burst(stamps: list[int]) -> int:
@@ -67,11 +70,15 @@ def _counter_name(subscription: Subscription) -> str:
 
 
 def take_newest_burst(subscription: Subscription, first: Any, diag: Any) -> list[Any]:
-    """Real time: ``first`` (the message the executor took) and what else ``subscription``
-    holds, cut to the newest burst (:func:`newest_burst`); counts ``in/<topic>`` and
-    ``stale_<topic>_skipped`` on ``diag`` (a NodeDiagnostics)."""
-    batch = [first, *take_pending(subscription)]
+    """Real time: ``first`` (the message the executor took, as its view if the subscription is
+    raw) and what else ``subscription`` holds, cut to the newest burst (:func:`newest_burst`);
+    counts ``in/<topic>`` and ``stale_<topic>_skipped`` on ``diag`` (a NodeDiagnostics)."""
     name = _counter_name(subscription)
+    batch = [first, *take_pending(subscription)]
+    if subscription.raw:      # CDR bytes: read as their views (juggler_interfaces.cdr_views)
+        view = VIEWS[subscription.msg_type]
+        batch = [first] + [v for v in (view_or_reject(view, data, diag, f'bad_{name}')
+                                       for data in batch[1:]) if v is not None]
     start = newest_burst([to_ns(m.header.stamp) for m in batch])
     diag.count(f'in/{name}', len(batch))
     if start:

@@ -62,10 +62,12 @@ from sensor_msgs.msg import JointState
 
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
+from juggler_interfaces.cdr_views import JointTorqueCommandView, view_or_reject
 from juggler_interfaces.commander_gate import CommanderGate, report_intruders
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.parameters import describe as _describe
 from juggler_interfaces.pending import take_pending, unspun_reader
+from juggler_interfaces.reused_messages import BallTruthOut, JointStateOut
 from juggler_interfaces.stamps import from_ns, sec_to_ns, to_ns
 from juggler_msgs.msg import BallStateArray, ImpactEvent, JointTorqueCommand
 from juggler_msgs.srv import PerturbBall, ResetBalls, SpawnBall
@@ -212,6 +214,8 @@ class HardwareNode(Node):
                           if self.lockstep else None)
         self.diag.add_gauge('sim_time', lambda: f'{self.now_ns * 1e-9:.3f}')
         self.joint_pub = self.create_publisher(JointState, topics.JOINT_STATES, qos.SENSOR)
+        self._joint_out = JointStateOut(self.joint_names)
+        self._truth_out = BallTruthOut()
         self.truth_pub = self.create_publisher(BallStateArray, topics.SIM_BALL_TRUTH, qos.SENSOR)
         self.exposure_joint_pub = self.exposure_truth_pub = None
         if self.EXPOSURE_TRIGGER:
@@ -221,15 +225,18 @@ class HardwareNode(Node):
                 BallStateArray, topics.SIM_EXPOSURE_BALL_TRUTH, qos.SENSOR)
         self.impact_pub = self.create_publisher(ImpactEvent, topics.SIM_IMPACTS, qos.EVENTS)
         self._command_node: Node | None = None
+        # Commands are read from their CDR bytes (juggler_interfaces.cdr_views: no message
+        # built per tick in Python, the cheaper take).
         if self.lockstep:   # each command advances the simulation: it must wake us
             self.create_subscription(JointTorqueCommand, topics.JOINT_TORQUE_CMD,
-                                     self._on_command, qos.COMMAND)
+                                     self._on_command_bytes, qos.COMMAND, raw=True)
         else:
             # Real time: a driver reads the newest command at its cycle, so commands are taken
             # in bulk at each tick from a reader no executor spins (a helper node): no wake-up
             # per command, half the simulator's wake-ups.
             self._command_node, self._command_sub = unspun_reader(
-                self, 'commands', JointTorqueCommand, topics.JOINT_TORQUE_CMD, qos.COMMAND)
+                self, 'commands', JointTorqueCommand, topics.JOINT_TORQUE_CMD, qos.COMMAND,
+                raw=True)
         self.create_service(SpawnBall, topics.SIM_SPAWN_BALL, self._spawn)
         self.create_service(PerturbBall, topics.SIM_PERTURB_BALL, self._perturb)
         self.create_service(ResetBalls, topics.SIM_RESET_BALLS, self._reset)
@@ -370,7 +377,12 @@ class HardwareNode(Node):
         for pub, msg in self._last_sent.items():
             pub.publish(msg)
 
-    def _on_command(self, msg: JointTorqueCommand) -> None:
+    def _on_command_bytes(self, data: bytes) -> None:
+        msg = view_or_reject(JointTorqueCommandView, data, self.diag, 'bad_command')
+        if msg is not None:
+            self._on_command(msg)
+
+    def _on_command(self, msg: JointTorqueCommand | JointTorqueCommandView) -> None:
         stamp = to_ns(msg.header.stamp)
         if not self.commander.admit(msg.header.frame_id):
             self.diag.reject('second_commander', f'command from {msg.header.frame_id!r} '
@@ -514,8 +526,8 @@ class HardwareNode(Node):
 
     def _take_commands(self) -> None:
         """Every command received since the last tick, in order (the newest wins)."""
-        for msg in take_pending(self._command_sub):
-            self._on_command(msg)
+        for data in take_pending(self._command_sub):
+            self._on_command_bytes(data)
 
     def _realtime_tick(self) -> None:
         ticks, missed = self.pacer.serve(time.monotonic_ns())
@@ -550,15 +562,24 @@ class HardwareNode(Node):
     def _publish_tick(self) -> None:
         t = self.stamp_ns
         js = self.world.joint_state()
-        joints = conv.joint_state(t, self.joint_names, js.q, js.qd, js.tau)
         truth = self.world.ball_states()
-        balls = conv.ball_state_array(t, [conv.Ball(i, truth.positions[i], truth.velocities[i])
-                                          for i in np.flatnonzero(truth.active)])
+        active = np.flatnonzero(truth.active)
+        # The two control-rate messages are refilled each tick (a built one costs ~5x more,
+        # docs/results.md issue 11); _last_sent keeps them for a stall's resend, which sends
+        # the current tick's, so that is still the newest of each topic.
+        joints = self._joint_out.fill(t, js.q, js.qd, js.tau)
+        balls = self._truth_out.fill(t, active, truth.positions[active],
+                                     truth.velocities[active])
         out = [(self.joint_pub, joints), (self.truth_pub, balls)]
         if self.lockstep and (self.clock_due.take(self.now_ns) or self._ended):
             out.insert(0, (self.clock_pub, Clock(clock=from_ns(t))))
         if self.exposure_due is not None and self.exposure_due.take(self.now_ns):
-            out += [(self.exposure_joint_pub, joints), (self.exposure_truth_pub, balls)]
+            # built, not refilled: _last_sent must keep the exposure instant's state
+            out += [(self.exposure_joint_pub,
+                     conv.joint_state(t, self.joint_names, js.q, js.qd, js.tau)),
+                    (self.exposure_truth_pub, conv.ball_state_array(
+                        t, [conv.Ball(i, truth.positions[i], truth.velocities[i])
+                            for i in active]))]
         out += self.tick_messages()
         for pub, msg in out:
             pub.publish(msg)

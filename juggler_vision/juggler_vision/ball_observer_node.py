@@ -54,6 +54,7 @@ from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.pending import take_pending, unspun_reader
+from juggler_interfaces.reused_messages import BallStateArrayOut
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
 from juggler_vision.ball_filter import FilterConfig
@@ -130,6 +131,7 @@ class BallObserverNode(Node):
         self.ages = (None if self.lockstep else
                      (self.diag.frame_age('measurements'), self.diag.frame_age('published')))
         self.pub = self.create_publisher(BallStateArray, topics.BALL_STATES, qos.SENSOR)
+        self._states_out = BallStateArrayOut()    # refilled per published tick
         self._measurements_sub = self.create_subscription(
             BallMeasurementArray, topics.BALL_MEASUREMENTS, self._on_measurements, qos.SENSOR)
         self.frames: deque[BallMeasurementArray] = deque()
@@ -285,7 +287,7 @@ class BallObserverNode(Node):
                                                  self.contact if self.predict_impacts else None)]
         balls += self.lost
         self.lost = []
-        self.pub.publish(conv.ball_state_array(t_ns, balls))
+        self.pub.publish(self._states_out.fill(t_ns, balls))
         self.diag.count('states_published')
 
 
