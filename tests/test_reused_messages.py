@@ -1,13 +1,20 @@
-"""A refilled message serializes to the same bytes as one built by the conversions, at every
-refill (so a node's output does not depend on what the message held before)."""
+"""A refilled message carries what one built by the conversions does, at every refill (so a
+node's output does not depend on what the message held before): compared as the messages a
+reader gets from their serialized bytes (the bytes themselves differ only in CDR's alignment
+padding, which the serializer leaves uninitialized)."""
 
 import numpy as np
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import reused_messages as reused
 
 NAMES = ['joint1', 'joint2', 'joint3']
+
+
+def received(msg):
+    """What a reader of ``msg`` gets (a message of its type, from its CDR bytes)."""
+    return deserialize_message(serialize_message(msg), type(msg))
 
 
 def _vectors(rng: np.random.Generator, n: int = 3) -> list[np.ndarray]:
@@ -20,8 +27,8 @@ def test_joint_state_refill_equals_build():
     for k in range(20):
         q, qd, tau = _vectors(rng)
         stamp = k * 2_000_000 + 1_765_000_000_000_000_000 * (k % 2)
-        assert serialize_message(out.fill(stamp, q, qd, tau)) == \
-            serialize_message(conv.joint_state(stamp, NAMES, q, qd, tau))
+        assert received(out.fill(stamp, q, qd, tau)) == \
+            received(conv.joint_state(stamp, NAMES, q, qd, tau))
 
 
 def test_torque_command_and_reference_refill_equal_build():
@@ -32,10 +39,10 @@ def test_torque_command_and_reference_refill_equal_build():
         q, qd, qdd = _vectors(rng)
         built = conv.torque_command(k * 2_000_000, NAMES, q, 7 * k)
         built.header.frame_id = '/torque_controller'
-        assert serialize_message(cmd_out.fill(k * 2_000_000, q, 7 * k)) == \
-            serialize_message(built)
-        assert serialize_message(ref_out.fill(k * 2_000_000, q, qd, qdd, 3 * k)) == \
-            serialize_message(conv.joint_reference(k * 2_000_000, NAMES, q, qd, qdd, 3 * k))
+        assert received(cmd_out.fill(k * 2_000_000, q, 7 * k)) == \
+            received(built)
+        assert received(ref_out.fill(k * 2_000_000, q, qd, qdd, 3 * k)) == \
+            received(conv.joint_reference(k * 2_000_000, NAMES, q, qd, qdd, 3 * k))
 
 
 def test_ball_state_array_refill_equals_build_as_balls_come_and_go():
@@ -45,8 +52,8 @@ def test_ball_state_array_refill_equals_build_as_balls_come_and_go():
         balls = [conv.Ball(i + k, rng.normal(size=3), rng.normal(size=3),
                            rng.normal(size=(6, 6)), int(rng.integers(3)),
                            int(rng.integers(1 << 40))) for i in range(n)]
-        assert serialize_message(out.fill(k * 2_000_000, balls)) == \
-            serialize_message(conv.ball_state_array(k * 2_000_000, balls))
+        assert received(out.fill(k * 2_000_000, balls)) == \
+            received(conv.ball_state_array(k * 2_000_000, balls))
 
 
 def test_ball_truth_refill_equals_build_as_balls_are_parked_and_spawned():
@@ -56,5 +63,5 @@ def test_ball_truth_refill_equals_build_as_balls_are_parked_and_spawned():
         ids = np.array(active, dtype=int)
         p, v = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
         built = conv.ball_state_array(k * 2_000_000, [conv.Ball(i, p[i], v[i]) for i in ids])
-        assert serialize_message(out.fill(k * 2_000_000, ids, p[ids], v[ids])) == \
-            serialize_message(built)
+        assert received(out.fill(k * 2_000_000, ids, p[ids], v[ids])) == \
+            received(built)
