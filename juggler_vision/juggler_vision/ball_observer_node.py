@@ -61,6 +61,8 @@ from juggler_vision.ball_filter import FilterConfig
 from juggler_vision.ball_observer import BallTracker, Measurement, TrackerConfig
 from juggler_vision.striker_contact import BALL_RADIUS, StrikerContact
 
+#: longest contact_duration accepted, s: a contact longer than a few frames is a ball at rest
+MAX_CONTACT_DURATION = 0.02
 
 class BallObserverNode(Node):
     def __init__(self, **kwargs) -> None:
@@ -113,7 +115,8 @@ class BallObserverNode(Node):
                          _d('consistent frames before a track is reported')).value,
             filter=replace(fdefaults, accel_noise_density=p(
                 'process_noise', fdefaults.accel_noise_density,
-                _d('unmodelled acceleration density, m^2/s^3')).value)))
+                _d('unmodelled acceleration density, m^2/s^3')).value,
+                contact_duration=self._contact_duration(fdefaults.contact_duration))))
 
         self.contact: StrikerContact | None = None
         self._joints_node: Node | None = None
@@ -139,6 +142,16 @@ class BallObserverNode(Node):
         self.watermark = -1           # newest frame stamp received (ns)
         self.newest_joints = -1       # newest joint state in the striker history (ns)
         self.lost: list[conv.Ball] = []
+
+    def _contact_duration(self, default: float) -> float:
+        value = self.declare_parameter('contact_duration', default, _d(
+            'the ball\'s velocity turns up to this long after the predicted touch (a real '
+            'ball is in contact ~1 ms; the simulators resolve it within their 1 ms physics '
+            'step), s')).value
+        if not 0.0 < value <= MAX_CONTACT_DURATION:
+            raise ValueError(f'contact_duration must be in (0, {MAX_CONTACT_DURATION}] s '
+                             f'(a ball in contact with the striker), got {value!r}')
+        return value
 
     # --- inputs -------------------------------------------------------------------------
     def _on_measurements(self, msg: BallMeasurementArray) -> None:
