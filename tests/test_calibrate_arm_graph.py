@@ -118,3 +118,26 @@ def test_a_dead_driver_is_named(tmp_path):
     with pytest.raises(DriverDied, match=r'juggler_sim exited \(code -9\) at sim'):
         live_excitation('buehgler', nominal, exc, log_dir=tmp_path / 'logs',
                         on_started=lambda d, w: _pause_the_simulator(d, w, kill, stop))
+
+
+def test_a_lost_first_reference_is_sent_again_when_the_simulator_waits(monkeypatch):
+    """The reference for the first tick the controller waits for may be lost (sent before the
+    controller's reader had matched ours: seen in CI, the run stalled at 0.002 s): the
+    simulator's resend of its newest joint state brings it again, and the run goes on."""
+    from rclpy.publisher import Publisher
+
+    from juggler_msgs.msg import JointReference
+    publish, lost = Publisher.publish, []
+
+    def lose_the_first_reference(self, msg):
+        if isinstance(msg, JointReference) and not lost:
+            lost.append(msg.header.stamp.nanosec)
+            return None
+        return publish(self, msg)
+
+    monkeypatch.setattr(Publisher, 'publish', lose_the_first_reference)
+    nominal = load_arm_model('buehgler')
+    exc, _ = design_excitation(nominal, duration=1.0, period=1.0, candidates=2, seed=1)
+    t, q, qd, tau = live_excitation('buehgler', nominal, exc, stall_timeout=60.0)
+    assert lost == [2_000_000]
+    assert t[-1] >= 0.99 and len(t) >= 490, f'{len(t)} samples up to {t[-1]:.3f} s'

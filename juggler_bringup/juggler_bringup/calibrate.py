@@ -219,13 +219,22 @@ def live_excitation(robot: str, nominal, excitation, sim_params: dict | None = N
     node = rclpy.create_node('arm_calibration')
     pub = node.create_publisher(JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
 
+    def publish_reference(stamp: int) -> None:
+        ref = [x[0] for x in excitation.sample(np.array([min(stamp * 1e-9, excitation.duration)]))]
+        pub.publish(conv.joint_reference(stamp, names, *ref))
+
     def on_state(msg: JointState) -> None:
         stamp = to_ns(msg.header.stamp)
         q, qd = conv.joint_state_from_msg(msg, names)
+        if stamp in states and stamp >= int(round(delay * 1e9)):
+            # The simulator sends its newest joint state again when the lockstep chain waits
+            # (a message lost, e.g. our first reference sent before the controller's reader
+            # had matched ours): the tick it waits for needs the reference stamped with this
+            # state's time, which came from the state before; send it again (the controller
+            # counts a repeat it already had and keeps the first).
+            publish_reference(stamp)
         states[stamp] = (q, qd)
-        ahead = stamp + int(round(delay * 1e9))
-        ref = [x[0] for x in excitation.sample(np.array([min(ahead * 1e-9, excitation.duration)]))]
-        pub.publish(conv.joint_reference(ahead, names, *ref))
+        publish_reference(stamp + int(round(delay * 1e9)))
 
     def on_torque(msg: JointTorqueCommand) -> None:
         torques[to_ns(msg.header.stamp)] = [
