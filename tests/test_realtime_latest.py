@@ -110,44 +110,50 @@ def test_controller_uses_the_newer_frames_reference_and_skips_a_backlog(start_no
 
 
 def _torque_past_the_newest_reference(start_node, rclpy_node, params=None):
-    """Torques for one joint state 12 ms past the newest reference (a late frame) and for the
-    same state with a reference of its own equal to that reference carried on at its constant
-    acceleration."""
+    """Torques for joint states 12 ms and 16 ms past the newest reference (a frame late by
+    several ticks) and for the same states with references of their own equal to that
+    reference carried on at its constant acceleration: [late 12, late 16], [own 12, own 16]."""
     _, node, state_pub, ref_pub, commands = _real_time_controller(start_node, rclpy_node, params)
     names = list(load_arm_datasheet().joints.names)
     q, qd, qdd = [0.2, -1.3, 0.1], [1.5, -0.8, 0.4], [-6.0, 9.0, 2.0]
-    dt = 0.012
-    carried = [[a + dt * v + 0.5 * dt * dt * c for a, v, c in zip(q, qd, qdd)],
-               [v + dt * c for v, c in zip(qd, qdd)], qdd]
     tick = node.get_clock().now().nanoseconds + 1500 * MS
-    torques = []
-    for ref_stamp, ref in ((tick, (q, qd, qdd)), (tick + 200 * MS, carried)):
-        state_stamp = tick + int(dt * 1e9) if ref_stamp == tick else ref_stamp
-        ref_pub.publish(conv.joint_reference(ref_stamp, names, *ref, ref_stamp - 20 * MS))
-        spin_until(node, lambda: False, 0.5)
-        state_pub.publish(conv.joint_state(state_stamp, names, carried[0], carried[1],
-                                           [0.0] * 3))
+
+    def carried(dt: float) -> list[list[float]]:
+        return [[a + dt * v + 0.5 * dt * dt * c for a, v, c in zip(q, qd, qdd)],
+                [v + dt * c for v, c in zip(qd, qdd)], qdd]
+
+    def command(ref_stamp: int, ref, state_stamp: int, dt: float) -> list[float]:
+        if ref is not None:
+            ref_pub.publish(conv.joint_reference(ref_stamp, names, *ref, ref_stamp - 20 * MS))
+            spin_until(node, lambda: False, 0.5)
+        state_pub.publish(conv.joint_state(state_stamp, names, *carried(dt)[:2], [0.0] * 3))
         assert spin_until(node, lambda: any(to_ns(c.header.stamp) == state_stamp
                                             for c in commands), 20), 'no torque command'
-        command = next(c for c in commands if to_ns(c.header.stamp) == state_stamp)
-        assert to_ns(command.source_exposure) == ref_stamp - 20 * MS
-        torques.append(list(command.effort))
-    return torques
+        out = next(c for c in commands if to_ns(c.header.stamp) == state_stamp)
+        assert to_ns(out.source_exposure) == ref_stamp - 20 * MS
+        return list(out.effort)
+
+    late = [command(tick, (q, qd, qdd), tick + 12 * MS, 0.012),
+            command(tick, None, tick + 16 * MS, 0.016)]       # the next tick, still no frame
+    own = [command(tick + 200 * MS, carried(0.012), tick + 200 * MS, 0.012),
+           command(tick + 300 * MS, carried(0.016), tick + 300 * MS, 0.016)]
+    return late, own
 
 
 def test_controller_carries_the_newest_reference_on_through_a_late_frame(start_node,
                                                                          rclpy_node):
     late, own = _torque_past_the_newest_reference(start_node, rclpy_node)
-    assert late == pytest.approx(own, abs=1e-9), 'a late frame\'s tick is not tracked as ' \
-        'the newest reference carried on at its constant acceleration'
+    for k in range(2):
+        assert late[k] == pytest.approx(own[k], abs=1e-9), f'late tick {k + 1} is not tracked ' \
+            'as the newest reference carried on at its constant acceleration'
 
 
 def test_controller_without_extrapolation_tracks_the_newest_reference_as_it_is(start_node,
                                                                                rclpy_node):
     late, own = _torque_past_the_newest_reference(start_node, rclpy_node,
                                                   {'extrapolate_reference': False})
-    # the state is 12 ms along the swing from the reference: the PD pulls it back
-    assert max(abs(a - b) for a, b in zip(late, own)) > 1.0
+    # the states are 12 and 16 ms along the swing from the reference: the PD pulls them back
+    assert max(abs(a - b) for a, b in zip(late[0], own[0])) > 1.0
 
 
 def test_mirror_law_computes_only_the_newest_burst_of_a_backlog(start_node, rclpy_node):

@@ -360,8 +360,11 @@ class TorqueControllerNode(Node):
             self.get_logger().info(f'commanding: first torque command, for the joint state '
                                    f'stamped {stamp * 1e-9:.4f} s')
         self.diag.count('commands')
-        # References before this stamp are consumed.
-        for old in [s for s in self.references if s < stamp]:
+        # References before this stamp are consumed, but the one a late tick was carried on
+        # from stays: the next tick may need it too (without it a frame late by more than one
+        # tick fell back to a hold at the second tick).
+        keep = ref_stamp if 0 <= ref_stamp < stamp else stamp
+        for old in [s for s in self.references if s < keep]:
             del self.references[old]
             del self.exposures[old]
 
