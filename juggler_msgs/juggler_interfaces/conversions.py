@@ -84,13 +84,18 @@ def ball_state_array(stamp_ns: int, balls: Sequence[Ball]) -> BallStateArray:
     msg.header.frame_id = WORLD_FRAME
     set_stamp(msg.header.stamp, stamp_ns)
     for b in balls:
-        s = BallState(id=int(b.id), status=int(b.status))
-        set_xyz(s.position, b.position)
-        set_xyz(s.velocity, b.velocity)
-        s.covariance = np.asarray(b.covariance, dtype=float).reshape(36)
-        set_stamp(s.last_measurement, int(b.last_measurement_ns))
-        msg.balls.append(s)
+        msg.balls.append(fill_ball_state(BallState(), b))
     return msg
+
+
+def fill_ball_state(s: BallState, b: Ball) -> BallState:
+    """Write ``b`` into the message ``s`` (a new one, or one kept to be refilled)."""
+    s.id, s.status = int(b.id), int(b.status)
+    set_xyz(s.position, b.position)
+    set_xyz(s.velocity, b.velocity)
+    s.covariance = np.asarray(b.covariance, dtype=float).reshape(36)
+    set_stamp(s.last_measurement, int(b.last_measurement_ns))
+    return s
 
 
 def balls_from_msg(msg: BallStateArray) -> list[Ball]:

@@ -20,7 +20,7 @@ from typing import Sequence
 import numpy as np
 from sensor_msgs.msg import JointState
 
-from juggler_interfaces.conversions import Ball, set_stamp
+from juggler_interfaces.conversions import Ball, fill_ball_state, set_stamp
 from juggler_interfaces.topics import WORLD_FRAME
 from juggler_msgs.msg import BallState, BallStateArray, JointReference, JointTorqueCommand
 
@@ -92,12 +92,7 @@ class BallStateArrayOut:
             self._states.append(BallState())
         out = self._states[:len(balls)]
         for s, b in zip(out, balls):
-            s.id, s.status = int(b.id), int(b.status)
-            p, v = s.position, s.velocity
-            p.x, p.y, p.z = np.asarray(b.position, dtype=float).tolist()
-            v.x, v.y, v.z = np.asarray(b.velocity, dtype=float).tolist()
-            s.covariance = np.asarray(b.covariance, dtype=float).reshape(36)
-            set_stamp(s.last_measurement, int(b.last_measurement_ns))
+            fill_ball_state(s, b)
         m.balls = out
         return m
 
