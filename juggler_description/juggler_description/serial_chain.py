@@ -85,11 +85,31 @@ class SerialChain:
         return full
 
 
+_I3 = np.eye(3)
+_I3.flags.writeable = False
+# Rodrigues' K and K^2 of each axis (a chain has a few; the striker's contact search and the
+# controllers evaluate the forward kinematics at every tick): by the axis's bytes.
+_AXIS_TERMS: dict[bytes, tuple[Array, Array]] = {}
+
+
+def _axis_terms(k: Array) -> tuple[Array, Array]:
+    key = k.tobytes()
+    terms = _AXIS_TERMS.get(key)
+    if terms is None:
+        kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+        kx2 = kx @ kx
+        kx.flags.writeable = kx2.flags.writeable = False
+        if len(_AXIS_TERMS) >= 64:
+            _AXIS_TERMS.clear()
+        terms = _AXIS_TERMS[key] = (kx, kx2)
+    return terms
+
+
 def axis_rotation(axis: Array, angle: float) -> Array:
-    """Rodrigues: the rotation by ``angle`` about the unit vector ``axis``."""
-    k = np.asarray(axis, dtype=float)
-    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + np.sin(angle) * kx + (1.0 - np.cos(angle)) * (kx @ kx)
+    """Rodrigues: the rotation by ``angle`` about the unit vector ``axis``,
+    I + sin(angle) K + (1 - cos(angle)) K^2 with K = [axis]_x."""
+    kx, kx2 = _axis_terms(np.asarray(axis, dtype=float))
+    return _I3 + np.sin(angle) * kx + (1.0 - np.cos(angle)) * kx2
 
 
 def joint_frames(chain: SerialChain, q: Array) -> list[tuple[Array, Array]]:
