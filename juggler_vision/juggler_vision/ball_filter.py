@@ -65,6 +65,7 @@ from .kalman_flight import (  # noqa: F401  (re-exported)
     ACCEL,
     GRAVITY,
     Record,
+    carry_many,
     flight_transition,
     kf_step,
     process_noise,
@@ -276,7 +277,15 @@ class BallFilter(ImpactRefit):
 
     def predict_through(self, t: float, finder: ContactFinder | None = None,
                         horizon: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """`predict`, with eq. (3)'s jump where the flight meets a striking surface on the way.
+        """`predict`, with eq. (3)'s jump where the flight meets a striking surface on the way
+        (`predict_over` at the one time t)."""
+        xs, ps = self.predict_over(np.array([float(t)]), finder, horizon)
+        return xs[0], ps[0]
+
+    def predict_over(self, ts: np.ndarray, finder: ContactFinder | None = None,
+                     horizon: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """States (K, 6) and covariances (K, 6, 6) at the times ts (K,) by eq. (2), each with
+        eq. (3)'s jump where the flight meets a striking surface before it.
 
         The latency correction carries a state from its last frame (vision_delay and up to a
         frame old) to the time it is for; across an impact eq. (2) alone carries the ball on
@@ -287,16 +296,38 @@ class BallFilter(ImpactRefit):
         The first contact only, and not during a re-fit (the frames are deciding the impact).
         A contact back to contact_duration before the last frame counts: a frame that close
         after the touch may still show the ball before its turn.
+
+        A burst of ticks (the filter unchanged between them) shares the work: one contact search
+        for all of them (`ContactSearch`), eq. (3) once per contact, eq. (2) on the batch
+        (`carry_many`); each row has the numbers `predict_through` gives at that time alone.
         """
-        x, p = self.predict(t)
-        if finder is None or self._refit is not None or not t > self.t:
-            return x, p
-        c = finder.first_contact(self.x, self.t, self.t - self.cfg.contact_duration, t, horizon)
-        e = self._restitution(c)
-        if e is None:
-            return x, p
-        t_turn, x_after, p_after = self._turned(c, e)
-        return self._carry(x_after, p_after, t - t_turn) if t_turn < t else (x, p)
+        q = self.cfg.accel_noise_density
+        xs, ps = carry_many(self.x, self.p, ts - self.t, q)
+        if finder is None or self._refit is not None:
+            return xs, ps
+        search = None
+        jumps: dict[int, tuple[float, np.ndarray, np.ndarray, list[int]]] = {}  # by id(contact)
+        contacts = []  # keeps each contact (and so its id) alive while jumps is keyed by it
+        for k, t in enumerate(ts.tolist()):
+            if not t > self.t:
+                continue
+            if search is None:
+                search = finder.contact_search(self.x, self.t, self.t - self.cfg.contact_duration,
+                                               horizon)
+            c = search.first(t)
+            e = self._restitution(c)
+            if e is None:
+                continue
+            if id(c) not in jumps:
+                contacts.append(c)
+                jumps[id(c)] = (*self._turned(c, e), [])
+            t_turn, _, _, after = jumps[id(c)]
+            if t_turn < t:
+                after.append(k)
+        for t_turn, x_after, p_after, after in jumps.values():
+            if after:
+                xs[after], ps[after] = carry_many(x_after, p_after, ts[after] - t_turn, q)
+        return xs, ps
 
     def _in_contact(self, t: float, exposures: tuple[float, float] | None,
                     finder: ContactFinder | None) -> bool:

@@ -6,7 +6,8 @@ corrects the vision latency and raises the data rate. Here that is time-stamped:
 * `BallTracker.update(t_exposure, measurements)` once per stereo frame, in time order (an
   empty list for a frame with nothing seen or a dropped frame);
 * `BallTracker.states_at(t)` any number of times, for any output time (the control ticks):
-  each filter's state, kept at its last measurement, is predicted to t by eq. (2).
+  each filter's state, kept at its last measurement, is predicted to t by eq. (2);
+  `BallTracker.states_over(ts)` the same for a frame's whole burst of ticks at once.
 
 Association: each frame, confirmed tracks take measurements by the minimum total cost
 (squared Mahalanobis distance against the no-impact prediction, gated by chi-square or, for a
@@ -43,6 +44,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import IntEnum
+from typing import Sequence
 
 import numpy as np
 
@@ -270,11 +272,19 @@ class BallTracker:
         contact: where the striker is; a flight that meets it before t is carried through the
         impact by eq. (3) (`BallFilter.predict_through`). None: eq. (2) alone.
         """
-        out = []
-        for tr in sorted((tr for tr in self._tracks if tr.id >= 0), key=lambda tr: tr.id):
-            x, p = tr.filt.predict_through(t, contact, self.cfg.striker_horizon)
-            out.append(TrackState(tr.id, x[:3], x[3:], p, tr.status, tr.last_t))
-        return out
+        return self.states_over([t], contact)[0]
+
+    def states_over(self, ts: Sequence[float], contact: ContactFinder | None = None
+                    ) -> list[list[TrackState]]:
+        """`states_at` at each of the times ts (a burst of control ticks, no `update` between
+        them): one list per time, the same states, with the work shared across the times
+        (`BallFilter.predict_over`: one contact search and one batched eq. (2) per track)."""
+        times = np.asarray(ts, dtype=float).reshape(-1)
+        tracks = sorted((tr for tr in self._tracks if tr.id >= 0), key=lambda tr: tr.id)
+        per_track = [tr.filt.predict_over(times, contact, self.cfg.striker_horizon)
+                     for tr in tracks]
+        return [[TrackState(tr.id, xs[k, :3], xs[k, 3:], ps[k], tr.status, tr.last_t)
+                 for tr, (xs, ps) in zip(tracks, per_track)] for k in range(len(times))]
 
     def reset(self) -> None:
         """Forget every track (e.g. after a /reset_balls service call); ids keep counting."""

@@ -21,20 +21,43 @@ LOG_2PI = math.log(2.0 * math.pi)
 
 
 _I3 = np.eye(3)
+_I6 = np.eye(6)
 # process_noise = q (s^3/3 Q3 + s^2/2 Q2 + s Q1): constant patterns, so no np.block per call.
 _Q3 = np.kron(np.array([[1.0, 0.0], [0.0, 0.0]]), _I3)
 _Q2 = np.kron(np.array([[0.0, 1.0], [1.0, 0.0]]), _I3)
 _Q1 = np.kron(np.array([[0.0, 0.0], [0.0, 1.0]]), _I3)
 
 
-def process_noise(s: float, q: float) -> np.ndarray:
+def process_noise(s: float | np.ndarray, q: float) -> np.ndarray:
     """Covariance gained over |s| from white acceleration noise of density q (m^2/s^3).
 
     Discretisation of eq. (1) with b'' = a'' + w, E[w w^T] = q I delta(t):
-    Q = q [[s^3/3 I, s^2/2 I], [s^2/2 I, s I]].
+    Q = q [[s^3/3 I, s^2/2 I], [s^2/2 I, s I]]. Intervals s of shape (K, 1, 1): (K, 6, 6).
     """
     s = abs(s)
     return (q * s**3 / 3.0) * _Q3 + (q * s * s / 2.0) * _Q2 + (q * s) * _Q1
+
+
+def flight_transitions(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (2)'s (A_s, a_s) for each interval of s (K,): (K, 6, 6) and (K, 6), the numbers of
+    `flight_transition` (ballistics.flight_matrices) one s at a time."""
+    k = len(s)
+    a = np.broadcast_to(_I6, (k, 6, 6)).copy()
+    a[:, 0, 3] = a[:, 1, 4] = a[:, 2, 5] = s
+    b = np.zeros((k, 6))
+    b[:, 2] = -0.5 * GRAVITY * s * s
+    b[:, 5] = -GRAVITY * s
+    return a, b
+
+
+def carry_many(x: np.ndarray, p: np.ndarray, s: np.ndarray, q: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """One state x (6,), covariance p (6, 6) carried by eq. (2) over each interval of s (K,),
+    with the process noise: (K, 6), (K, 6, 6). Each row has the numbers of the one-interval
+    step (``A x + a``, ``A P A^T + Q``: numpy's stacked products run the same kernels), so a
+    burst of ticks costs one call instead of one per tick."""
+    a, b = flight_transitions(s)
+    return a @ x + b, a @ p @ a.transpose(0, 2, 1) + process_noise(s[:, None, None], q)
 
 
 @dataclass
@@ -103,5 +126,5 @@ def kf_step(
     return x, p, loglik
 
 
-__all__ = ['ACCEL', 'LOG_2PI', 'Record', 'camera_sensitivities', 'flight_transition', 'kf_step',
-           'process_noise']
+__all__ = ['ACCEL', 'LOG_2PI', 'Record', 'camera_sensitivities', 'carry_many', 'flight_transition',
+           'flight_transitions', 'kf_step', 'process_noise']
