@@ -301,8 +301,7 @@ class BallFilter(ImpactRefit):
         for all of them (`ContactSearch`), eq. (3) once per contact, eq. (2) on the batch
         (`carry_many`); each row has the numbers `predict_through` gives at that time alone.
         """
-        q = self.cfg.accel_noise_density
-        xs, ps = carry_many(self.x, self.p, ts - self.t, q)
+        xs, ps = self._carry_over(self.x, self.p, ts - self.t)
         if finder is None or self._refit is not None:
             return xs, ps
         search = None
@@ -326,8 +325,16 @@ class BallFilter(ImpactRefit):
                 after.append(k)
         for t_turn, x_after, p_after, after in jumps.values():
             if after:
-                xs[after], ps[after] = carry_many(x_after, p_after, ts[after] - t_turn, q)
+                xs[after], ps[after] = self._carry_over(x_after, p_after, ts[after] - t_turn)
         return xs, ps
+
+    def _carry_over(self, x: np.ndarray, p: np.ndarray, s: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """`_carry` over each interval of s (K,): (K, 6), (K, 6, 6), the same numbers."""
+        if len(s) == 1:  # one tick (states_at): the plain step, a batch of one costs more
+            x1, p1 = self._carry(x, p, float(s[0]))
+            return x1[None], p1[None]
+        return carry_many(x, p, s, self.cfg.accel_noise_density)
 
     def _in_contact(self, t: float, exposures: tuple[float, float] | None,
                     finder: ContactFinder | None) -> bool:

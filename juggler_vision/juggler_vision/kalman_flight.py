@@ -21,7 +21,6 @@ LOG_2PI = math.log(2.0 * math.pi)
 
 
 _I3 = np.eye(3)
-_I6 = np.eye(6)
 # process_noise = q (s^3/3 Q3 + s^2/2 Q2 + s Q1): constant patterns, so no np.block per call.
 _Q3 = np.kron(np.array([[1.0, 0.0], [0.0, 0.0]]), _I3)
 _Q2 = np.kron(np.array([[0.0, 1.0], [1.0, 0.0]]), _I3)
@@ -42,8 +41,10 @@ def flight_transitions(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (2)'s (A_s, a_s) for each interval of s (K,): (K, 6, 6) and (K, 6), the numbers of
     `flight_transition` (ballistics.flight_matrices) one s at a time."""
     k = len(s)
-    a = np.broadcast_to(_I6, (k, 6, 6)).copy()
-    a[:, 0, 3] = a[:, 1, 4] = a[:, 2, 5] = s
+    a = np.zeros((k, 36))  # flat rows: the diagonal and the three s entries are strided sets
+    a[:, ::7] = 1.0
+    a[:, 3] = a[:, 10] = a[:, 17] = s  # A[0, 3], A[1, 4], A[2, 5]
+    a = a.reshape(k, 6, 6)
     b = np.zeros((k, 6))
     b[:, 2] = -0.5 * GRAVITY * s * s
     b[:, 5] = -GRAVITY * s
