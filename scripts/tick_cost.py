@@ -86,7 +86,11 @@ def controller_costs(n: int) -> dict[str, float]:
     q = np.array([-1.3, -1.57, 0.0])
     z = np.zeros(3)
     total = ROUNDS * n + 2
-    refs = [serialize_message(conv.joint_reference((k + 1) * TICK_NS, names, q, z, z))
+    # a one-point trajectory a tick where the controller takes trajectories (since they came,
+    # the law sends one a frame: this is the per-tick cost as it was, a reference a tick)
+    one_point = getattr(conv, 'joint_reference_trajectory', lambda points: points[0])
+    refs = [serialize_message(one_point([conv.joint_reference((k + 1) * TICK_NS, names, q, z,
+                                                              z)]))
             for k in range(total)]
     states = [serialize_message(conv.joint_state((k + 1) * TICK_NS, names, q, z, z))
               for k in range(total)]

@@ -126,11 +126,11 @@ def test_a_lost_first_reference_is_sent_again_when_the_simulator_waits(monkeypat
     simulator's resend of its newest joint state brings it again, and the run goes on."""
     from rclpy.publisher import Publisher
 
-    from juggler_msgs.msg import JointReference
+    from juggler_msgs.msg import JointReferenceTrajectory
     publish, lost = Publisher.publish, []
 
     def lose_the_first_reference(self, msg):
-        if isinstance(msg, JointReference) and not lost:
+        if isinstance(msg, JointReferenceTrajectory) and not lost:
             lost.append(msg.header.stamp.nanosec)
             return None
         return publish(self, msg)

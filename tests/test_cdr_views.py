@@ -124,3 +124,52 @@ def test_big_endian_bytes_read_as_little_endian_ones():
         (12, 345, '/tc')
     assert view.name == ['j1'] and view.effort == (1.5, -2.25)
     assert (view.source_exposure.sec, view.source_exposure.nanosec) == (6, 7)
+
+
+def test_trajectory_views_equal_the_messages():
+    """The per-tick messages nested in a trajectory read as they do alone (CDR alignment runs
+    from the body's start, so a nested message's fields may sit at other paddings)."""
+    from rclpy.serialization import deserialize_message
+
+    from juggler_msgs.msg import JointReferenceTrajectory
+    rng = np.random.default_rng(7)
+    for _ in range(60):
+        ticks = [(int(rng.integers(1 << 40)),
+                  [conv.Ball(int(rng.integers(-5, 50)), rng.normal(size=3), rng.normal(size=3),
+                             rng.normal(size=(6, 6)), int(rng.integers(3)),
+                             int(rng.integers(1 << 40)))
+                   for _ in range(int(rng.integers(0, 3)))])
+                 for _ in range(int(rng.integers(1, 13)))]
+        msg = _stamped(conv.ball_state_trajectory(ticks), rng)
+        for s in msg.states:
+            _stamped(s, rng)
+        view = cdr_views.BallStateTrajectoryView(serialize_message(msg))
+        _same_header(view, msg)
+        assert len(view.states) == len(msg.states)
+        for got, want in zip(view.states, msg.states):
+            _same_header(got, want)
+            for a, b in zip(conv.balls_from_msg(got), conv.balls_from_msg(want)):
+                assert (a.id, a.status, a.last_measurement_ns) == \
+                    (b.id, b.status, b.last_measurement_ns)
+                for field in ('position', 'velocity', 'covariance'):
+                    np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+        names = _names(rng, int(rng.integers(0, 6)))
+        points = [_stamped(JointReference(name=names, position=_floats(rng),
+                                          velocity=_floats(rng), acceleration=_floats(rng)), rng)
+                  for _ in range(int(rng.integers(1, 13)))]
+        for point in points:
+            point.source_exposure.sec = int(rng.integers(2**31))
+        traj = _stamped(conv.joint_reference_trajectory(points), rng)
+        data = serialize_message(traj)
+        assert deserialize_message(data, JointReferenceTrajectory) == traj
+        view = cdr_views.JointReferenceTrajectoryView(data)
+        _same_header(view, traj)
+        assert len(view.points) == len(points)
+        for got, want in zip(view.points, points):
+            _same_header(got, want)
+            assert got.name == list(want.name)
+            for field in ('position', 'velocity', 'acceleration'):
+                assert list(getattr(got, field)) == list(getattr(want, field))
+            assert to_ns(got.source_exposure) == to_ns(want.source_exposure)
+    with pytest.raises(ValueError):     # a point count past the end
+        cdr_views.JointReferenceTrajectoryView(data[:len(data) // 2])

@@ -55,10 +55,12 @@ def test_same_run_beside_a_cpu_hog_is_bit_identical(tmp_path: Path):
     assert len(impacts_a) >= 8
     assert sorted(states_a) == sorted(states_b) == [0]
     assert [(i.t, i.body) for i in impacts_a] == [(i.t, i.body) for i in impacts_b]
-    for a, b in ((truth_a[0], truth_b[0]), (states_a[0], states_b[0])):
+    # The recorder cuts at the end by header stamp; a state trajectory's is its first tick, and
+    # the last frame's burst reaches vision_delay (20 ms) past that frame.
+    for a, b, reach in ((truth_a[0], truth_b[0], 0.0), (states_a[0], states_b[0], 0.02)):
         (ta, pa, va), (tb, pb, vb) = a.arrays(), b.arrays()
         assert ta.size > 0.9 * SIM_SECONDS * 500
-        assert ta[-1] <= SIM_SECONDS
+        assert ta[-1] <= SIM_SECONDS + reach
         np.testing.assert_array_equal(ta, tb)
         np.testing.assert_array_equal(pa, pb)
         np.testing.assert_array_equal(va, vb)

@@ -22,7 +22,7 @@ from juggler_description.buehgler_kinematics import load_arm_datasheet
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos
 from juggler_interfaces.stamps import to_ns
-from juggler_msgs.msg import BallStateArray, JointReference, JointTorqueCommand
+from juggler_msgs.msg import BallStateTrajectory, JointReferenceTrajectory, JointTorqueCommand
 
 pytestmark = pytest.mark.integration
 
@@ -52,11 +52,28 @@ def _real_time_law(start_node, rclpy_node):
     """A real-time mirror_law process, a ball-state publisher to it and its references."""
     proc = start_node('juggler_control', 'mirror_law', 'mirror_law', REALTIME)
     node = rclpy_node
-    states_pub = node.create_publisher(BallStateArray, 'ball/states', qos.SENSOR)
-    references: list[JointReference] = []
-    node.create_subscription(JointReference, 'joint_reference', references.append, qos.COMMAND)
+    states_pub = node.create_publisher(BallStateTrajectory, 'ball/states', qos.SENSOR)
+    references = []           # the points of every trajectory, in arrival order
+    trajectories: list[JointReferenceTrajectory] = []
+
+    def on_trajectory(msg: JointReferenceTrajectory) -> None:
+        trajectories.append(msg)
+        references.extend(msg.points)
+    node.create_subscription(JointReferenceTrajectory, 'joint_reference', on_trajectory,
+                             qos.COMMAND)
     _matched(node, [states_pub], 'joint_reference')
-    return proc, node, states_pub, references
+    return proc, node, states_pub, references, trajectories
+
+
+def _burst(stamps: list[int]) -> BallStateTrajectory:
+    """One frame's states of ``stamps`` (no ball: the law waits, one reference per state)."""
+    return conv.ball_state_trajectory([(s, []) for s in stamps])
+
+
+def _reference(stamp: int, names, q, qd, qdd, exposure: int) -> JointReferenceTrajectory:
+    """A one-point reference trajectory."""
+    return conv.joint_reference_trajectory(
+        [conv.joint_reference(stamp, names, q, qd, qdd, exposure)])
 
 
 def _real_time_controller(start_node, rclpy_node, params=None):
@@ -66,7 +83,7 @@ def _real_time_controller(start_node, rclpy_node, params=None):
                       {**REALTIME, **(params or {})})
     node = rclpy_node
     state_pub = node.create_publisher(JointState, 'joint_states', qos.SENSOR)
-    ref_pub = node.create_publisher(JointReference, 'joint_reference', qos.COMMAND)
+    ref_pub = node.create_publisher(JointReferenceTrajectory, 'joint_reference', qos.COMMAND)
     commands: list[JointTorqueCommand] = []
     node.create_subscription(JointTorqueCommand, 'joint_torque_cmd', commands.append,
                              qos.COMMAND)
@@ -86,8 +103,8 @@ def test_controller_uses_the_newer_frames_reference_and_skips_a_backlog(start_no
     # frames' references
     tick = node.get_clock().now().nanoseconds + 1500 * MS
     older, newer = tick - 40 * MS, tick - 23 * MS          # the two frames' exposures
-    ref_pub.publish(conv.joint_reference(tick, names, q, zero, zero, older))
-    ref_pub.publish(conv.joint_reference(tick, names, [0.1, -1.5, 0.05], zero, zero, newer))
+    ref_pub.publish(_reference(tick, names, q, zero, zero, older))
+    ref_pub.publish(_reference(tick, names, [0.1, -1.5, 0.05], zero, zero, newer))
     spin_until(node, lambda: False, 0.5)
     state_pub.publish(conv.joint_state(tick, names, q, zero, zero))
     assert spin_until(node, lambda: bool(commands), 20), 'no torque command'
@@ -124,7 +141,7 @@ def _torque_past_the_newest_reference(start_node, rclpy_node, params=None):
 
     def command(ref_stamp: int, ref, state_stamp: int, dt: float) -> list[float]:
         if ref is not None:
-            ref_pub.publish(conv.joint_reference(ref_stamp, names, *ref, ref_stamp - 20 * MS))
+            ref_pub.publish(_reference(ref_stamp, names, *ref, ref_stamp - 20 * MS))
             spin_until(node, lambda: False, 0.5)
         state_pub.publish(conv.joint_state(state_stamp, names, *carried(dt)[:2], [0.0] * 3))
         assert spin_until(node, lambda: any(to_ns(c.header.stamp) == state_stamp
@@ -157,35 +174,33 @@ def test_controller_without_extrapolation_tracks_the_newest_reference_as_it_is(s
 
 
 def test_mirror_law_computes_only_the_newest_burst_of_a_backlog(start_node, rclpy_node):
-    proc, node, states_pub, references = _real_time_law(start_node, rclpy_node)
+    proc, node, states_pub, references, trajectories = _real_time_law(start_node, rclpy_node)
 
-    # Two frames' bursts of ball states (no ball: the law waits, one reference per state), the
-    # second 16 ms later and covering the first's later ticks, both queued at once.
+    # Ten frames' bursts of ball states, each 16 ms after the one before and covering the ticks
+    # of the next ones, all queued at once: one reference trajectory, for the newest.
     t0 = node.get_clock().now().nanoseconds + 500 * MS
-    first = [t0 + 2 * MS * k for k in range(19)]
-    second = [t0 + 16 * MS + 2 * MS * k for k in range(19)]
-    _frozen(proc, lambda: [states_pub.publish(conv.ball_state_array(s, []))
-                           for s in first + second])
+    bursts = [[t0 + 16 * MS * f + 2 * MS * k for k in range(12)] for f in range(BACKLOG // 4)]
+    _frozen(proc, lambda: [states_pub.publish(_burst(b)) for b in bursts])
     delay = 2 * MS      # reference_delay
-    assert spin_until(node, lambda: any(to_ns(r.header.stamp) == second[-1] + delay
+    newest = bursts[-1]
+    assert spin_until(node, lambda: any(to_ns(r.header.stamp) == newest[-1] + delay
                                         for r in references), 20), 'the newest burst is missing'
     spin_until(node, lambda: False, 1.0)
-    stamps = [to_ns(r.header.stamp) - delay for r in references]
-    assert stamps[-len(second):] == second, 'the newest burst is not computed whole, in order'
-    from_first = len(stamps) - len(second)
-    # (the first wake-up may find only part of the backlog delivered: a few, not all 19)
-    assert from_first <= 5, f'{from_first} of the superseded burst\'s 19 states computed'
+    stamps = [to_ns(r.header.stamp) - delay for r in trajectories[-1].points]
+    assert stamps == newest, 'the newest burst is not computed whole, in order'
+    # (the first wake-up may find only part of the backlog delivered: a few, not all ten)
+    assert len(trajectories) <= 3, f'{len(trajectories)} of {len(bursts)} queued bursts computed'
 
 
 def test_mirror_law_skips_the_states_whose_reference_time_is_past(start_node, rclpy_node):
-    proc, node, states_pub, references = _real_time_law(start_node, rclpy_node)
+    proc, node, states_pub, references, _ = _real_time_law(start_node, rclpy_node)
 
     # One burst, queued while the law is frozen: its first ten ticks' references would be for
     # instants already past when the law takes it, the last ten are ahead of the clock.
     now = node.get_clock().now().nanoseconds
     burst = [now - 1000 * MS + 100 * MS * k for k in range(10)] + \
             [now + 1000 * MS + 2 * MS * k for k in range(10)]
-    _frozen(proc, lambda: [states_pub.publish(conv.ball_state_array(s, [])) for s in burst])
+    _frozen(proc, lambda: states_pub.publish(_burst(burst)))
     delay = 2 * MS      # reference_delay
     assert spin_until(node, lambda: any(to_ns(r.header.stamp) == burst[-1] + delay
                                         for r in references), 20), 'the burst is missing'

@@ -62,7 +62,9 @@ def test_rerun_of_an_unchanged_stage_is_identical(bag: Path, stage: str):
     for topic in outputs:
         row = table_row(result.stdout, topic)
         common, differ = int(row[1]), int(row[2])
-        assert common > 0.9 * SIM_SECONDS * (60 if topic == '/ball/measurements' else 500), row
+        # one message a camera frame (60 Hz) on the frame topics, else one a control tick
+        per_frame = topic in ('/ball/measurements', '/ball/states', '/joint_reference')
+        assert common > 0.9 * SIM_SECONDS * (60 if per_frame else 500), row
         assert differ == 0, row
 
 
@@ -73,7 +75,7 @@ def test_vision_without_joint_states_differs(bag: Path):
     assert result.returncode == 1, result.stdout[-3000:] + result.stderr[-3000:]
     assert 'DIFFERENT from the bag' in result.stdout
     row = table_row(result.stdout, '/ball/states')
-    assert int(row[2]) > 100, row
+    assert int(row[2]) > 0.5 * SIM_SECONDS * 60, row   # trajectories (one a frame) that differ
 
 
 def test_what_if_reports_the_moved_outputs_and_the_observer_error(bag: Path, tmp_path: Path):
@@ -81,7 +83,7 @@ def test_what_if_reports_the_moved_outputs_and_the_observer_error(bag: Path, tmp
                      '--param', 'ball_observer.process_noise=5.0', '--out', str(tmp_path / 'r'))
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert "outputs that moved: ['/ball/states']" in result.stdout
-    assert int(table_row(result.stdout, '/ball/states')[2]) > 100
+    assert int(table_row(result.stdout, '/ball/states')[2]) > 0.5 * SIM_SECONDS * 60
     error = next(line for line in result.stdout.splitlines() if 'position RMS' in line)
     before, after = (float(x) for x in error.split('position RMS')[1].split('mm')[0].split('->'))
     assert before != after and 0 < before < 20, error

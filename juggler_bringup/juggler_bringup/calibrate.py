@@ -93,19 +93,21 @@ def read_ball_states(bag: str | Path) -> dict[int, tuple[np.ndarray, np.ndarray]
     """Per ball id: (t, positions) of the observer's tracked (not lost) states."""
     from rosbags.highlevel import AnyReader
 
+    from juggler_bringup.bag_analysis.reading import per_tick
+
     out: dict[int, tuple[list[float], list[list[float]]]] = {}
     with AnyReader([Path(bag)]) as reader:
         wanted = [c for c in reader.connections if c.topic == '/ball/states']
         if not wanted:
             raise ValueError(f'{bag} has no /ball/states (the observer\'s estimates)')
         for conn, _, raw in reader.messages(connections=wanted):
-            msg = reader.deserialize(raw, conn.msgtype)
-            for ball in msg.balls:
-                if ball.status == 2:   # LOST
-                    continue
-                t, p = out.setdefault(int(ball.id), ([], []))
-                t.append(_stamp(msg.header))
-                p.append([ball.position.x, ball.position.y, ball.position.z])
+            for msg in per_tick(reader.deserialize(raw, conn.msgtype)):
+                for ball in msg.balls:
+                    if ball.status == 2:   # LOST
+                        continue
+                    t, p = out.setdefault(int(ball.id), ([], []))
+                    t.append(_stamp(msg.header))
+                    p.append([ball.position.x, ball.position.y, ball.position.z])
     return {k: (np.array(t), np.array(p)) for k, (t, p) in out.items()}
 
 
@@ -210,18 +212,20 @@ def live_excitation(robot: str, nominal, excitation, sim_params: dict | None = N
     from juggler_interfaces import conversions as conv
     from juggler_interfaces import qos, topics
     from juggler_interfaces.stamps import to_ns
-    from juggler_msgs.msg import JointReference, JointTorqueCommand
+    from juggler_msgs.msg import JointReferenceTrajectory, JointTorqueCommand
 
     states: dict[int, tuple] = {}
     torques: dict[int, list[float]] = {}
     names = list(nominal.names)
     rclpy.init()
     node = rclpy.create_node('arm_calibration')
-    pub = node.create_publisher(JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
+    pub = node.create_publisher(JointReferenceTrajectory, topics.JOINT_REFERENCE, qos.COMMAND)
 
     def publish_reference(stamp: int) -> None:
+        """The excitation's reference for ``stamp``, as a one-point trajectory (the controller
+        needs the next tick's only: a lockstep tick waits for it)."""
         ref = [x[0] for x in excitation.sample(np.array([min(stamp * 1e-9, excitation.duration)]))]
-        pub.publish(conv.joint_reference(stamp, names, *ref))
+        pub.publish(conv.joint_reference_trajectory([conv.joint_reference(stamp, names, *ref)]))
 
     def on_state(msg: JointState) -> None:
         stamp = to_ns(msg.header.stamp)

@@ -66,6 +66,7 @@ def tracking_rms(bag: Path, robot: str) -> np.ndarray:
     difference wrapped into (-pi, pi] (joint 1 turns through +-pi)."""
     from rosbags.highlevel import AnyReader
 
+    from juggler_bringup.bag_analysis.reading import per_tick
     from juggler_control.arm_parameter_file import load_arm_model
     from juggler_control.computed_torque import DEFAULT_JOINT_MARGIN
 
@@ -78,11 +79,11 @@ def tracking_rms(bag: Path, robot: str) -> np.ndarray:
         wanted = [c for c in reader.connections
                   if c.topic in ('/joint_states', '/joint_reference')]
         for conn, _, raw in reader.messages(connections=wanted):
-            msg = reader.deserialize(raw, conn.msgtype)
-            key = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-            order = [list(msg.name).index(n) for n in names]
             target = states if conn.topic == '/joint_states' else refs
-            target[key] = [float(msg.position[i]) for i in order]
+            for msg in per_tick(reader.deserialize(raw, conn.msgtype)):
+                key = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+                order = [list(msg.name).index(n) for n in names]
+                target[key] = [float(msg.position[i]) for i in order]
     stamps = sorted(set(states) & set(refs))
     if not stamps:
         raise ValueError(f'{bag}: no joint state with a reference of the same stamp')

@@ -11,11 +11,13 @@ Kinds (each sent ``rounds`` times per topic it applies to, 20 ms apart):
 ``wrong_length``            arrays whose lengths disagree (3 names, 2 values; ball arrays:
                             one ball id twice)
 ``wrong_names``             joints the robot does not have
-``empty``                   no names and no values
+``empty``                   no names and no values (a trajectory topic, ``/ball/states`` and
+                            ``/joint_reference``: no tick; their other kinds are one-tick
+                            trajectories of the kind's tick)
 ``huge``                    100,000 values (800 KB)
 ``far_past`` / ``far_future``  well-formed, stamped 1 ms / 10^6 s (the run is at a few s)
 ``repeated``                an exact copy of the newest real message of the topic
-``out_of_order``            an exact copy of an older real message (0.2 s back)
+``out_of_order``            an exact copy of an older real message (100 messages back)
 images (one complete stereo frame per case, stamped 1 ms after the newest real frame):
 ``bad_step``, ``bad_data_length``, ``size_mismatch`` (image vs camera_info),
 ``unknown_encoding``, ``nan_projection``, ``huge_image`` (2048 x 2048)
@@ -50,7 +52,9 @@ from juggler_msgs.msg import (
     BallMeasurementArray,
     BallState,
     BallStateArray,
+    BallStateTrajectory,
     JointReference,
+    JointReferenceTrajectory,
     JointTorqueCommand,
 )
 
@@ -63,11 +67,16 @@ COMMANDER = '/torque_controller'
 TARGETS: dict[str, tuple[type, tuple[str, ...]]] = {
     topics.JOINT_TORQUE_CMD: (JointTorqueCommand, ('juggler_sim',)),
     topics.JOINT_STATES: (JointState, ('torque_controller', 'ball_observer')),
-    topics.JOINT_REFERENCE: (JointReference, ('torque_controller',)),
-    topics.BALL_STATES: (BallStateArray, ('mirror_law', 'stereo_processor')),
+    topics.JOINT_REFERENCE: (JointReferenceTrajectory, ('torque_controller',)),
+    topics.BALL_STATES: (BallStateTrajectory, ('mirror_law', 'stereo_processor')),
     topics.BALL_MEASUREMENTS: (BallMeasurementArray, ('ball_observer',)),
     topics.SIM_EXPOSURE_JOINT_STATES: (JointState, ('stereo_camera',)),
     topics.SIM_EXPOSURE_BALL_TRUTH: (BallStateArray, ('stereo_camera',)),
+}
+#: a trajectory type (one message a frame) -> the per-tick type it carries, and its field
+PER_TICK: dict[type, tuple[type, str]] = {
+    JointReferenceTrajectory: (JointReference, 'points'),
+    BallStateTrajectory: (BallStateArray, 'states'),
 }
 IMAGE_KINDS = ('bad_step', 'bad_data_length', 'size_mismatch', 'unknown_encoding',
                'nan_projection', 'huge_image')
@@ -125,8 +134,24 @@ def _balls(cls: type, kind: str, stamp: int) -> Any:
 
 
 def malformed(topic: str, kind: str, stamp: int) -> Any | None:
-    """The ``kind`` message for ``topic``, or None when the kind does not apply."""
-    cls, _ = TARGETS[topic]
+    """The ``kind`` message for ``topic``, or None when the kind does not apply; a trajectory
+    topic's is a one-tick trajectory of the ``kind`` tick (``empty``: no tick at all)."""
+    wire, _ = TARGETS[topic]
+    if wire not in PER_TICK:
+        return _malformed_tick(wire, kind, stamp)
+    cls, field = PER_TICK[wire]
+    tick = None if kind == 'empty' else _malformed_tick(cls, kind, stamp)
+    if tick is None and kind != 'empty':
+        return None
+    msg = wire()
+    set_stamp(msg.header.stamp, FAR_PAST_NS if kind == 'far_past' else
+              FAR_FUTURE_NS if kind == 'far_future' else stamp)
+    setattr(msg, field, [] if tick is None else [tick])
+    return msg
+
+
+def _malformed_tick(cls: type, kind: str, stamp: int) -> Any | None:
+    """The ``kind`` message of type ``cls`` (one tick's), or None when the kind does not apply."""
     if kind in ('far_past', 'far_future'):
         stamp = FAR_PAST_NS if kind == 'far_past' else FAR_FUTURE_NS
         kind = 'well_formed'
@@ -181,7 +206,8 @@ class Fuzzer:
         self.sent: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
         self.history: dict[str, list[Any]] = defaultdict(list)   # real messages seen
         self.pubs = {t: node.create_publisher(cls, t, qos.SENSOR if cls is not JointTorqueCommand
-                                              and cls is not JointReference else qos.COMMAND)
+                                              and cls is not JointReferenceTrajectory
+                                              else qos.COMMAND)
                      for t, (cls, _) in TARGETS.items()}
         self.image_pubs = {f'{s}_{k}': node.create_publisher(
             Image if k == 'image' else CameraInfo,

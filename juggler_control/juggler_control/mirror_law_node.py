@@ -1,14 +1,15 @@
 """mirror_law: the spatial mirror law, eq. (14), as a node.
 
-Subscribes ``ball/states`` (the observer's estimate, never ground truth) and publishes
-``joint_reference`` (q, qd, qdd) at the control rate. The reference for t + reference_delay is
-computed from the ball state stamped t, predicted forward along the flight model: the law runs
-one period ahead of the torque loop, so the two run in parallel (docs/architecture.md).
+Subscribes ``ball/states`` (the observer's estimate, never ground truth; a BallStateTrajectory
+per camera frame) and publishes ``joint_reference`` (a JointReferenceTrajectory: q, qd, qdd for
+each of its ticks, one message per frame). The reference for t + reference_delay is computed from
+the ball state stamped t, predicted forward along the flight model: the law runs one period ahead
+of the torque loop, so the two run in parallel (docs/architecture.md).
 
-Real time: the states queued when a message is taken are taken with it, and only the newest
-burst among them (juggler_interfaces.pending.newest_burst) is computed; the older states are
-superseded or past (counted ``stale_states_skipped``), and so are the burst's states whose
-reference time is already past when they are taken (``past_states_skipped``).
+Real time: the trajectories queued when one is taken are taken with it, and only the newest is
+computed (juggler_interfaces.pending.take_newest); the older ones are superseded (counted
+``stale_states_skipped``), and so are its states whose reference time is already past when it is
+taken (``past_states_skipped``).
 
 Set points ``apex_height`` (m, world z of the ball centre at the apex) and ``apex_position``
 ([x, y] m) can be changed while juggling (``ros2 param set`` or a parameter event). With no ball
@@ -44,14 +45,19 @@ from juggler_control.two_juggle import PhaseRegulation, SwitchGains, TwoJuggleLa
 from juggler_description.buehgler_kinematics import inverse_kinematics, load_arm_datasheet
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
-from juggler_interfaces.cdr_views import BallStateArrayView, view_or_reject
+from juggler_interfaces.cdr_views import BallStateTrajectoryView, view_or_reject
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
-from juggler_interfaces.pending import states_to_compute
-from juggler_interfaces.reused_messages import JointReferenceOut
+from juggler_interfaces.pending import ticks_to_compute
+from juggler_interfaces.reused_messages import JointReferenceTrajectoryOut
 from juggler_interfaces.stamps import sec_to_ns, to_ns
-from juggler_msgs.msg import BallState, BallStateArray, JointReference
+from juggler_msgs.msg import (
+    BallState,
+    BallStateArray,
+    BallStateTrajectory,
+    JointReferenceTrajectory,
+)
 
 _GAIN_NAMES = ('kappa0', 'kappa1', 'kappa00', 'kappa01', 'kappa10', 'kappa11')
 _TWO_BALL_NAMES = ('second_apex_position', 'phase_gain', 'phase_max_trim', 'switch_ka', 'switch_kb',
@@ -118,10 +124,11 @@ class MirrorLawNode(Node):
         # real time: where the frames' latency accumulates (in, and out with the reference)
         self.ages = (None if self.lockstep else
                      (self.diag.frame_age('ball_states'), self.diag.frame_age('published')))
-        self.ref_pub = self.create_publisher(JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
-        self._ref_out = JointReferenceOut(self.joint_names)   # refilled per state
+        self.ref_pub = self.create_publisher(JointReferenceTrajectory, topics.JOINT_REFERENCE,
+                                             qos.COMMAND)
+        self._ref_out = JointReferenceTrajectoryOut(self.joint_names)   # refilled per burst
         # read from their CDR bytes (juggler_interfaces.cdr_views: no message built per state)
-        self._balls_sub = self.create_subscription(BallStateArray, topics.BALL_STATES,
+        self._balls_sub = self.create_subscription(BallStateTrajectory, topics.BALL_STATES,
                                                    self._on_states, qos.SENSOR, raw=True)
 
     # --- set points ---------------------------------------------------------------------
@@ -247,9 +254,9 @@ class MirrorLawNode(Node):
         q1, q2, _ = inverse_kinematics(np.array([x, y, self.geometry.dg]), 0.0, self.geometry)
         return np.array([q1, q2, 0.0])
 
-    def _on_states(self, data: bytes | BallStateArray) -> None:
+    def _on_states(self, data: bytes | BallStateTrajectory) -> None:
         msg = data if not isinstance(data, bytes) else \
-            view_or_reject(BallStateArrayView, data, self.diag, 'bad_ball_states')
+            view_or_reject(BallStateTrajectoryView, data, self.diag, 'bad_ball_states')
         if msg is None:
             return
         # Real time: only the newest burst's references (a later frame's burst supersedes the
@@ -257,11 +264,20 @@ class MirrorLawNode(Node):
         # moment is skipped, not worked through. Lockstep: every tick's state, in order.
         # One clock read per burst (rclpy's now() costs tens of microseconds).
         now = self.get_clock().now().nanoseconds
-        for m in states_to_compute(self._balls_sub, msg, self.diag, self.lockstep, now,
-                                   self.delay_ns):
-            self._on_balls(m, now)
+        points = [point for m in ticks_to_compute(self._balls_sub, msg, self.diag,
+                                                  self.lockstep, now, self.delay_ns)
+                  if (point := self._on_balls(m, now)) is not None]
+        if not points:
+            return
+        self.ref_pub.publish(self._ref_out.fill(points))
+        exposure = max(point[4] for point in points)
+        if self.ages is not None and self.ages[1].is_new(exposure):
+            self.ages[1].at(self.get_clock().now().nanoseconds, exposure)
 
-    def _on_balls(self, msg: BallStateArray, now: int) -> None:
+    def _on_balls(self, msg: BallStateArray, now: int
+                  ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, int] | None:
+        """The reference point (stamp, q, qd, qdd, source exposure) from one tick's states, or
+        None when they are refused (counted)."""
         stamp = to_ns(msg.header.stamp)
         lead = stamp - now
         # lockstep: one state per tick, in order (real time may replace a tick's state)
@@ -271,12 +287,12 @@ class MirrorLawNode(Node):
                              f'ball states stamped {stamp * 1e-9:.4f} s; expected after '
                              f'{self.newest * 1e-9:.4f} s and at most '
                              f'{self.max_lead_ns * 1e-9:g} s ahead of the clock')
-            return
+            return None
         try:
             balls = conv.balls_from_msg(msg)
         except ValueError as exc:
             self.diag.reject('bad_ball_states', str(exc))
-            return
+            return None
         self.newest = stamp
         dt = self.delay_ns * 1e-9
         states = {b.id: predict_ball(np.concatenate([b.position, b.velocity]), dt)
@@ -310,9 +326,7 @@ class MirrorLawNode(Node):
         else:
             q, qd, qdd = self.ready_pose(), np.zeros(3), np.zeros(3)
             self.diag.count('references_waiting')
-        self.ref_pub.publish(self._ref_out.fill(stamp + self.delay_ns, q, qd, qdd, exposure))
-        if self.ages is not None and self.ages[1].is_new(exposure):
-            self.ages[1].at(self.get_clock().now().nanoseconds, exposure)
+        return stamp + self.delay_ns, q, qd, qdd, exposure
 
 
     def _reference(self, in_play: dict[int, int], states: dict[int, np.ndarray]):

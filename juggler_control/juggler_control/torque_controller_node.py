@@ -4,9 +4,11 @@ The datasheet's ``coulomb`` friction (N m per joint, from ``juggler calibrate ar
 as a feedforward Fc tanh((qd_ref + coulomb_error_rate (q_ref - q)) / coulomb_smoothing) in every
 mode but ``pd_only`` (``coulomb_friction``).
 
-Subscribes ``joint_states`` and ``joint_reference``, publishes ``joint_torque_cmd`` stamped
-with the joint-state time it is for. The dynamic model is the controller's own
-(``config/buehgler_arm.yaml``, ``config/wall_arm.yaml``), never the simulator's internals.
+Subscribes ``joint_states`` and ``joint_reference`` (a JointReferenceTrajectory: the law's
+points for the ticks of one camera frame, each stamped with its tick), publishes
+``joint_torque_cmd`` stamped with the joint-state time it is for. The dynamic model is the
+controller's own (``config/buehgler_arm.yaml``, ``config/wall_arm.yaml``), never the simulator's
+internals.
 
 ``robot``: ``buehgler`` (3 joints) or ``wall_arm`` (joint1 joint2 joint3 joint5 joint6; J4 is
 locked). ``control_space``: ``joint`` (computed torque on the joint reference, both arms) or
@@ -71,7 +73,12 @@ from juggler_description.robot_models import home_pose
 from juggler_description.wall_arm_kinematics import load_wall_arm
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
-from juggler_interfaces.cdr_views import JointReferenceView, JointStateView, view_or_reject
+from juggler_interfaces.cdr_views import (
+    JointReferenceTrajectoryView,
+    JointReferenceView,
+    JointStateView,
+    view_or_reject,
+)
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.frame_age import FrameAge
 from juggler_interfaces.node_main import run_node
@@ -79,7 +86,7 @@ from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.pending import take_pending, unspun_reader
 from juggler_interfaces.reused_messages import TorqueCommandOut
 from juggler_interfaces.stamps import sec_to_ns, to_ns
-from juggler_msgs.msg import JointReference, JointTorqueCommand
+from juggler_msgs.msg import JointReference, JointReferenceTrajectory, JointTorqueCommand
 
 
 class TorqueControllerNode(Node):
@@ -150,15 +157,15 @@ class TorqueControllerNode(Node):
                                                    self._on_state, qos.SENSOR, raw=True)
         self._reference_node: Node | None = None
         if self.lockstep:   # the command for a tick may wait for its reference: it must wake us
-            self.create_subscription(JointReference, topics.JOINT_REFERENCE,
+            self.create_subscription(JointReferenceTrajectory, topics.JOINT_REFERENCE,
                                      self._on_reference_bytes, qos.COMMAND, raw=True)
         else:
             # Real time: a reference is needed only at the next control tick, so they are taken
             # in bulk at each joint state from a reader no executor spins: no wake-up for each
-            # of the observer bursts' references.
+            # of the law's trajectories.
             self._reference_node, self._reference_sub = unspun_reader(
-                self, 'references', JointReference, topics.JOINT_REFERENCE, qos.COMMAND,
-                raw=True)
+                self, 'references', JointReferenceTrajectory, topics.JOINT_REFERENCE,
+                qos.COMMAND, raw=True)
         self.references: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.exposures: dict[int, int] = {}      # reference stamp -> its source_exposure (ns)
         self.pending: tuple[int, np.ndarray, np.ndarray] | None = None
@@ -208,9 +215,16 @@ class TorqueControllerNode(Node):
 
     # --- inputs -------------------------------------------------------------------------
     def _on_reference_bytes(self, data: bytes) -> None:
-        msg = view_or_reject(JointReferenceView, data, self.diag, 'bad_reference')
-        if msg is not None:
-            self._on_reference(msg)
+        """A JointReferenceTrajectory's bytes: each point in order (lockstep: then the command
+        its tick may have waited for)."""
+        msg = view_or_reject(JointReferenceTrajectoryView, data, self.diag, 'bad_reference')
+        if msg is None:
+            return
+        self.diag.count('in/joint_reference_trajectories')
+        for point in msg.points:
+            self._on_reference(point)
+        if self.lockstep:   # real time commands at its joint states only
+            self._try_command()
 
     def _on_state(self, msg: JointState | JointStateView | bytes) -> None:
         """A joint state (the message, its view, or its CDR bytes, decoded only if commanded)."""
@@ -282,8 +296,6 @@ class TorqueControllerNode(Node):
                 return
         self.references[stamp] = ref
         self.exposures[stamp] = exposure
-        if self.lockstep:   # real time commands at its joint states only
-            self._try_command()
 
     def _read_clock(self) -> int:
         self._clock_ns = self.get_clock().now().nanoseconds

@@ -1,9 +1,12 @@
 """wall_law: the wall-juggling law of Nakashima, Kobayashi & Hayakawa (eqs. 11-29) as a node.
 
-Subscribes ``ball/states`` (the observer's estimate, never ground truth) and publishes
-``joint_reference`` (q, qd, qdd of joint1 joint2 joint3 joint5 joint6; J4 is locked) at the control
-rate. The reference for t + reference_delay is computed from the ball state stamped t, predicted
-forward along the flight model: the law runs one period ahead of the torque loop (as mirror_law).
+Subscribes ``ball/states`` (the observer's estimate, never ground truth; a BallStateTrajectory
+per camera frame, read from its CDR bytes) and publishes ``joint_reference`` (a
+JointReferenceTrajectory: q, qd, qdd of joint1 joint2 joint3 joint5 joint6 for each of its ticks;
+J4 is locked), one message per frame. The reference for t + reference_delay is computed from the
+ball state stamped t, predicted forward along the flight model: the law runs one period ahead of
+the torque loop (as mirror_law). Each point's ``source_exposure`` is the newest frame behind the
+ball it follows (zero while waiting), from which the exposure-to-torque latency is measured.
 
 Everything else is the core's (juggler_control.wall_reference): prediction eqs. (27)-(29), the
 racket position of eq. (11) with the ball radius and the racket-surface offset, the orientation of
@@ -25,12 +28,19 @@ from juggler_control.wall_reference import ReferenceConfig, WallReference
 from juggler_description.wall_arm_kinematics import load_wall_arm
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
+from juggler_interfaces.cdr_views import BallStateTrajectoryView, view_or_reject
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
-from juggler_interfaces.pending import states_to_compute
+from juggler_interfaces.pending import ticks_to_compute
+from juggler_interfaces.reused_messages import JointReferenceTrajectoryOut
 from juggler_interfaces.stamps import sec_to_ns, to_ns
-from juggler_msgs.msg import BallState, BallStateArray, JointReference
+from juggler_msgs.msg import (
+    BallState,
+    BallStateArray,
+    BallStateTrajectory,
+    JointReferenceTrajectory,
+)
 
 #: node parameter -> (WallLawParams field, description); defaults are the paper's (sec. 5)
 LAW_PARAMETERS = {
@@ -89,9 +99,12 @@ class WallLawNode(Node):
         self.last: JointRef | None = None
 
         self.diag = NodeDiagnostics(self)
-        self.ref_pub = self.create_publisher(JointReference, topics.JOINT_REFERENCE, qos.COMMAND)
-        self._balls_sub = self.create_subscription(BallStateArray, topics.BALL_STATES,
-                                                   self._on_states, qos.SENSOR)
+        self.ref_pub = self.create_publisher(JointReferenceTrajectory, topics.JOINT_REFERENCE,
+                                             qos.COMMAND)
+        self._ref_out = JointReferenceTrajectoryOut(self.joint_names)   # refilled per burst
+        # read from their CDR bytes (juggler_interfaces.cdr_views: no message built per state)
+        self._balls_sub = self.create_subscription(BallStateTrajectory, topics.BALL_STATES,
+                                                   self._on_states, qos.SENSOR, raw=True)
         lo, hi = (
             round(v, 3)
             for v in (1 + params.e_w) * params.wall_x / np.array([2 + params.e_w, params.e_w])
@@ -104,27 +117,39 @@ class WallLawNode(Node):
             f"ramp {self.reference.config.ramp_time} s"
         )
 
-    def _on_states(self, msg: BallStateArray) -> None:
+    def _on_states(self, data: bytes | BallStateTrajectory) -> None:
+        msg = data if not isinstance(data, bytes) else \
+            view_or_reject(BallStateTrajectoryView, data, self.diag, 'bad_ball_states')
+        if msg is None:
+            return
         # Real time: only the newest burst's references (a later frame's burst supersedes the
         # states of the same ticks, and the ticks before it are past): a backlog left by a busy
         # moment is skipped, not worked through. Lockstep: every tick's state, in order.
-        for m in states_to_compute(self._balls_sub, msg, self.diag, self.lockstep,
-                                   self.get_clock().now().nanoseconds, self.delay_ns):
-            self._on_balls(m)
+        points = [point for m in ticks_to_compute(self._balls_sub, msg, self.diag, self.lockstep,
+                                                  self.get_clock().now().nanoseconds,
+                                                  self.delay_ns)
+                  if (point := self._on_balls(m)) is not None]
+        if points:
+            self.ref_pub.publish(self._ref_out.fill(points))
 
-    def _on_balls(self, msg: BallStateArray) -> None:
+    def _on_balls(self, msg: BallStateArray
+                  ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, int] | None:
+        """The reference point (stamp, q, qd, qdd, source exposure) from one tick's states, or
+        None when there is none (counted)."""
         stamp = to_ns(msg.header.stamp)
         try:
             balls = conv.balls_from_msg(msg)
         except ValueError as exc:
             self.diag.reject('bad_ball_states', str(exc))
-            return
+            return None
         tracked = [b for b in balls if b.status != BallState.STATUS_LOST]
         dt = self.delay_ns * 1e-9
         t = (stamp + self.delay_ns) * 1e-9
         p_b = v_b = None
+        exposure = 0
         if tracked:
             ball = min(tracked, key=lambda b: b.id)
+            exposure = ball.last_measurement_ns
             w = predict_ball(np.concatenate([ball.position, ball.velocity]), dt)
             p_b, v_b = w[:3], w[3:]
         was_wall = self.reference.law.wall_phase
@@ -135,7 +160,7 @@ class WallLawNode(Node):
         except ValueError as exc:
             self.diag.reject('no_joint_reference', f'{exc}; holding the last reference at rest')
             if self.last is None:
-                return
+                return None
             zero = np.zeros(len(self.joint_names))
             ref = JointRef(self.last.q, zero, zero)
         self.last = ref
@@ -145,8 +170,7 @@ class WallLawNode(Node):
                 f"from t = {t:.3f} s"
             )
         self.diag.count('references_tracking' if self.reference.tracking else 'references_waiting')
-        self.ref_pub.publish(conv.joint_reference(stamp + self.delay_ns, self.joint_names,
-                                                  ref.q, ref.qd, ref.qdd))
+        return stamp + self.delay_ns, ref.q, ref.qd, ref.qdd, exposure
 
 
 NODE_CLASS = WallLawNode

@@ -52,12 +52,14 @@ def test_wall_law_node_publishes_one_period_ahead(context):
         assert node.reference.target.x_bd == 0.66 and node.reference.target.k_h == 0.2
         out = captured(node.ref_pub)
         ball = conv.Ball(0, np.array([0.66, -0.25, 0.7]), np.zeros(3))
-        node._on_balls(conv.ball_state_array(10_000_000, [ball]))
-        node._on_balls(conv.ball_state_array(12_000_000, []))            # ball lost: ready pose
-        assert [m.header.stamp.nanosec for m in out] == [12_000_000, 14_000_000]
-        q, qd, qdd = conv.reference_from_msg(out[0], NAMES)
+        # one frame's burst of two ticks, the ball lost at the second: the ready pose
+        node._on_states(conv.ball_state_trajectory([(10_000_000, [ball]), (12_000_000, [])]))
+        assert len(out) == 1, 'one reference trajectory per burst'
+        points = out[0].points
+        assert [m.header.stamp.nanosec for m in points] == [12_000_000, 14_000_000]
+        q, qd, qdd = conv.reference_from_msg(points[0], NAMES)
         assert racket_pose(q)[:2] == pytest.approx([0.66, -0.25], abs=0.01)   # under the ball
-        q, qd, qdd = conv.reference_from_msg(out[1], NAMES)
+        q, qd, qdd = conv.reference_from_msg(points[1], NAMES)
         assert racket_pose(q) == pytest.approx([0.66, -0.25, 0.35 - 0.0215, 0.0, 0.0], abs=1e-9)
         assert not qd.any() and not qdd.any()
     finally:

@@ -110,9 +110,8 @@ class _Reader:
         return Stamp(*self.stamp(self.buf, self._take(8)))
 
     def header(self) -> Header:
-        # stamp.sec, stamp.nanosec and frame_id's length are the body's first 12 bytes
-        sec, nanosec, n = self.head(self.buf, _HEADER_BYTES)
-        self.pos = _HEADER_BYTES + 12
+        # stamp.sec, stamp.nanosec and frame_id's length: 12 bytes, read at once
+        sec, nanosec, n = self.head(self.buf, self._take(12))
         at = self._take(n)
         return Header(Stamp(sec, nanosec), self.buf[at:at + n - 1].decode() if n > 1 else '')
 
@@ -145,12 +144,13 @@ class JointTorqueCommandView:
 
 
 class JointReferenceView:
-    """``juggler_msgs/JointReference`` as :func:`conversions.reference_from_msg` reads it."""
+    """``juggler_msgs/JointReference`` as :func:`conversions.reference_from_msg` reads it (from
+    its bytes, or from a reader inside a :class:`JointReferenceTrajectoryView`)."""
 
     __slots__ = ('header', 'name', 'position', 'velocity', 'acceleration', 'source_exposure')
 
-    def __init__(self, data: bytes) -> None:
-        r = _Reader(data)
+    def __init__(self, data: bytes | _Reader) -> None:
+        r = data if isinstance(data, _Reader) else _Reader(data)
         self.header = r.header()
         self.name = r.strings()
         self.position = r.float64s()
@@ -173,12 +173,13 @@ class BallStateView:
 
 
 class BallStateArrayView:
-    """``juggler_msgs/BallStateArray`` as :func:`conversions.balls_from_msg` reads it."""
+    """``juggler_msgs/BallStateArray`` as :func:`conversions.balls_from_msg` reads it (from its
+    bytes, or from a reader inside a :class:`BallStateTrajectoryView`)."""
 
     __slots__ = ('header', 'balls')
 
-    def __init__(self, data: bytes) -> None:
-        r = _Reader(data)
+    def __init__(self, data: bytes | _Reader) -> None:
+        r = data if isinstance(data, _Reader) else _Reader(data)
         self.header = r.header()
         self.balls = []
         for _ in range(r.uint32()):
@@ -192,6 +193,29 @@ class BallStateArrayView:
             self.balls.append(s)
 
 
+class BallStateTrajectoryView:
+    """``juggler_msgs/BallStateTrajectory``: ``states``, a :class:`BallStateArrayView` a tick."""
+
+    __slots__ = ('header', 'states')
+
+    def __init__(self, data: bytes) -> None:
+        r = _Reader(data)
+        self.header = r.header()
+        self.states = [BallStateArrayView(r) for _ in range(r.uint32())]
+
+
+class JointReferenceTrajectoryView:
+    """``juggler_msgs/JointReferenceTrajectory``: ``points``, a :class:`JointReferenceView` a
+    tick."""
+
+    __slots__ = ('header', 'points')
+
+    def __init__(self, data: bytes) -> None:
+        r = _Reader(data)
+        self.header = r.header()
+        self.points = [JointReferenceView(r) for _ in range(r.uint32())]
+
+
 #: the views of the message types read raw, by type (see :func:`take_views`)
 VIEWS: dict[type, type] = {}
 
@@ -199,9 +223,17 @@ VIEWS: dict[type, type] = {}
 def _register() -> None:
     from sensor_msgs.msg import JointState
 
-    from juggler_msgs.msg import BallStateArray, JointReference, JointTorqueCommand
+    from juggler_msgs.msg import (
+        BallStateArray,
+        BallStateTrajectory,
+        JointReference,
+        JointReferenceTrajectory,
+        JointTorqueCommand,
+    )
     VIEWS.update({JointState: JointStateView, JointTorqueCommand: JointTorqueCommandView,
-                  JointReference: JointReferenceView, BallStateArray: BallStateArrayView})
+                  JointReference: JointReferenceView, BallStateArray: BallStateArrayView,
+                  BallStateTrajectory: BallStateTrajectoryView,
+                  JointReferenceTrajectory: JointReferenceTrajectoryView})
 
 
 _register()

@@ -32,7 +32,9 @@ from juggler_msgs.msg import (
     BallMeasurementArray,
     BallState,
     BallStateArray,
+    BallStateTrajectory,
     JointReference,
+    JointReferenceTrajectory,
     JointTorqueCommand,
 )
 
@@ -85,6 +87,17 @@ def ball_state_array(stamp_ns: int, balls: Sequence[Ball]) -> BallStateArray:
     set_stamp(msg.header.stamp, stamp_ns)
     for b in balls:
         msg.balls.append(fill_ball_state(BallState(), b))
+    return msg
+
+
+def ball_state_trajectory(ticks: Sequence[tuple[int, Sequence[Ball]]]) -> BallStateTrajectory:
+    """The states of consecutive ticks, ``ticks`` = [(stamp_ns, balls), ...] (at least one)."""
+    if not ticks:
+        raise ValueError('a ball state trajectory needs at least one tick')
+    msg = BallStateTrajectory()
+    msg.header.frame_id = WORLD_FRAME
+    set_stamp(msg.header.stamp, ticks[0][0])
+    msg.states = [ball_state_array(stamp, balls) for stamp, balls in ticks]
     return msg
 
 
@@ -176,6 +189,17 @@ def joint_reference(stamp_ns: int, names: Sequence[str], q: Sequence[float],
                          velocity=[float(x) for x in qd], acceleration=[float(x) for x in qdd])
     set_stamp(msg.header.stamp, stamp_ns)
     set_stamp(msg.source_exposure, int(source_exposure_ns))
+    return msg
+
+
+def joint_reference_trajectory(points: Sequence[JointReference]) -> JointReferenceTrajectory:
+    """The references of consecutive ticks in one message (at least one point)."""
+    if not points:
+        raise ValueError('a joint reference trajectory needs at least one point')
+    msg = JointReferenceTrajectory()
+    msg.header.stamp.sec = points[0].header.stamp.sec
+    msg.header.stamp.nanosec = points[0].header.stamp.nanosec
+    msg.points = list(points)
     return msg
 
 

@@ -51,54 +51,47 @@ def unspun_reader(owner: Node, suffix: str, msg_type: type, topic: str,
     return helper, helper.create_subscription(msg_type, topic, lambda _msg: None, qos, raw=raw)
 
 
-def newest_burst(stamps: list[int]) -> int:
-    """Where the newest burst starts in messages taken in arrival order (their stamps).
-
-    A burst (the observer's states of one frame, the ticks it covers in increasing order)
-    supersedes an earlier burst's states of the same ticks, and the ticks before its first one
-    are past when it is published: in a backlog only the last strictly increasing run counts.
-    """
-    start = len(stamps) - 1
-    while start > 0 and stamps[start - 1] < stamps[start]:
-        start -= 1
-    return max(start, 0)
-
-
 def _counter_name(subscription: Subscription) -> str:
     """The topic's last name, for the ``in/<topic>`` counters (``/ball/states`` -> ``states``)."""
     return subscription.topic_name.rsplit('/', 1)[-1]
 
 
-def take_newest_burst(subscription: Subscription, first: Any, diag: Any) -> list[Any]:
-    """Real time: ``first`` (the message the executor took, as its view if the subscription is
-    raw) and what else ``subscription`` holds, cut to the newest burst (:func:`newest_burst`);
-    counts ``in/<topic>`` and ``stale_<topic>_skipped`` on ``diag`` (a NodeDiagnostics)."""
+def take_newest(subscription: Subscription, first: Any, diag: Any) -> Any:
+    """Real time: the newest of ``first`` (the message the executor took, as its view if the
+    subscription is raw) and what else ``subscription`` holds (latest-data-wins: a newer frame's
+    trajectory supersedes an older one's ticks, and the ticks before its first one are past).
+    Counts ``in/<topic>`` and ``stale_<topic>_skipped`` (the older messages) on ``diag`` (a
+    NodeDiagnostics); queued bytes that do not decode are counted ``bad_<topic>``."""
     name = _counter_name(subscription)
-    batch = [first, *take_pending(subscription)]
-    if subscription.raw:      # CDR bytes: read as their views (juggler_interfaces.cdr_views)
-        view = VIEWS[subscription.msg_type]
-        batch = [first] + [v for v in (view_or_reject(view, data, diag, f'bad_{name}')
-                                       for data in batch[1:]) if v is not None]
-    start = newest_burst([to_ns(m.header.stamp) for m in batch])
-    diag.count(f'in/{name}', len(batch))
-    if start:
-        diag.count(f'stale_{name}_skipped', start)
-    return batch[start:]
+    rest = take_pending(subscription)
+    diag.count(f'in/{name}', 1 + len(rest))
+    newest = first
+    view = VIEWS[subscription.msg_type] if subscription.raw else None
+    while rest:
+        data = rest.pop()
+        taken = data if view is None else view_or_reject(view, data, diag, f'bad_{name}')
+        if taken is not None:
+            newest = taken
+            break
+    skipped = len(rest) + (newest is not first)
+    if skipped:
+        diag.count(f'stale_{name}_skipped', skipped)
+    return newest
 
 
-def states_to_compute(subscription: Subscription, first: Any, diag: Any,
-                      lockstep: bool, now_ns: int = 0, lead_ns: int = 0) -> list[Any]:
-    """The messages a law computes for, ``first`` being the one the executor took: in lockstep
-    ``first`` alone (every tick's state counts, in order; counted as ``in/<topic>``), in real time
-    the newest burst of what is queued (:func:`take_newest_burst`) without the states whose
-    output, for ``stamp + lead_ns``, is already past at ``now_ns`` (the torque loop has commanded
-    that tick: computing it would only be refused downstream as late; counted
-    ``past_<topic>_skipped``)."""
+def ticks_to_compute(subscription: Subscription, first: Any, diag: Any, lockstep: bool,
+                     now_ns: int = 0, lead_ns: int = 0, field: str = 'states') -> list[Any]:
+    """The per-tick items (``first.<field>``: a BallStateTrajectory's states) a law computes
+    for, ``first`` being the trajectory the executor took: in lockstep all of ``first``'s (every
+    tick's state counts, in order; counted ``in/<topic>``), in real time those of the newest
+    trajectory queued (:func:`take_newest`) without the ticks whose output, for ``stamp +
+    lead_ns``, is already past at ``now_ns`` (the torque loop has commanded that tick:
+    computing it would only be refused downstream as late; counted ``past_<topic>_skipped``)."""
     if lockstep:
         diag.count(f'in/{_counter_name(subscription)}')
-        return [first]
-    burst = take_newest_burst(subscription, first, diag)
-    current = [m for m in burst if to_ns(m.header.stamp) + lead_ns >= now_ns]
-    if len(current) < len(burst):
-        diag.count(f'past_{_counter_name(subscription)}_skipped', len(burst) - len(current))
+        return list(getattr(first, field))
+    items = getattr(take_newest(subscription, first, diag), field)
+    current = [m for m in items if to_ns(m.header.stamp) + lead_ns >= now_ns]
+    if len(current) < len(items):
+        diag.count(f'past_{_counter_name(subscription)}_skipped', len(items) - len(current))
     return current

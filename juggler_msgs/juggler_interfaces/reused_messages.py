@@ -22,7 +22,14 @@ from sensor_msgs.msg import JointState
 
 from juggler_interfaces.conversions import Ball, fill_ball_state, set_stamp
 from juggler_interfaces.topics import WORLD_FRAME
-from juggler_msgs.msg import BallState, BallStateArray, JointReference, JointTorqueCommand
+from juggler_msgs.msg import (
+    BallState,
+    BallStateArray,
+    BallStateTrajectory,
+    JointReference,
+    JointReferenceTrajectory,
+    JointTorqueCommand,
+)
 
 
 class JointStateOut:
@@ -95,6 +102,49 @@ class BallStateArrayOut:
             fill_ball_state(s, b)
         m.balls = out
         return m
+
+
+class BallStateTrajectoryOut:
+    """A ``BallStateTrajectory`` (:func:`conversions.ball_state_trajectory`): one
+    :class:`BallStateArrayOut` kept per tick slot."""
+
+    def __init__(self) -> None:
+        self.msg = BallStateTrajectory()
+        self.msg.header.frame_id = WORLD_FRAME
+        self._ticks: list[BallStateArrayOut] = []
+
+    def fill(self, ticks: Sequence[tuple[int, Sequence[Ball]]]) -> BallStateTrajectory:
+        """``ticks`` = [(stamp_ns, balls), ...], at least one."""
+        if not ticks:
+            raise ValueError('a ball state trajectory needs at least one tick')
+        while len(self._ticks) < len(ticks):
+            self._ticks.append(BallStateArrayOut())
+        set_stamp(self.msg.header.stamp, ticks[0][0])
+        self.msg.states = [out.fill(stamp, balls)
+                           for out, (stamp, balls) in zip(self._ticks, ticks)]
+        return self.msg
+
+
+class JointReferenceTrajectoryOut:
+    """A ``JointReferenceTrajectory`` of fixed joint names
+    (:func:`conversions.joint_reference_trajectory`): one :class:`JointReferenceOut` kept per
+    point slot."""
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self.names = list(names)
+        self.msg = JointReferenceTrajectory()
+        self._points: list[JointReferenceOut] = []
+
+    def fill(self, points: Sequence[tuple[int, np.ndarray, np.ndarray, np.ndarray, int]]
+             ) -> JointReferenceTrajectory:
+        """``points`` = [(stamp_ns, q, qd, qdd, source_exposure_ns), ...], at least one."""
+        if not points:
+            raise ValueError('a joint reference trajectory needs at least one point')
+        while len(self._points) < len(points):
+            self._points.append(JointReferenceOut(self.names))
+        set_stamp(self.msg.header.stamp, points[0][0])
+        self.msg.points = [out.fill(*point) for out, point in zip(self._points, points)]
+        return self.msg
 
 
 class BallTruthOut:

@@ -1,16 +1,19 @@
 """ball_observer: ball measurements -> ball states at the control rate (section 2.3, eq. 2).
 
 Subscribes ``ball/measurements`` (one array per camera frame, stamped with the exposure time);
-publishes ``ball/states`` for every control tick t_k = k / control_rate, each ball predicted by
-the flight model from its last measurement to the tick time (the vision latency correction), with
-covariance. Impacts are detected by the tracker (the velocity jump) and the velocity is
-re-estimated; a track unseen for ``max_unseen`` s is dropped, logged, and published once as LOST.
+publishes ``ball/states`` (BallStateTrajectory, one message per frame) with the state at every
+control tick t_k = k / control_rate the frame decides, each ball predicted by the flight model
+from its last measurement to the tick time (the vision latency correction), with covariance.
+Impacts are detected by the tracker (the velocity jump) and the velocity is re-estimated; a track
+unseen for ``max_unseen`` s is dropped, logged, and published once as LOST (in the first tick of
+the next trajectory).
 
 Lockstep: the states for tick t use only frames exposed at or before t - vision_delay, so they
 are known as soon as a frame later than that has arrived (frames arrive in order, one per frame,
-dropped ones included): each frame releases, in one burst, the states of every tick up to its
-stamp + vision_delay. The output does not depend on CPU load, and downstream nodes wake once a
-frame instead of once a tick (a wake-up costs more than a message; measured in docs/results.md).
+dropped ones included): each frame releases, in one trajectory message (a burst), the states of
+every tick up to its stamp + vision_delay. The output does not depend on CPU load, and downstream
+nodes wake, take and publish once a frame instead of once a tick (a wake-up and a message cost
+more than the state; measured in docs/results.md).
 Before the first frame, nothing is published: the scenarios start the simulator only when the whole
 vision chain is matched (``wait_for_subscribers``). Real time: every frame is used as soon as it
 arrives, and in the same way releases in one burst the states of the control ticks from now (one
@@ -19,8 +22,7 @@ joint state; the epoch's grid without joint states); a later frame's burst super
 one's states of the same ticks. No timer: the graph downstream wakes once a frame, not once a
 tick, exactly as in lockstep. The horizon must cover a frame period plus the spread of the
 frames' latency (each burst starts at its own frame's arrival); a state beyond the next frame's
-arrival is superseded unused, and each costs a message to the law, the controller, the stereo
-processor and a recorder (docs/results.md compares 35 ms with 22 ms).
+arrival is superseded unused (docs/results.md compares 35 ms with 22 ms).
 Frames queued when one is taken (the node fell behind) are all fed to the tracker and one burst
 is published, from the newest (counted ``frames_without_burst``).
 
@@ -54,9 +56,9 @@ from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.pending import take_pending, unspun_reader
-from juggler_interfaces.reused_messages import BallStateArrayOut
+from juggler_interfaces.reused_messages import BallStateTrajectoryOut
 from juggler_interfaces.stamps import sec_to_ns, to_ns
-from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
+from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateTrajectory
 from juggler_vision.ball_filter import FilterConfig
 from juggler_vision.ball_observer import BallTracker, Measurement, TrackerConfig
 from juggler_vision.striker_contact import BALL_RADIUS, StrikerContact
@@ -133,8 +135,8 @@ class BallObserverNode(Node):
         # real time: where the frames' latency accumulates (in, and out with the burst)
         self.ages = (None if self.lockstep else
                      (self.diag.frame_age('measurements'), self.diag.frame_age('published')))
-        self.pub = self.create_publisher(BallStateArray, topics.BALL_STATES, qos.SENSOR)
-        self._states_out = BallStateArrayOut()    # refilled per published tick
+        self.pub = self.create_publisher(BallStateTrajectory, topics.BALL_STATES, qos.SENSOR)
+        self._states_out = BallStateTrajectoryOut()    # refilled per burst
         self._measurements_sub = self.create_subscription(
             BallMeasurementArray, topics.BALL_MEASUREMENTS, self._on_measurements, qos.SENSOR)
         self.frames: deque[BallMeasurementArray] = deque()
@@ -161,10 +163,12 @@ class BallObserverNode(Node):
             # Every tick t < stamp + vision_delay is decided now: this frame proves that all
             # frames up to t - vision_delay are in (no frame can exist before time 0).
             stamp = to_ns(msg.header.stamp)
+            ticks = []
             while self.next_tick < stamp + self.delay_ns:
                 self._feed(self.next_tick - self.delay_ns)
-                self._publish(self.next_tick)
+                ticks.append(self._state_at(self.next_tick))
                 self.next_tick += self.tick_ns
+            self._publish(ticks)
             return
         # Real time: every frame queued is fed to the tracker, and one burst is published,
         # from the newest (a backlog's older bursts would be superseded before they count).
@@ -205,9 +209,11 @@ class BallObserverNode(Node):
         tick, phase = self.tick_ns, self._grid_phase_ns
         first = now_ns - tick
         t = first + (phase - first) % tick          # the first grid instant >= first
+        ticks = []
         while t <= now_ns + self.horizon_ns:
-            self._publish(t)
+            ticks.append(self._state_at(t))
             t += tick
+        self._publish(ticks)
 
     # --- the striker's joint states -----------------------------------------------------
     def _drain_joint_states(self, until_ns: int | None = None) -> None:
@@ -293,15 +299,23 @@ class BallObserverNode(Node):
                 self.lost.append(conv.Ball(track_id, np.zeros(3), np.zeros(3),
                                            status=BallState.STATUS_LOST))
 
-    def _publish(self, t_ns: int) -> None:
+    def _state_at(self, t_ns: int) -> tuple[int, list[conv.Ball]]:
+        """The balls at tick ``t_ns``, and those lost since the tick before (once, as LOST)."""
         balls = [conv.Ball(s.id, s.position, s.velocity, s.covariance, int(s.status),
                            self._epoch_ns + sec_to_ns(s.last_measurement_time))
                  for s in self.tracker.states_at(self._core_time(t_ns),
                                                  self.contact if self.predict_impacts else None)]
         balls += self.lost
         self.lost = []
-        self.pub.publish(self._states_out.fill(t_ns, balls))
-        self.diag.count('states_published')
+        return t_ns, balls
+
+    def _publish(self, ticks: list[tuple[int, list[conv.Ball]]]) -> None:
+        """One burst: the states of its ticks in one message."""
+        if not ticks:
+            return
+        self.pub.publish(self._states_out.fill(ticks))
+        self.diag.count('states_published', len(ticks))
+        self.diag.count('trajectories_published')
 
 
 NODE_CLASS = BallObserverNode

@@ -52,7 +52,7 @@ from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.pending import take_pending, unspun_reader
 from juggler_interfaces.stamps import sec_to_ns, to_ns
-from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray
+from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray, BallStateTrajectory
 from juggler_vision.blob_detection import BlobConfig
 from juggler_vision.frame_pairing import FrameAssembler, StereoInputs, validate_frame
 from juggler_vision.image_encoding import UnsupportedEncoding
@@ -118,10 +118,10 @@ class StereoProcessorNode(Node):
                     CameraInfo, info_topic, lambda m, s=side: self._take(s, 'info', m),
                     qos.SENSOR))]
         # The priors are needed once a frame, the newest only: read then from a depth-1 reader
-        # no executor spins, instead of a wake-up (and a deserialization) for every state of
-        # the observer's bursts.
+        # no executor spins, instead of a wake-up (and a deserialization) for every trajectory
+        # the observer sends.
         self._priors_node, self._priors_sub = unspun_reader(
-            self, 'priors', BallStateArray, topics.BALL_STATES, qos.NEWEST)
+            self, 'priors', BallStateTrajectory, topics.BALL_STATES, qos.NEWEST)
 
     def _ahead(self, msg, what: str) -> bool:
         lead = to_ns(msg.header.stamp) - self.get_clock().now().nanoseconds
@@ -153,7 +153,13 @@ class StereoProcessorNode(Node):
         if not self._ahead(msg, f'{side} {kind}'):
             self.assembler.add(side, kind, msg)
 
-    def _on_states(self, msg: BallStateArray) -> None:
+    def _on_states(self, trajectory: BallStateTrajectory) -> None:
+        """The newest tick of the observer's trajectory becomes the priors (checked first)."""
+        if not trajectory.states:
+            self.diag.reject('bad_ball_states', 'ball state trajectory with no states; '
+                             'expected at least one tick')
+            return
+        msg = trajectory.states[-1]
         if self._ahead(msg, 'ball states'):
             return
         try:

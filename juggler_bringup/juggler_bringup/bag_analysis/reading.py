@@ -36,6 +36,18 @@ def stamp_seconds(header: Any) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
+def per_tick(msg: Any) -> list[Any]:
+    """The per-tick messages of a trajectory (a ``BallStateTrajectory``'s ``states``, a
+    ``JointReferenceTrajectory``'s ``points``); any other message is its own one tick (so bags
+    recorded before the trajectories, one ``BallStateArray`` / ``JointReference`` a tick, read the
+    same)."""
+    for name in ('states', 'points'):
+        ticks = getattr(msg, name, None)
+        if ticks is not None:
+            return list(ticks)
+    return [msg]
+
+
 def _xyz(v: Any) -> tuple[float, float, float]:
     return (float(v.x), float(v.y), float(v.z))
 
@@ -91,16 +103,17 @@ def read_bag(bag: Path) -> BagContents:
                                       _xyz(msg.body_velocity)))
                 continue
             target = truth if conn.topic == TRUTH_TOPIC else states
-            t = stamp_seconds(msg.header)
-            for ball in msg.balls:
-                if conn.topic == STATES_TOPIC and ball.status == STATUS_LOST:
-                    continue
-                track = target[int(ball.id)]
-                track.t.append(t)
-                track.p.append(_xyz(ball.position))
-                track.v.append(_xyz(ball.velocity))
-                if conn.topic == STATES_TOPIC:
-                    track.last_measurement.append(stamp_seconds(ball))
+            for tick in per_tick(msg):
+                t = stamp_seconds(tick.header)
+                for ball in tick.balls:
+                    if conn.topic == STATES_TOPIC and ball.status == STATUS_LOST:
+                        continue
+                    track = target[int(ball.id)]
+                    track.t.append(t)
+                    track.p.append(_xyz(ball.position))
+                    track.v.append(_xyz(ball.velocity))
+                    if conn.topic == STATES_TOPIC:
+                        track.last_measurement.append(stamp_seconds(ball))
     impacts.sort(key=lambda i: i.t)
     custom = load_metadata(bag).custom_data if (bag / METADATA_FILE).is_file() else {}
     return BagContents(truth, impacts, states, custom)

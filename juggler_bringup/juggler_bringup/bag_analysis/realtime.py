@@ -32,6 +32,8 @@ from typing import Any
 import numpy as np
 from rosbags.highlevel import AnyReader
 
+from .reading import per_tick
+
 COMMAND_TOPIC = '/joint_torque_cmd'
 JOINT_STATES_TOPIC = '/joint_states'
 DIAGNOSTICS_TOPIC = '/diagnostics'
@@ -45,7 +47,8 @@ FLIGHT_MARGIN_S = 0.02
 CHAIN = ('stereo_camera', 'stereo_processor', 'ball_observer', 'mirror_law', 'wall_law',
          'torque_controller')
 #: the counters reported as rates (per sim second): inputs (``in/...``) and these outputs
-RATE_COUNTERS = ('cycles', 'missed_cycles', 'frames', 'states_published', 'commands',
+RATE_COUNTERS = ('cycles', 'missed_cycles', 'frames', 'states_published', 'trajectories_published',
+                 'commands',
                  # the controller's ticks without a reference of their own (a late frame)
                  'extrapolated_reference', 'older_reference', 'stale_reference_hold',
                  'no_reference_hold')
@@ -170,12 +173,13 @@ def analyze_realtime(bag: str | Path) -> RealtimeAnalysis:
             msg = reader.deserialize(raw, conn.msgtype)
             if conn.topic in (STATES_TOPIC, TRUTH_TOPIC):
                 target = states if conn.topic == STATES_TOPIC else truth
-                t = _ns(msg.header.stamp)
-                for b in msg.balls:
-                    if conn.topic == STATES_TOPIC and b.status == 2:   # LOST: no estimate
-                        continue
-                    target[(t, int(b.id))] = ((b.position.x, b.position.y, b.position.z),
-                                              (b.velocity.x, b.velocity.y, b.velocity.z))
+                for tick in per_tick(msg):
+                    t = _ns(tick.header.stamp)
+                    for b in tick.balls:
+                        if conn.topic == STATES_TOPIC and b.status == 2:   # LOST: no estimate
+                            continue
+                        target[(t, int(b.id))] = ((b.position.x, b.position.y, b.position.z),
+                                                  (b.velocity.x, b.velocity.y, b.velocity.z))
             elif conn.topic == IMPACTS_TOPIC:
                 impacts.append(_ns(msg.header.stamp))
             elif conn.topic == COMMAND_TOPIC:
