@@ -11,6 +11,13 @@ eq. (2) observes (b_j = C w_j). Here:
 * covariance: first-order propagation of isotropic pixel noise sigma through the projection,
   Sigma_X = sigma^2 (J^T J)^-1 with J = d(u_l, v_l, u_r, v_r)/dX (4x3).
 
+The processor runs this once per ball per camera frame, so `StereoRig.triangulate` computes it
+on plain Python floats (numpy's per-call overhead on 4x4 and 4x3 arrays was most of its cost):
+the DLT's singular vector by power iteration on adj(A) adj(A)^T (`dlt_floats`), the
+Gauss-Newton step and the covariance by 3x3 cofactors. ``float_path=False`` keeps the numpy
+formulation (SVD), which the tests pin the float path to; the float path hands the cases it
+cannot decide (near-parallel rays, a point near infinity, slow convergence) to the SVD.
+
 Projection matrices are ROS CameraInfo P (rectified: both have the same left 3x3 and the right
 P[0,3] = -fx * baseline). They map points in the left rectified camera frame to pixels; pass the
 camera pose to `StereoRig` to triangulate straight into the world frame.
@@ -18,6 +25,7 @@ camera pose to `StereoRig` to triangulate straight into the world frame.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -102,6 +110,118 @@ def triangulate_dlt(p_left: np.ndarray, p_right: np.ndarray, uv_left, uv_right) 
     return xh[:3] / xh[3]
 
 
+def _adjugate4(a: tuple[tuple[float, ...], ...]) -> tuple[tuple[float, ...], ...]:
+    """adj(A) = det(A) A^-1 of a 4x4 (rows), from the 2x2 minors of rows (0, 1) and (2, 3)."""
+    (a00, a01, a02, a03), (a10, a11, a12, a13), (a20, a21, a22, a23), (a30, a31, a32, a33) = a
+    s0, s1, s2 = a00 * a11 - a10 * a01, a00 * a12 - a10 * a02, a00 * a13 - a10 * a03
+    s3, s4, s5 = a01 * a12 - a11 * a02, a01 * a13 - a11 * a03, a02 * a13 - a12 * a03
+    c0, c1, c2 = a20 * a31 - a30 * a21, a20 * a32 - a30 * a22, a20 * a33 - a30 * a23
+    c3, c4, c5 = a21 * a32 - a31 * a22, a21 * a33 - a31 * a23, a22 * a33 - a32 * a23
+    return (
+        (a11 * c5 - a12 * c4 + a13 * c3, -a01 * c5 + a02 * c4 - a03 * c3,
+         a31 * s5 - a32 * s4 + a33 * s3, -a21 * s5 + a22 * s4 - a23 * s3),
+        (-a10 * c5 + a12 * c2 - a13 * c1, a00 * c5 - a02 * c2 + a03 * c1,
+         -a30 * s5 + a32 * s2 - a33 * s1, a20 * s5 - a22 * s2 + a23 * s1),
+        (a10 * c4 - a11 * c2 + a13 * c0, -a00 * c4 + a01 * c2 - a03 * c0,
+         a30 * s4 - a31 * s2 + a33 * s0, -a20 * s4 + a21 * s2 - a23 * s0),
+        (-a10 * c3 + a11 * c1 - a12 * c0, a00 * c3 - a01 * c1 + a02 * c0,
+         -a30 * s3 + a31 * s1 - a32 * s0, a20 * s3 - a21 * s1 + a22 * s0),
+    )
+
+
+Rows = tuple[tuple[float, ...], ...]
+
+
+def _dlt_row(c: float, p_c: tuple[float, ...], p_w: tuple[float, ...]) -> tuple[float, ...]:
+    """One DLT row c P^3 - P^i, scaled to unit length (as `triangulate_dlt` scales it)."""
+    r0, r1, r2, r3 = c * p_w[0] - p_c[0], c * p_w[1] - p_c[1], c * p_w[2] - p_c[2], \
+        c * p_w[3] - p_c[3]
+    n = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2 + r3 * r3)
+    return r0 / n, r1 / n, r2 / n, r3 / n
+
+
+#: power iterations before the float DLT gives up on a pair (hands it to the SVD)
+_MAX_ITERATIONS = 12
+#: successive unit vectors this close (max abs component difference) count as converged
+_CONVERGED = 1e-14
+
+
+def dlt_floats(p_left: Rows, p_right: Rows, uv_left, uv_right) -> tuple[float, float, float] | None:
+    """`triangulate_dlt` on plain floats (P as row tuples); None when it cannot decide.
+
+    The DLT point is the right singular vector v_4 of A (unit rows) for the smallest singular
+    value. With A = U S V^T, adj(A) = det(A) A^-1 = sum_k c_k v_k u_k^T (c_k the product of the
+    other three singular values, up to one sign), so B = adj(A) adj(A)^T = sum_k c_k^2 v_k v_k^T:
+    v_4 is B's dominant eigenvector, and power iteration gains (s_4 / s_3)^2 per step (under
+    1e-3 at the processor's centroid noise: two or three steps). None (the caller takes the
+    SVD, which then decides exactly) when the iteration does not converge in _MAX_ITERATIONS,
+    when s_3 may be below the SVD's 1e-9 s_1 (the bound s_3 >= c_4 / 2, rows of unit length),
+    or when the point is nearly at infinity.
+    """
+    (ul, vl), (ur, vr) = uv_left, uv_right
+    a = (_dlt_row(ul, p_left[0], p_left[2]), _dlt_row(vl, p_left[1], p_left[2]),
+         _dlt_row(ur, p_right[0], p_right[2]), _dlt_row(vr, p_right[1], p_right[2]))
+    (d00, d01, d02, d03), (d10, d11, d12, d13), (d20, d21, d22, d23), (d30, d31, d32, d33) = \
+        _adjugate4(a)
+    b00 = d00 * d00 + d01 * d01 + d02 * d02 + d03 * d03
+    b01 = d00 * d10 + d01 * d11 + d02 * d12 + d03 * d13
+    b02 = d00 * d20 + d01 * d21 + d02 * d22 + d03 * d23
+    b03 = d00 * d30 + d01 * d31 + d02 * d32 + d03 * d33
+    b11 = d10 * d10 + d11 * d11 + d12 * d12 + d13 * d13
+    b12 = d10 * d20 + d11 * d21 + d12 * d22 + d13 * d23
+    b13 = d10 * d30 + d11 * d31 + d12 * d32 + d13 * d33
+    b22 = d20 * d20 + d21 * d21 + d22 * d22 + d23 * d23
+    b23 = d20 * d30 + d21 * d31 + d22 * d32 + d23 * d33
+    b33 = d30 * d30 + d31 * d31 + d32 * d32 + d33 * d33
+    b = ((b00, b01, b02, b03), (b01, b11, b12, b13), (b02, b12, b22, b23), (b03, b13, b23, b33))
+    # start from B's column of the largest diagonal: c_4^2 v_4 v_4j dominates it
+    y0, y1, y2, y3 = b[max(range(4), key=lambda j: b[j][j])]
+    n = math.sqrt(y0 * y0 + y1 * y1 + y2 * y2 + y3 * y3)
+    if not n > 0.0:
+        return None
+    y0, y1, y2, y3 = y0 / n, y1 / n, y2 / n, y3 / n
+    for _ in range(_MAX_ITERATIONS):
+        z0 = b00 * y0 + b01 * y1 + b02 * y2 + b03 * y3
+        z1 = b01 * y0 + b11 * y1 + b12 * y2 + b13 * y3
+        z2 = b02 * y0 + b12 * y1 + b22 * y2 + b23 * y3
+        z3 = b03 * y0 + b13 * y1 + b23 * y2 + b33 * y3
+        c4_squared = z0 * y0 + z1 * y1 + z2 * y2 + z3 * y3    # Rayleigh quotient: c_4^2
+        n = math.sqrt(z0 * z0 + z1 * z1 + z2 * z2 + z3 * z3)
+        z0, z1, z2, z3 = z0 / n, z1 / n, z2 / n, z3 / n
+        step = max(abs(z0 - y0), abs(z1 - y1), abs(z2 - y2), abs(z3 - y3))
+        y0, y1, y2, y3 = z0, z1, z2, z3
+        if step < _CONVERGED:
+            break
+    else:
+        return None
+    if not c4_squared >= 1e-12 or abs(y3) < 1e-9 * math.sqrt(y0 * y0 + y1 * y1 + y2 * y2):
+        return None
+    return y0 / y3, y1 / y3, y2 / y3
+
+
+def inv3_floats(m: Rows) -> Rows:
+    """Inverse of a 3x3 (rows) by cofactors, on floats (`inv3` on numpy arrays)."""
+    (a, b, c), (d, e, f), (g, h, i) = m
+    c00, c01, c02 = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * c00 + b * c01 + c * c02
+    return ((c00 / det, (c * h - b * i) / det, (b * f - c * e) / det),
+            (c01 / det, (a * i - c * g) / det, (c * d - a * f) / det),
+            (c02 / det, (b * g - a * h) / det, (a * e - b * d) / det))
+
+
+def _normal_matrix(j: Rows) -> Rows:
+    """J^T J (3x3) of the 4x3 Jacobian J (rows)."""
+    s00 = s01 = s02 = s11 = s12 = s22 = 0.0
+    for j0, j1, j2 in j:
+        s00 += j0 * j0
+        s01 += j0 * j1
+        s02 += j0 * j2
+        s11 += j1 * j1
+        s12 += j1 * j2
+        s22 += j2 * j2
+    return (s00, s01, s02), (s01, s11, s12), (s02, s12, s22)
+
+
 @dataclass(frozen=True)
 class StereoPoint:
     position: np.ndarray  # (3,) metres, in the rig's output frame
@@ -140,6 +260,31 @@ class StereoRig:
             [pl[:2], pr[:2]]
         )  # (4, 4): rows giving u_l, v_l, u_r, v_r numerators
         self._w_rows = np.vstack([pl[2], pl[2], pr[2], pr[2]])  # (4, 4): matching denominators
+        # the same rows as float tuples, for the float path (see the module doc)
+        self.p_left_rows: Rows = tuple(map(tuple, pl.tolist()))
+        self.p_right_rows: Rows = tuple(map(tuple, pr.tolist()))
+
+    def project_floats(self, x: float, y: float, z: float
+                       ) -> tuple[float, float, float, float, float, float]:
+        """(u_l, v_l, u_r, v_r, w_l, w_r) of the point (x, y, z): pixels and depths (P^3 [x; 1])."""
+        (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3) = self.p_left_rows
+        wl = c0 * x + c1 * y + c2 * z + c3
+        ul, vl = (a0 * x + a1 * y + a2 * z + a3) / wl, (b0 * x + b1 * y + b2 * z + b3) / wl
+        (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3) = self.p_right_rows
+        wr = c0 * x + c1 * y + c2 * z + c3
+        ur, vr = (a0 * x + a1 * y + a2 * z + a3) / wr, (b0 * x + b1 * y + b2 * z + b3) / wr
+        return ul, vl, ur, vr, wl, wr
+
+    def _jacobian_floats(self, x: float, y: float, z: float
+                         ) -> tuple[tuple[float, float, float, float], Rows]:
+        """(u_l, v_l, u_r, v_r) at (x, y, z) and `jacobian` there as four row tuples."""
+        ul, vl, ur, vr, wl, wr = self.project_floats(x, y, z)
+        rows = []
+        for (pu, pv, pw), u, v, w in ((self.p_left_rows, ul, vl, wl),
+                                      (self.p_right_rows, ur, vr, wr)):
+            rows.append(((pu[0] - u * pw[0]) / w, (pu[1] - u * pw[1]) / w, (pu[2] - u * pw[2]) / w))
+            rows.append(((pv[0] - v * pw[0]) / w, (pv[1] - v * pw[1]) / w, (pv[2] - v * pw[2]) / w))
+        return (ul, vl, ur, vr), tuple(rows)
 
     def _project_all(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(u_l, v_l, u_r, v_r) and their denominators (depths) for the 3-D point x."""
@@ -175,9 +320,14 @@ class StereoRig:
         return inv3(j.T @ j)[0] @ j.T @ (offsets * j)
 
     def triangulate(
-        self, uv_left, uv_right, sigma_px: float = 0.5, refine: bool = True
+        self, uv_left, uv_right, sigma_px: float = 0.5, refine: bool = True,
+        float_path: bool = True,
     ) -> StereoPoint:
-        """3-D point, its covariance for pixel noise sigma_px per coordinate, reprojection error."""
+        """3-D point, its covariance for pixel noise sigma_px per coordinate, reprojection error.
+
+        float_path: on plain floats (see the module doc); False: the numpy formulation."""
+        if float_path:
+            return self._triangulate_floats(uv_left, uv_right, sigma_px, refine)
         x = triangulate_dlt(self.p_left, self.p_right, uv_left, uv_right)
         z = np.array([uv_left[0], uv_left[1], uv_right[0], uv_right[1]], dtype=float)
         j = self.jacobian(x)
@@ -189,3 +339,28 @@ class StereoRig:
             jtj_inv = inv3(j.T @ j)[0]
         r = z - self._project_all(x)[0]
         return StereoPoint(x, sigma_px**2 * jtj_inv, float(np.sqrt(np.mean(r * r))))
+
+    def _triangulate_floats(self, uv_left, uv_right, sigma_px: float, refine: bool
+                            ) -> StereoPoint:
+        """`triangulate` on floats: the same DLT point, Gauss-Newton step and covariance."""
+        z = (float(uv_left[0]), float(uv_left[1]), float(uv_right[0]), float(uv_right[1]))
+        x = dlt_floats(self.p_left_rows, self.p_right_rows, z[:2], z[2:])
+        if x is None:    # undecided: the SVD (raises ValueError for parallel rays)
+            x = tuple(triangulate_dlt(self.p_left, self.p_right, z[:2], z[2:]).tolist())
+        x0, x1, x2 = x
+        uv, j = self._jacobian_floats(x0, x1, x2)
+        if refine:
+            # One Gauss-Newton step on the reprojection error: DLT -> maximum likelihood point.
+            (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = inv3_floats(_normal_matrix(j))
+            r = [zi - ui for zi, ui in zip(z, uv)]
+            g0 = sum(ji[0] * ri for ji, ri in zip(j, r))
+            g1 = sum(ji[1] * ri for ji, ri in zip(j, r))
+            g2 = sum(ji[2] * ri for ji, ri in zip(j, r))
+            x0 += m00 * g0 + m01 * g1 + m02 * g2
+            x1 += m10 * g0 + m11 * g1 + m12 * g2
+            x2 += m20 * g0 + m21 * g1 + m22 * g2
+            uv, j = self._jacobian_floats(x0, x1, x2)
+        s2 = sigma_px * sigma_px
+        cov = [[s2 * c for c in row] for row in inv3_floats(_normal_matrix(j))]
+        r2 = sum((zi - ui) ** 2 for zi, ui in zip(z, uv))
+        return StereoPoint(np.array([x0, x1, x2]), np.array(cov), math.sqrt(r2 / 4.0))

@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 
 from juggler_vision.synthetic import make_rig
-from juggler_vision.triangulation import StereoRig, triangulate_dlt, validate_projection
+from juggler_vision.triangulation import (
+    StereoRig,
+    dlt_floats,
+    triangulate_dlt,
+    validate_projection,
+)
 
 
 def _rot(axis: int, angle: float) -> np.ndarray:
@@ -103,3 +108,42 @@ def test_zero_disparity_raises():
     _, p_left, _, _ = make_rig()
     with pytest.raises(ValueError, match='parallel'):
         triangulate_dlt(p_left, p_left, (300.0, 200.0), (300.0, 200.0))
+
+
+def _verged_rig() -> StereoRig:
+    k1 = np.array([[600.0, 0, 320], [0, 610.0, 240], [0, 0, 1]])
+    k2 = np.array([[650.0, 0.5, 300], [0, 640.0, 250], [0, 0, 1]])
+    p2 = k2 @ np.hstack([_rot(1, -0.3) @ _rot(0, 0.05), np.array([[-0.5], [0.02], [0.1]])])
+    return StereoRig(np.hstack([k1, np.zeros((3, 1))]), p2)
+
+
+@pytest.mark.parametrize('rig, lo, hi', [
+    (make_rig()[0], [-0.5, -0.3, 0.2], [0.5, 0.5, 1.2]),
+    (_verged_rig(), [-0.3, -0.3, 1.5], [0.3, 0.3, 2.5]),
+])
+def test_float_path_is_the_numpy_formulation(rig, lo, hi):
+    """The float path (power iteration on adj(A) adj(A)^T, floats) gives the SVD path's point,
+    covariance and reprojection error to rounding, noise-free to 3 px of centroid noise."""
+    rng = np.random.default_rng(3)
+    for x in rng.uniform(lo, hi, (300, 3)):
+        uvl, uvr = rig.project(x)
+        for sigma in (0.0, 0.1, 0.5, 3.0):
+            a, b = uvl + rng.normal(0, sigma, 2), uvr + rng.normal(0, sigma, 2)
+            ref = rig.triangulate(a, b, 0.5, float_path=False)
+            got = rig.triangulate(a, b, 0.5)
+            np.testing.assert_allclose(got.position, ref.position, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(got.covariance, ref.covariance, rtol=1e-10,
+                                       atol=1e-10 * np.abs(ref.covariance).max())
+            assert got.reprojection_error == pytest.approx(ref.reprojection_error, abs=1e-10)
+            ref_dlt = triangulate_dlt(rig.p_left, rig.p_right, a, b)
+            fl = dlt_floats(rig.p_left_rows, rig.p_right_rows, a, b)
+            np.testing.assert_allclose(fl, ref_dlt, rtol=0, atol=1e-12)
+
+
+def test_float_path_hands_parallel_rays_to_the_svd():
+    """Zero disparity: the float DLT does not decide, the SVD raises as before."""
+    _, p_left, _, _ = make_rig()
+    rig = StereoRig(p_left, p_left)
+    assert dlt_floats(rig.p_left_rows, rig.p_right_rows, (300.0, 200.0), (300.0, 200.0)) is None
+    with pytest.raises(ValueError, match='parallel'):
+        rig.triangulate((300.0, 200.0), (300.0, 200.0))
