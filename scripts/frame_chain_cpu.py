@@ -6,7 +6,8 @@
 Drives the real node classes in one process, without DDS between them: the stereo_camera node
 exposes a ball flying through the view (arm at home, the camera's own noise model), its four
 messages are serialized as ``publish`` does (Python message -> C struct -> CDR) and
-deserialized as the processor's ``take`` does, and the stereo_processor node (lockstep) measures
+deserialized as the processor's ``take`` does (a processor that subscribes raw: its own views
+of the bytes, ``StereoProcessorNode.view``), and the stereo_processor node (lockstep) measures
 them with the true ball state as its window prior (what the observer gives it). Each stage is
 timed by ``time.process_time`` (all threads: llvmpipe and OpenCV use several), medians in ms.
 The DDS transport itself (the shared-memory copy of each image) is not in these figures; the
@@ -86,6 +87,8 @@ def measure(robot: str, frames: int) -> dict[str, float]:
     kinds = [('left', 'info'), ('right', 'info'), ('left', 'image'), ('right', 'image')]
     types = {'info': CameraInfo, 'image': Image}
     rows: dict[str, list[float]] = {s: [] for s in STAGES}
+    # a processor that subscribes raw (camera_views) decodes the bytes itself
+    raw = hasattr(processor, 'view')
     detect = None
     for k in range(frames + 10):
         t = (k % int(t_flight * rate)) / rate
@@ -100,7 +103,10 @@ def measure(robot: str, frames: int) -> dict[str, float]:
         t1 = time.process_time()
         blobs = [serialize_message(msg) for _, msg in out]
         t2 = time.process_time()
-        msgs = [deserialize_message(b, types[kind]) for b, (_, kind) in zip(blobs, kinds)]
+        if raw:        # the processor takes the bytes: its views are the deserialization
+            msgs = [processor.view(side, kind, b) for b, (side, kind) in zip(blobs, kinds)]
+        else:
+            msgs = [deserialize_message(b, types[kind]) for b, (_, kind) in zip(blobs, kinds)]
         t3 = time.process_time()
         if detect is not None:
             detect.spent = 0.0

@@ -161,10 +161,15 @@ def _check_projection(info: Any, side: str) -> None:
                          f'3x4 projection [fx 0 cx Tx; 0 fy cy 0; 0 0 1 0] of a calibrated camera')
 
 
-def validate_frame(frame: StereoInputs) -> tuple[np.ndarray, np.ndarray]:
+def validate_frame(frame: StereoInputs, check_projections: bool = True
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """The two images as (H, W) mono8 arrays, or ValueError naming what does not fit
-    (image_encoding.UnsupportedEncoding for an encoding it cannot read)."""
-    _check_projection(frame.left_info, 'left')
-    _check_projection(frame.right_info, 'right')
+    (image_encoding.UnsupportedEncoding for an encoding it cannot read).
+
+    check_projections: False when both camera_info are ones whose P passed before (the
+    processor's cached calibration)."""
+    if check_projections:
+        _check_projection(frame.left_info, 'left')
+        _check_projection(frame.right_info, 'right')
     return (_image_array(frame.left_image, frame.left_info, 'left'),
             _image_array(frame.right_image, frame.right_info, 'right'))

@@ -14,6 +14,10 @@ triangulates through the two P matrices and publishes one ``ball/measurements`` 
 stamped with the exposure time (the mean of the two when they differ, both in the array, and
 each measurement's velocity_sensitivity for the observer), empty when nothing is seen.
 
+The four topics are taken as their CDR bytes (camera_views.py): each image's pixels are read
+in place, each camera's camera_info is decoded (by rclpy) only when its calibration bytes
+change, and while both are unchanged the P checks and the rig built from them stand.
+
 One node for the pair rather than one per camera: a measurement needs both images of a frame,
 so splitting would only add a hop and a second pairing step; the CYCLOPS split was forced by
 Transputer compute, and one process handles a pair well within a frame (docs/results.md).
@@ -33,7 +37,8 @@ so the measurement does not depend on when the prior arrived (lockstep stays det
 
 Bad input (an unsupported encoding, counted as ``unsupported_encoding``; a wrong size, zero or
 missing P, an unknown distortion model: ``bad_frame``; an image whose camera_info never came:
-``incomplete_frame``; a camera frame without a partner: ``unpaired_frame``) is logged, counted on
+``incomplete_frame``; a camera frame without a partner: ``unpaired_frame``; bytes that are not
+the topic's message: ``undecodable_camera_message``) is logged, counted on
 /diagnostics and skipped; an empty (0 x 0) image is a dropped frame and gives
 an empty array with ``frame_dropped`` set.
 """
@@ -42,6 +47,7 @@ from __future__ import annotations
 
 import numpy as np
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo, Image
 
 from juggler_interfaces import conversions as conv
@@ -54,6 +60,7 @@ from juggler_interfaces.pending import take_pending, unspun_reader
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateArray, BallStateTrajectory
 from juggler_vision.blob_detection import BlobConfig
+from juggler_vision.camera_views import CameraInfoCache, ImageView
 from juggler_vision.frame_pairing import FrameAssembler, StereoInputs, validate_frame
 from juggler_vision.image_encoding import UnsupportedEncoding
 from juggler_vision.lens_distortion import lens_from_camera_info
@@ -107,16 +114,21 @@ class StereoProcessorNode(Node):
                                         self.diag.reject, int(round(float(tolerance) * 1e9)))
         self.pub = self.create_publisher(BallMeasurementArray, topics.BALL_MEASUREMENTS,
                                          qos.SENSOR)
+        # The four topics are taken as CDR bytes (camera_views.py): the images read in place,
+        # each camera's camera_info decoded once while its calibration is unchanged.
+        self._info_caches = {side: CameraInfoCache(_deserialize_camera_info)
+                             for side in namespaces}
+        self._calibration: tuple = (None, None)   # the camera_info the detector was built from
         self._camera_subs = []     # (side, kind, subscription)
         for side, ns in namespaces.items():
             image_topic, info_topic = f'{ns}/image_raw', f'{ns}/camera_info'
             self._camera_subs += [
                 (side, 'image', self.create_subscription(
                     Image, image_topic, lambda m, s=side: self._take(s, 'image', m),
-                    qos.IMAGE)),
+                    qos.IMAGE, raw=True)),
                 (side, 'info', self.create_subscription(
                     CameraInfo, info_topic, lambda m, s=side: self._take(s, 'info', m),
-                    qos.SENSOR))]
+                    qos.SENSOR, raw=True))]
         # The priors are needed once a frame, the newest only: read then from a depth-1 reader
         # no executor spins, instead of a wake-up (and a deserialization) for every trajectory
         # the observer sends.
@@ -148,8 +160,20 @@ class StereoProcessorNode(Node):
             self.diag.count('frames_skipped_stale', len(ready) - 1)
             self._on_frame(ready[-1])
 
+    def view(self, side: str, kind: str, data: bytes):
+        """The CDR bytes of one camera message as the processor reads it (camera_views.py);
+        ValueError for bytes that do not decode."""
+        return ImageView(data) if kind == 'image' else self._info_caches[side].view(data)
+
     def _add(self, side: str, kind: str, msg) -> None:
+        """msg: the CDR bytes a subscription took, or a message (a view, or typed)."""
         self.diag.count(f'in/{kind}')
+        if isinstance(msg, bytes):
+            try:
+                msg = self.view(side, kind, msg)
+            except ValueError as exc:
+                self.diag.reject('undecodable_camera_message', f'{side} {kind}: {exc}')
+                return
         if not self._ahead(msg, f'{side} {kind}'):
             self.assembler.add(side, kind, msg)
 
@@ -180,6 +204,13 @@ class StereoProcessorNode(Node):
             return
         self.priors = msg
 
+    def _same_calibration(self, frame: StereoInputs) -> bool:
+        """Both camera_info are the decoded calibration the detector was built from (views of
+        the camera_info caches: the identical object while the bytes are unchanged)."""
+        left, right = self._calibration
+        return (left is not None and getattr(frame.left_info, 'calibration', None) is left
+                and getattr(frame.right_info, 'calibration', None) is right)
+
     def _rig(self, frame: StereoInputs) -> StereoBallDetector:
         key = tuple((tuple(i.p), tuple(i.k), tuple(i.d), tuple(i.r), i.distortion_model)
                     for i in (frame.left_info, frame.right_info))
@@ -189,6 +220,8 @@ class StereoProcessorNode(Node):
                       lens_from_camera_info(frame.right_info, 'right'))
             self.detector = StereoBallDetector(rig, self.blob_cfg, self.stereo_cfg, lenses)
             self._rig_key = key
+        self._calibration = (getattr(frame.left_info, 'calibration', None),
+                             getattr(frame.right_info, 'calibration', None))
         return self.detector
 
     def destroy_node(self) -> None:
@@ -218,8 +251,10 @@ class StereoProcessorNode(Node):
             self.pub.publish(conv.measurement_array(stamp, [], True, **stamps))
             return
         try:
-            left, right = validate_frame(frame)
-            detector = self._rig(frame)
+            # camera_info unchanged since the detector was built: its P checks held then
+            same = self._same_calibration(frame)
+            left, right = validate_frame(frame, check_projections=not same)
+            detector = self.detector if same else self._rig(frame)
         except UnsupportedEncoding as exc:
             self.diag.reject('unsupported_encoding', str(exc))
             self.pub.publish(conv.measurement_array(stamp, [], True, **stamps))
@@ -243,6 +278,13 @@ class StereoProcessorNode(Node):
         self.pub.publish(conv.measurement_array(stamp, measurements, **stamps))
         if self.ages is not None:
             self.ages[1].at(self.get_clock().now().nanoseconds, stamp)
+
+
+def _deserialize_camera_info(data: bytes) -> CameraInfo:
+    try:
+        return deserialize_message(data, CameraInfo)
+    except RuntimeError as exc:     # rclpy's RMWError: bytes that are not a CameraInfo
+        raise ValueError(str(exc)) from exc
 
 
 NODE_CLASS = StereoProcessorNode
