@@ -9,7 +9,8 @@ Two paths:
 * window path (`detect_in_window`): a square window around a predicted pixel position, sized from
   the expected blob radius plus the prediction uncertainty. Cheap (tens of microseconds), used for
   every tracked ball every frame.
-* full-frame path (`detect_full_frame`): `cv2.connectedComponentsWithStats` over the whole image,
+* full-frame path (`detect_full_frame`): `cv2.connectedComponentsWithStats` over the whole image
+  (over the crop that holds every pixel above the threshold, which gives the same components),
   to acquire new balls and re-acquire lost ones (the dearer path: run only when needed).
 
 Both run every candidate through the same area and shape checks, so a spurious blob (a
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import cv2
 import numpy as np
@@ -120,7 +122,7 @@ def _check_image(image: np.ndarray) -> None:
 
 
 def _classify(
-    stats_row: np.ndarray, cfg: BlobConfig
+    stats_row: Sequence[int], cfg: BlobConfig
 ) -> str | None:
     """Area and shape checks on one component's (x, y, w, h, area). None means accepted."""
     x, y, w, h, area = (int(s) for s in stats_row)
@@ -138,7 +140,8 @@ def _classify(
 
 
 def _components(
-    patch: np.ndarray, x0: int, y0: int, full_shape: tuple[int, int], cfg: BlobConfig
+    patch: np.ndarray, x0: int, y0: int, full_shape: tuple[int, int], cfg: BlobConfig,
+    exact_offset: bool = False,
 ) -> Detections:
     """Label the thresholded patch, check every component, centroid the good ones.
 
@@ -146,6 +149,12 @@ def _components(
     border is rejected: part of the ball is outside the image, so its centroid is biased. A
     component touching only the window border (not the image border) is also rejected, because
     the window cut it; the caller then falls back to a bigger window or the full frame.
+
+    exact_offset: the centroids to the bit as labelling the whole image gives them (the
+    full-frame search labels only the crop around the bright pixels): OpenCV's centroid is the
+    integer sum of the pixel coordinates over the area, so the crop's sum is recovered exactly
+    from its centroid and shifted by area x offset, where adding the offset to the crop's
+    centroid would change the last bits.
     """
     _, binary = cv2.threshold(patch, cfg.threshold, 255, cv2.THRESH_BINARY)
     # 16-bit labels are cheaper (docs/results.md, python -m juggler_vision.bench); they hold up
@@ -159,16 +168,21 @@ def _components(
     out = Detections()
     ph, pw = patch.shape
     img_h, img_w = full_shape
+    rows = stats.tolist()     # Python ints, once (not one numpy scalar at a time)
     for k in range(1, n):
-        x, y, w, h, area = (int(s) for s in stats[k])
-        cu, cv_ = float(cents[k, 0]) + x0, float(cents[k, 1]) + y0
+        x, y, w, h, area = rows[k]
+        if exact_offset:
+            cu = (round(float(cents[k, 0]) * area) + area * x0) / area
+            cv_ = (round(float(cents[k, 1]) * area) + area * y0) / area
+        else:
+            cu, cv_ = float(cents[k, 0]) + x0, float(cents[k, 1]) + y0
         if x + x0 == 0 or y + y0 == 0 or x + x0 + w == img_w or y + y0 + h == img_h:
             out.rejected.append(Rejection(cu, cv_, area, 'touches image border'))
             continue
         if x == 0 or y == 0 or x + w == pw or y + h == ph:
             out.rejected.append(Rejection(cu, cv_, area, 'cut by window border'))
             continue
-        reason = _classify(stats[k], cfg)
+        reason = _classify(rows[k], cfg)
         if reason is not None:
             out.rejected.append(Rejection(cu, cv_, area, reason))
             continue
@@ -177,8 +191,12 @@ def _components(
             # bounding box are masked out).
             roi = np.where(labels[y : y + h, x : x + w] == k, patch[y : y + h, x : x + w], 0)
             m = cv2.moments(roi)
-            cu = m['m10'] / m['m00'] + x + x0
-            cv_ = m['m01'] / m['m00'] + y + y0
+            if exact_offset:      # the whole image's sum: the offset joins the integer first
+                cu = m['m10'] / m['m00'] + (x + x0)
+                cv_ = m['m01'] / m['m00'] + (y + y0)
+            else:
+                cu = m['m10'] / m['m00'] + x + x0
+                cv_ = m['m01'] / m['m00'] + y + y0
         out.blobs.append(
             Blob(
                 cu, cv_, float(area), (x + x0, y + y0, w, h), max(w, h) / min(w, h), area / (w * h)
@@ -187,10 +205,36 @@ def _components(
     return out
 
 
+def foreground_bounds(image: np.ndarray, threshold: int) -> tuple[int, int, int, int] | None:
+    """(x0, y0, x1, y1): the pixels above ``threshold`` with at least one pixel of background
+    around them (clipped to the image; x0, y0 even), None when there are none.
+
+    Row maxima, then column maxima of those rows (numpy's reductions: ~30 us a 640 x 480 image,
+    where labelling the whole image cost ~0.9 ms, docs/results.md)."""
+    rows = np.flatnonzero(image.max(axis=1) > threshold)
+    if rows.size == 0:
+        return None
+    ya, yb = int(rows[0]), int(rows[-1])
+    cols = np.flatnonzero(image[ya:yb + 1].max(axis=0) > threshold)
+    xa, xb = int(cols[0]), int(cols[-1])
+    h, w = image.shape
+    # the corner on even pixels: OpenCV labels in 2 x 2 blocks, so the crop's blocks are the
+    # whole image's and its components come in the same order
+    return max(xa - 1, 0) & ~1, max(ya - 1, 0) & ~1, min(xb + 2, w), min(yb + 2, h)
+
+
 def detect_full_frame(image: np.ndarray, cfg: BlobConfig = BlobConfig()) -> Detections:
-    """All ball blobs in the whole image (acquisition / re-acquisition)."""
+    """All ball blobs in the whole image (acquisition / re-acquisition).
+
+    Only the crop around the pixels above the threshold is labelled: its border is background
+    or the image border, so it has the whole image's components, stats and (exact_offset)
+    centroids, and no component touches a crop border that is not the image's."""
     _check_image(image)
-    return _components(image, 0, 0, image.shape, cfg)
+    bounds = foreground_bounds(image, cfg.threshold) if image.size else None
+    if bounds is None:
+        return Detections()
+    x0, y0, x1, y1 = bounds
+    return _components(image[y0:y1, x0:x1], x0, y0, image.shape, cfg, exact_offset=True)
 
 
 def window_bounds(

@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from juggler_vision.blob_detection import BlobConfig, detect_full_frame, detect_in_window
+from juggler_vision.blob_detection import (
+    BlobConfig,
+    _components,
+    detect_full_frame,
+    detect_in_window,
+)
 from juggler_vision.synthetic import render_discs
 
 
@@ -25,6 +30,26 @@ def test_centroid_subpixel_accuracy(radius):
     # Binary moments quantise the edge: RMS well under the 0.5 px noise the observer assumes.
     assert np.sqrt(np.mean(np.square(errs))) < 0.1 and max(errs) < 0.2
     assert np.sqrt(np.mean(np.square(errs_w))) < 0.06 and max(errs_w) < 0.12
+
+
+@pytest.mark.parametrize('weighted', [False, True])
+def test_full_frame_crop_is_the_whole_image_labelled(weighted):
+    """The full-frame search labels only the crop around the bright pixels: the same blobs and
+    rejections, centroids to the bit, as labelling the whole image; balls at the image border,
+    bright specks, overlapping and cut discs, an empty image."""
+    rng = np.random.default_rng(7)
+    cfg = BlobConfig(weighted=weighted)
+    for case in range(300):
+        n = int(rng.integers(0, 5))
+        centres = [(rng.uniform(-5, 645), rng.uniform(-5, 485)) for _ in range(n)]
+        img = render_discs(centres, list(rng.uniform(3, 15, n)))
+        for _ in range(int(rng.integers(0, 4))):      # specks: rejected by area or shape
+            y, x = int(rng.integers(0, 480)), int(rng.integers(0, 640))
+            img[y:y + int(rng.integers(1, 4)), x:x + int(rng.integers(1, 30))] = 255
+        whole = _components(img, 0, 0, img.shape, cfg)
+        crop = detect_full_frame(img, cfg)
+        assert crop.blobs == whole.blobs and crop.rejected == whole.rejected, case
+    assert detect_full_frame(np.zeros((480, 640), np.uint8)).blobs == []
 
 
 def test_window_matches_full_frame():
