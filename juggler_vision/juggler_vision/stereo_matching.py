@@ -130,10 +130,10 @@ def pair_blobs(
         gate2 = cfg.prior_gate_px**2
         costs = np.full((len(priors), len(pairs)), np.inf)
         for k, (_, x) in enumerate(priors):
-            uvl, uvr = rig.project(np.asarray(x, dtype=float))
+            ul, vl, ur, vr, _, _ = rig.project_floats(float(x[0]), float(x[1]), float(x[2]))
             for p, (i, j) in enumerate(pairs):
-                d2 = (left[i].u - uvl[0]) ** 2 + (left[i].v - uvl[1]) ** 2
-                d2 += (right[j].u - uvr[0]) ** 2 + (right[j].v - uvr[1]) ** 2
+                d2 = (left[i].u - ul) ** 2 + (left[i].v - vl) ** 2
+                d2 += (right[j].u - ur) ** 2 + (right[j].v - vr) ** 2
                 if d2 <= gate2:
                     costs[k, p] = d2
         for (tid, _), p in zip(priors, _claim(costs, pairs, 2.0 * gate2)):
@@ -170,7 +170,9 @@ def pair_blobs(
             )
             continue
         # Third homogeneous coordinate of K [R | t] X: the depth in the left camera (K[2] = 0 0 1).
-        depth = float(rig.p_left[2, :3] @ sp.position + rig.p_left[2, 3])
+        c0, c1, c2, c3 = rig.p_left_rows[2]
+        x0, x1, x2 = sp.position.tolist()
+        depth = c0 * x0 + c1 * x1 + c2 * x2 + c3
         expected = math.pi * (rig.fx * BALL_RADIUS / depth) ** 2 if depth > 0 else math.nan
         ratios = (left[i].area / expected, right[j].area / expected)
         lo, hi = cfg.area_ratio_range
@@ -222,22 +224,23 @@ class StereoBallDetector:
         return [replace(b, u=float(p[0]), v=float(p[1])) for b, p in zip(blobs, uv)]
 
     def _windows(
-        self, image: np.ndarray, pmat: np.ndarray, priors, side: int
+        self, image: np.ndarray, projected: list[tuple[float, ...]], side: int
     ) -> tuple[list[Blob], list[str], bool]:
+        """projected: each prior's `StereoRig.project_floats` (u, v and depth of both cameras)."""
         blobs, rejected, all_found = [], [], True
-        for _, x in priors:
-            h = pmat[:, :3] @ np.asarray(x, dtype=float) + pmat[:, 3]
-            if h[2] <= 0:
+        for pixels in projected:
+            u, v, depth = pixels[2 * side], pixels[2 * side + 1], pixels[4 + side]
+            if depth <= 0:
                 all_found = False
                 continue
-            centre = (h[0] / h[2], h[1] / h[2])
+            centre = (u, v)
             if self.lenses is not None:
                 centre = self.lenses[side].raw_pixel(centre)
                 if centre is None:
                     all_found = False
                     continue
             det: Detections = detect_in_window(
-                image, centre, self.blob_cfg, self.rig.fx * BALL_RADIUS / h[2]
+                image, centre, self.blob_cfg, self.rig.fx * BALL_RADIUS / depth
             )
             all_found &= bool(det.blobs)
             blobs += det.blobs
@@ -252,8 +255,10 @@ class StereoBallDetector:
         full = (not priors or self._frames_since_full + 1 >= self.cfg.full_frame_every
                 or len(priors) < self._balls_seen)
         if not full:
-            bl, rl, ok_l = self._windows(left, self.rig.p_left, priors, 0)
-            br, rr, ok_r = self._windows(right, self.rig.p_right, priors, 1)
+            projected = [self.rig.project_floats(float(x[0]), float(x[1]), float(x[2]))
+                         for _, x in priors]
+            bl, rl, ok_l = self._windows(left, projected, 0)
+            br, rr, ok_r = self._windows(right, projected, 1)
             rej = rl + rr
             full = not (ok_l and ok_r)  # a window missed: the ball moved (impact) or is new
         if full:

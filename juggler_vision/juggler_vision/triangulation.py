@@ -210,7 +210,7 @@ def inv3_floats(m: Rows) -> Rows:
 
 
 def _normal_matrix(j: Rows) -> Rows:
-    """J^T J (3x3) of the 4x3 Jacobian J (rows)."""
+    """J^T J (3x3) of the n x 3 Jacobian J (rows)."""
     s00 = s01 = s02 = s11 = s12 = s22 = 0.0
     for j0, j1, j2 in j:
         s00 += j0 * j0
@@ -266,14 +266,17 @@ class StereoRig:
 
     def project_floats(self, x: float, y: float, z: float
                        ) -> tuple[float, float, float, float, float, float]:
-        """(u_l, v_l, u_r, v_r, w_l, w_r) of the point (x, y, z): pixels and depths (P^3 [x; 1])."""
+        """(u_l, v_l, u_r, v_r, w_l, w_r) of the point (x, y, z): pixels and depths (P^3 [x; 1]);
+        the pixels are NaN for a point in a camera's focal plane (w = 0)."""
         (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3) = self.p_left_rows
         wl = c0 * x + c1 * y + c2 * z + c3
-        ul, vl = (a0 * x + a1 * y + a2 * z + a3) / wl, (b0 * x + b1 * y + b2 * z + b3) / wl
-        (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3) = self.p_right_rows
-        wr = c0 * x + c1 * y + c2 * z + c3
-        ur, vr = (a0 * x + a1 * y + a2 * z + a3) / wr, (b0 * x + b1 * y + b2 * z + b3) / wr
-        return ul, vl, ur, vr, wl, wr
+        (d0, d1, d2, d3), (e0, e1, e2, e3), (f0, f1, f2, f3) = self.p_right_rows
+        wr = f0 * x + f1 * y + f2 * z + f3
+        if wl == 0.0 or wr == 0.0:
+            return math.nan, math.nan, math.nan, math.nan, wl, wr
+        return ((a0 * x + a1 * y + a2 * z + a3) / wl, (b0 * x + b1 * y + b2 * z + b3) / wl,
+                (d0 * x + d1 * y + d2 * z + d3) / wr, (e0 * x + e1 * y + e2 * z + e3) / wr,
+                wl, wr)
 
     def _jacobian_floats(self, x: float, y: float, z: float
                          ) -> tuple[tuple[float, float, float, float], Rows]:
@@ -306,7 +309,8 @@ class StereoRig:
             raise ValueError('disparity_range needs a rectified pair (same left 3x3 and rows)')
         return self.fx_baseline / depth_max, self.fx_baseline / depth_min
 
-    def velocity_sensitivity(self, x: np.ndarray, dt_left: float, dt_right: float) -> np.ndarray:
+    def velocity_sensitivity(self, x: np.ndarray, dt_left: float, dt_right: float,
+                             float_path: bool = True) -> np.ndarray:
         """B (3x3, seconds): the point triangulated from exposures at t + dt_left and t + dt_right.
 
         Free-running cameras expose a moving ball at two places. To first order each camera sees
@@ -314,7 +318,23 @@ class StereoRig:
         moves by (J^T J)^-1 J^T diag(dt) J v: the triangulated point is x(t) + B v. For a
         rectified pair the depth part is large (a lateral speed changes the disparity), which is
         why the observer must take it into account. Zero when dt_left = dt_right = 0.
+        float_path: on plain floats (the module doc), False: numpy.
         """
+        if float_path:
+            x0, x1, x2 = (float(c) for c in x)
+            _, j = self._jacobian_floats(x0, x1, x2)
+            m = inv3_floats(_normal_matrix(j))
+            # J^T diag(dt) J: each camera's two rows weighted by its exposure offset
+            (l00, l01, l02), (l10, l11, l12), (l20, l21, l22) = _normal_matrix(j[:2])
+            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = _normal_matrix(j[2:])
+            d = ((dt_left * l00 + dt_right * r00, dt_left * l01 + dt_right * r01,
+                  dt_left * l02 + dt_right * r02),
+                 (dt_left * l10 + dt_right * r10, dt_left * l11 + dt_right * r11,
+                  dt_left * l12 + dt_right * r12),
+                 (dt_left * l20 + dt_right * r20, dt_left * l21 + dt_right * r21,
+                  dt_left * l22 + dt_right * r22))
+            return np.array([[ma[0] * d[0][b] + ma[1] * d[1][b] + ma[2] * d[2][b]
+                              for b in range(3)] for ma in m])
         j = self.jacobian(np.asarray(x, dtype=float))
         offsets = np.array([dt_left, dt_left, dt_right, dt_right])[:, None]
         return inv3(j.T @ j)[0] @ j.T @ (offsets * j)
@@ -344,6 +364,13 @@ class StereoRig:
                             ) -> StereoPoint:
         """`triangulate` on floats: the same DLT point, Gauss-Newton step and covariance."""
         z = (float(uv_left[0]), float(uv_left[1]), float(uv_right[0]), float(uv_right[1]))
+        try:
+            return self._gauss_newton_floats(z, sigma_px, refine)
+        except ZeroDivisionError:   # a point in a camera's focal plane: numpy's inf and NaN
+            return self.triangulate(uv_left, uv_right, sigma_px, refine, float_path=False)
+
+    def _gauss_newton_floats(self, z: tuple[float, float, float, float], sigma_px: float,
+                             refine: bool) -> StereoPoint:
         x = dlt_floats(self.p_left_rows, self.p_right_rows, z[:2], z[2:])
         if x is None:    # undecided: the SVD (raises ValueError for parallel rays)
             x = tuple(triangulate_dlt(self.p_left, self.p_right, z[:2], z[2:]).tolist())

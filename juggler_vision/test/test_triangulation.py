@@ -147,3 +147,13 @@ def test_float_path_hands_parallel_rays_to_the_svd():
     assert dlt_floats(rig.p_left_rows, rig.p_right_rows, (300.0, 200.0), (300.0, 200.0)) is None
     with pytest.raises(ValueError, match='parallel'):
         rig.triangulate((300.0, 200.0), (300.0, 200.0))
+
+
+def test_velocity_sensitivity_float_path_is_the_numpy_formulation():
+    rig = _verged_rig()
+    rng = np.random.default_rng(4)
+    for x in rng.uniform([-0.3, -0.3, 1.5], [0.3, 0.3, 2.5], (100, 3)):
+        dt_left, dt_right = rng.uniform(-0.01, 0.01, 2)
+        ref = rig.velocity_sensitivity(x, dt_left, dt_right, float_path=False)
+        got = rig.velocity_sensitivity(x, dt_left, dt_right)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
