@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -134,7 +135,9 @@ def measure(robot: str, frames: int) -> dict[str, float]:
     processor.destroy_node()
     rclpy.shutdown()
     result = {s: 1e3 * statistics.median(v) for s, v in rows.items()}
-    result['mean_chain_total'] = 1e3 * statistics.fmean(rows['chain_total'])
+    # means too: the full-frame search (every 10th frame) is not in the medians
+    for stage in ('detect', 'processor_total', 'chain_total'):
+        result[f'mean_{stage}'] = 1e3 * statistics.fmean(rows[stage])
     result['frames'] = len(rows['chain_total'])
     # every frame measured (the warm-up's included), and how many found the ball
     result['processor_frames'] = counts['frames']
@@ -147,7 +150,9 @@ def measure(robot: str, frames: int) -> dict[str, float]:
 
 def _print(name: str, res: dict[str, float]) -> None:
     print(f'{name}: ' + ', '.join(f'{s} {res[s]:.3f}' for s in STAGES)
-          + f' (ms CPU per frame, medians of {res["frames"]}; chain mean '
+          + f' (ms CPU per frame, medians of {res["frames"]}; means: detect '
+          f'{res.get("mean_detect", math.nan):.3f}, processor '
+          f'{res.get("mean_processor_total", math.nan):.3f}, chain '
           f'{res["mean_chain_total"]:.3f}; ball measured in {res["frames_with_ball"]} of '
           f'{res["processor_frames"]} frames, {res["full_frame_searches"]} full-frame '
           f'searches; {res["windows"]} windows rendered, {res["geoms_culled_per_window"]:.1f} '
