@@ -135,8 +135,15 @@ class StereoProcessorNode(Node):
         self._priors_node, self._priors_sub = unspun_reader(
             self, 'priors', BallStateTrajectory, topics.BALL_STATES, qos.NEWEST)
 
+    def _now_ns(self) -> int:
+        """This node's clock, as ``get_clock().now().nanoseconds`` reads it, without building the
+        rclpy Time (~8 -> ~3 us a read; the four camera messages of a frame read it each)."""
+        handle = self.get_clock().handle
+        with handle:
+            return handle.get_now().nanoseconds
+
     def _ahead(self, msg, what: str) -> bool:
-        lead = to_ns(msg.header.stamp) - self.get_clock().now().nanoseconds
+        lead = to_ns(msg.header.stamp) - self._now_ns()
         if lead <= self.max_lead_ns:
             return False
         self.diag.reject('future_stamp', f'{what} stamped {to_ns(msg.header.stamp) * 1e-9:.4f} s, '

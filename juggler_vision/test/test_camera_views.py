@@ -3,6 +3,8 @@ a camera_info is decoded again (its checks and the rig rebuilt) as soon as its b
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 import rclpy
@@ -96,6 +98,8 @@ def test_processor_rebuilds_its_rig_and_rechecks_p_when_a_camera_info_changes():
         assert node.diag.rejected['bad_frame'] == 1
         node._take('left', 'image', b'\x00\x01\x00\x00garbage')
         assert node.diag.rejected['undecodable_camera_message'] == 1
+        _publish_frame(node, time.time_ns() + 10**10)     # 10 s ahead of the node's clock
+        assert node.diag.rejected['future_stamp'] == 4
         assert node.diag.counts['frames'] == 3
     finally:
         node.destroy_node()
