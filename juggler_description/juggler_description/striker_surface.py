@@ -53,9 +53,15 @@ def buehgler_paddle(q: Array, geom: bk.BuehglerGeometry | None = None) -> Surfac
     g = bk.default_datasheet().geometry if geom is None else geom
     r = bk.rotation(q)
     s2_mid = 0.5 * (g.paddle_s2_min + g.paddle_s2_max)
-    centre = bk.shoulder_origin(q, g) + g.dg * r[:, 0] + s2_mid * r[:, 2]
+    # centre = origin + dg r[:, 0] + s2_mid r[:, 2], in floats in numpy's order (the same
+    # numbers; the striker's contact search evaluates this at every control tick)
+    (r00, _, r02), (r10, _, r12), (r20, _, r22) = r.tolist()
+    o0, o1, o2 = bk.shoulder_origin(q, g).tolist()
+    dg = g.dg
+    centre = np.array([o0 + dg * r00 + s2_mid * r02, o1 + dg * r10 + s2_mid * r12,
+                       o2 + dg * r20 + s2_mid * r22])
     half = (0.5 * g.paddle_width, 0.5 * (g.paddle_s2_max - g.paddle_s2_min))
-    return Surface('paddle', centre, r[:, 0].copy(), r[:, 1:].copy(), half)
+    return Surface('paddle', centre, np.array([r00, r10, r20]), r[:, 1:].copy(), half)
 
 
 def wall_arm_racket(q: Array, arm: wk.WallArm | None = None) -> Surface:

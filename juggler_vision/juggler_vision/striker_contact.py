@@ -24,6 +24,7 @@ kinematics instead of a whole search; each answer has the numbers of a search of
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from typing import Callable, Protocol, Sequence
@@ -34,6 +35,7 @@ from juggler_interfaces.ballistics import GRAVITY
 
 BALL_RADIUS = 0.02  # m (docs/architecture.md: ping-pong balls)
 _G = np.array([0.0, 0.0, -GRAVITY])
+_GZ = -GRAVITY
 
 
 class SurfaceLike(Protocol):
@@ -70,8 +72,12 @@ class ContactFinder(Protocol):
 
 def _flight(x: np.ndarray, t0: float, t: float) -> np.ndarray:
     """Ball centre at t on the eq. (2) parabola through state x = [p; v] at t0."""
-    s = t - t0
-    return x[:3] + s * x[3:] + 0.5 * s * s * _G
+    # In floats, element by element in numpy's order (x[:3] + s x[3:] + (s^2 / 2) g): the same
+    # numbers at a fraction of four small-array operations (a burst evaluates it per tick).
+    p0, p1, p2, v0, v1, v2 = x.tolist()
+    s = float(t) - float(t0)
+    h = 0.5 * s * s
+    return np.array([p0 + s * v0 + h * 0.0, p1 + s * v1 + h * 0.0, p2 + s * v2 + h * _GZ])
 
 
 class JointHistory:
@@ -174,11 +180,15 @@ class Ticks:
     h: float = 0.0
     qd: np.ndarray | None = None
 
+    def __post_init__(self) -> None:
+        # the times as floats, for count's search (bisect on a short list beats a numpy call)
+        object.__setattr__(self, '_times', self.ts.tolist())
+
     def count(self, hi: float) -> int:
         """The ticks up to the first at or after hi (or the last `horizon` allows)."""
         n = len(self.ts)
         if not self.anchored:
-            b = int(np.searchsorted(self.ts, hi, side='left'))
+            b = bisect.bisect_left(self._times, hi)  # np.searchsorted(ts, hi, side='left')
             if b < n or self.q_new is None:
                 return min(b + 1, n)
         return n + max(0, int(math.ceil(min(hi - self.t_new, self.horizon) / self.h)))
