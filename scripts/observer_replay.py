@@ -186,12 +186,16 @@ def run(vision: str, frames, joints, settings, surface=None, realtime_ns: int | 
 
 
 def bag_states(bag: str) -> np.ndarray:
-    """The bag's own /ball/states (the node's output) as run's output rows."""
-    from juggler_msgs.msg import BallStateArray
+    """The bag's own /ball/states (the node's output) as run's output rows (a bag of one
+    BallStateTrajectory a frame, or of one BallStateArray a tick from before them)."""
+    from juggler_msgs.msg import BallStateArray, BallStateTrajectory
     rows = []
     with BagReader(bag) as reader:
-        for m in reader.messages(['/ball/states']):
-            msg = deserialize_message(m.data, BallStateArray)
+        per_tick = reader.topics['/ball/states'].type.endswith('BallStateArray')
+        messages = [m for r in reader.messages(['/ball/states'])
+                    for m in ([deserialize_message(r.data, BallStateArray)] if per_tick else
+                              deserialize_message(r.data, BallStateTrajectory).states)]
+        for msg in messages:
             for b in conv.balls_from_msg(msg):
                 if b.status == 2:  # LOST: the node's own entry, not a tracker state
                     continue

@@ -186,10 +186,13 @@ def test_mirror_law_computes_only_the_newest_burst_of_a_backlog(start_node, rclp
     assert spin_until(node, lambda: any(to_ns(r.header.stamp) == newest[-1] + delay
                                         for r in references), 20), 'the newest burst is missing'
     spin_until(node, lambda: False, 1.0)
-    stamps = [to_ns(r.header.stamp) - delay for r in trajectories[-1].points]
+    # its first realtime_first_points (2) references in a message of their own, then the rest
+    assert [len(t.points) for t in trajectories[-2:]] == [2, len(newest) - 2]
+    stamps = [to_ns(r.header.stamp) - delay for t in trajectories[-2:] for r in t.points]
     assert stamps == newest, 'the newest burst is not computed whole, in order'
     # (the first wake-up may find only part of the backlog delivered: a few, not all ten)
-    assert len(trajectories) <= 3, f'{len(trajectories)} of {len(bursts)} queued bursts computed'
+    assert len(trajectories) <= 6, f'{len(trajectories) // 2} of {len(bursts)} queued bursts ' \
+        'computed'
 
 
 def test_mirror_law_skips_the_states_whose_reference_time_is_past(start_node, rclpy_node):

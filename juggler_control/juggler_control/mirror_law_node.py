@@ -9,7 +9,9 @@ of the torque loop, so the two run in parallel (docs/architecture.md).
 Real time: the trajectories queued when one is taken are taken with it, and only the newest is
 computed (juggler_interfaces.pending.take_newest); the older ones are superseded (counted
 ``stale_states_skipped``), and so are its states whose reference time is already past when it is
-taken (``past_states_skipped``).
+taken (``past_states_skipped``). Its first ``realtime_first_points`` references go out in a
+message of their own as soon as they are computed, the rest in a second
+(juggler_interfaces.burst_sending: the controller's next tick need not wait for the whole burst).
 
 Set points ``apex_height`` (m, world z of the ball centre at the apex) and ``apex_position``
 ([x, y] m) can be changed while juggling (``ros2 param set`` or a parameter event). With no ball
@@ -45,6 +47,7 @@ from juggler_control.two_juggle import PhaseRegulation, SwitchGains, TwoJuggleLa
 from juggler_description.buehgler_kinematics import inverse_kinematics, load_arm_datasheet
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
+from juggler_interfaces.burst_sending import first_points_parameter, send_first_ahead
 from juggler_interfaces.cdr_views import BallStateTrajectoryView, view_or_reject
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
@@ -73,6 +76,7 @@ class MirrorLawNode(Node):
         datasheet = p('datasheet', '', _d('arm datasheet YAML ("" = packaged Buehgler)')).value
         self.delay_ns = sec_to_ns(p('reference_delay', 0.002,
                                     _d('lead of the reference over the ball state, s')).value)
+        self.first_points = first_points_parameter(self, self.lockstep)
         p('apex_height', 0.6, _d('world z of the ball centre at the apex, m'))
         p('apex_position', [0.0, 0.45], _d('[x, y] of the apex in the annulus, m'))
         defaults = MirrorLawGains()
@@ -264,11 +268,11 @@ class MirrorLawNode(Node):
         # moment is skipped, not worked through. Lockstep: every tick's state, in order.
         # One clock read per burst (rclpy's now() costs tens of microseconds).
         now = self.get_clock().now().nanoseconds
-        points = [point for m in ticks_to_compute(self._balls_sub, msg, self.diag,
-                                                  self.lockstep, now, self.delay_ns)
-                  if (point := self._on_balls(m, now)) is not None]
-        if not points:
-            return
+        ticks = ticks_to_compute(self._balls_sub, msg, self.diag, self.lockstep, now,
+                                 self.delay_ns)
+        send_first_ahead((self._on_balls(m, now) for m in ticks), self._send, self.first_points)
+
+    def _send(self, points: list[tuple[int, np.ndarray, np.ndarray, np.ndarray, int]]) -> None:
         self.ref_pub.publish(self._ref_out.fill(points))
         exposure = max(point[4] for point in points)
         if self.ages is not None and self.ages[1].is_new(exposure):

@@ -28,6 +28,7 @@ from juggler_control.wall_reference import ReferenceConfig, WallReference
 from juggler_description.wall_arm_kinematics import load_wall_arm
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
+from juggler_interfaces.burst_sending import first_points_parameter, send_first_ahead
 from juggler_interfaces.cdr_views import BallStateTrajectoryView, view_or_reject
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
@@ -77,6 +78,7 @@ class WallLawNode(Node):
         datasheet = p('datasheet', '', _d('wall-arm datasheet YAML ("" = packaged)')).value
         self.delay_ns = sec_to_ns(p('reference_delay', 0.002,
                                     _d('lead of the reference over the ball state, s')).value)
+        self.first_points = first_points_parameter(self, self.lockstep)
         paper = WallLawParams(ball_radius=0.02)
         law = {field: float(p(name, float(getattr(paper, field)), _d(text)).value)
                for name, (field, text) in LAW_PARAMETERS.items()}
@@ -125,12 +127,11 @@ class WallLawNode(Node):
         # Real time: only the newest burst's references (a later frame's burst supersedes the
         # states of the same ticks, and the ticks before it are past): a backlog left by a busy
         # moment is skipped, not worked through. Lockstep: every tick's state, in order.
-        points = [point for m in ticks_to_compute(self._balls_sub, msg, self.diag, self.lockstep,
-                                                  self.get_clock().now().nanoseconds,
-                                                  self.delay_ns)
-                  if (point := self._on_balls(m)) is not None]
-        if points:
-            self.ref_pub.publish(self._ref_out.fill(points))
+        ticks = ticks_to_compute(self._balls_sub, msg, self.diag, self.lockstep,
+                                 self.get_clock().now().nanoseconds, self.delay_ns)
+        send_first_ahead((self._on_balls(m) for m in ticks),
+                         lambda points: self.ref_pub.publish(self._ref_out.fill(points)),
+                         self.first_points)
 
     def _on_balls(self, msg: BallStateArray
                   ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, int] | None:

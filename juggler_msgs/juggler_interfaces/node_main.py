@@ -3,6 +3,7 @@ on."""
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import threading
@@ -107,6 +108,12 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> None
         node = factory()
         executor = make_executor()
         executor.add_node(node)
+        # Everything built so far (the imported modules, the node, its models) lives as long as
+        # the process: out of the collector's reach, a full (generation-2) collection scans
+        # only what the node keeps while it runs. Each node starts with ~38,000 tracked objects,
+        # whose full collection took 10-15 ms of CPU (docs/results.md, issue 11): a stall of
+        # several control ticks whenever one came, in any node of the frame chain.
+        gc.freeze()
         profile_dir = os.environ.get(PROFILE_ENV)
         if profile_dir:
             _spin_profiled(executor, stop, os.path.join(

@@ -165,10 +165,9 @@ class BallObserverNode(Node):
             stamp = to_ns(msg.header.stamp)
             ticks = []
             while self.next_tick < stamp + self.delay_ns:
-                self._feed(self.next_tick - self.delay_ns)
-                ticks.append(self._state_at(self.next_tick))
+                ticks.append(self.next_tick)
                 self.next_tick += self.tick_ns
-            self._publish(ticks)
+            self._publish(self._states_over(ticks, feed=True))
             return
         # Real time: every frame queued is fed to the tracker, and one burst is published,
         # from the newest (a backlog's older bursts would be superseded before they count).
@@ -211,9 +210,9 @@ class BallObserverNode(Node):
         t = first + (phase - first) % tick          # the first grid instant >= first
         ticks = []
         while t <= now_ns + self.horizon_ns:
-            ticks.append(self._state_at(t))
+            ticks.append(t)
             t += tick
-        self._publish(ticks)
+        self._publish(self._states_over(ticks))
 
     # --- the striker's joint states -----------------------------------------------------
     def _drain_joint_states(self, until_ns: int | None = None) -> None:
@@ -299,15 +298,35 @@ class BallObserverNode(Node):
                 self.lost.append(conv.Ball(track_id, np.zeros(3), np.zeros(3),
                                            status=BallState.STATUS_LOST))
 
-    def _state_at(self, t_ns: int) -> tuple[int, list[conv.Ball]]:
-        """The balls at tick ``t_ns``, and those lost since the tick before (once, as LOST)."""
-        balls = [conv.Ball(s.id, s.position, s.velocity, s.covariance, int(s.status),
-                           self._epoch_ns + sec_to_ns(s.last_measurement_time))
-                 for s in self.tracker.states_at(self._core_time(t_ns),
-                                                 self.contact if self.predict_impacts else None)]
-        balls += self.lost
+    def _states_over(self, ticks_ns: list[int], feed: bool = False
+                     ) -> list[tuple[int, list[conv.Ball]]]:
+        """The balls at each tick of a burst (``feed``, lockstep: each tick's states use the
+        frames exposed up to ``vision_delay`` before it, fed as the ticks come to them)."""
+        out: list[tuple[int, list[conv.Ball]]] = []
+        run: list[int] = []          # ticks since the last feed: one tracker.states_over
+        for t in ticks_ns:
+            if feed and self.frames and to_ns(self.frames[0].header.stamp) <= t - self.delay_ns:
+                out += self._states_of(run)
+                run = []
+                self._feed(t - self.delay_ns)
+            run.append(t)
+        return out + self._states_of(run)
+
+    def _states_of(self, ticks_ns: list[int]) -> list[tuple[int, list[conv.Ball]]]:
+        """The balls at ticks with no frame fed between them (one eq. (2) carry and one striker
+        contact search for all: BallTracker.states_over), and at the first tick those lost
+        since the tick before (once, as LOST)."""
+        if not ticks_ns:
+            return []
+        per_tick = self.tracker.states_over([self._core_time(t) for t in ticks_ns],
+                                            self.contact if self.predict_impacts else None)
+        epoch = self._epoch_ns       # (set by the first _core_time)
+        out = [(t, [conv.Ball(s.id, s.position, s.velocity, s.covariance, int(s.status),
+                              epoch + sec_to_ns(s.last_measurement_time)) for s in states])
+               for t, states in zip(ticks_ns, per_tick)]
+        out[0][1].extend(self.lost)
         self.lost = []
-        return t_ns, balls
+        return out
 
     def _publish(self, ticks: list[tuple[int, list[conv.Ball]]]) -> None:
         """One burst: the states of its ticks in one message."""

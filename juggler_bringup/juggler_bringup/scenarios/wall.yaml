@@ -55,6 +55,10 @@ parameters:
     ros__parameters:
       # > one frame (8.3 ms at 120 Hz) + one control period (docs/architecture.md)
       vision_delay: 0.01
+      # real time: each frame's burst reaches a frame (8.3 ms) and the spread of the frames'
+      # latency ahead; the default 22 ms (for 60 Hz) had the wall law compute each tick's
+      # reference 2.6 times over at 120 Hz (0.6 ms each)
+      realtime_horizon: 0.014
       # impact times from the racket's (and the wall's) contact with the predicted flight
       robot: wall_arm
       # eq. (3)'s e at the racket and the wall (as wall_law's) as a prior on the post-impact
