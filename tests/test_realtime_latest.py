@@ -177,22 +177,23 @@ def test_mirror_law_computes_only_the_newest_burst_of_a_backlog(start_node, rclp
     proc, node, states_pub, references, trajectories = _real_time_law(start_node, rclpy_node)
 
     # Ten frames' bursts of ball states, each 16 ms after the one before and covering the ticks
-    # of the next ones, all queued at once: one reference trajectory, for the newest.
+    # of the next ones, each in two parts as the observer sends them (the first 2 ticks ahead),
+    # all queued at once: one reference trajectory, for the newest burst's two parts.
     t0 = node.get_clock().now().nanoseconds + 500 * MS
     bursts = [[t0 + 16 * MS * f + 2 * MS * k for k in range(12)] for f in range(BACKLOG // 4)]
-    _frozen(proc, lambda: [states_pub.publish(_burst(b)) for b in bursts])
+    _frozen(proc, lambda: [states_pub.publish(_burst(part)) for b in bursts
+                           for part in (b[:2], b[2:])])
     delay = 2 * MS      # reference_delay
     newest = bursts[-1]
     assert spin_until(node, lambda: any(to_ns(r.header.stamp) == newest[-1] + delay
                                         for r in references), 20), 'the newest burst is missing'
     spin_until(node, lambda: False, 1.0)
-    # its first realtime_first_points (2) references in a message of their own, then the rest
-    assert [len(t.points) for t in trajectories[-2:]] == [2, len(newest) - 2]
-    stamps = [to_ns(r.header.stamp) - delay for t in trajectories[-2:] for r in t.points]
+    # one message for what was taken at once (first_points 0: the observer split the burst)
+    stamps = [to_ns(r.header.stamp) - delay for r in trajectories[-1].points]
     assert stamps == newest, 'the newest burst is not computed whole, in order'
-    # (the first wake-up may find only part of the backlog delivered: a few, not all ten)
-    assert len(trajectories) <= 6, f'{len(trajectories) // 2} of {len(bursts)} queued bursts ' \
-        'computed'
+    # (the first wake-up may find only part of the backlog delivered: a few, not all twenty)
+    assert len(trajectories) <= 4, f'{len(trajectories)} trajectories for {2 * len(bursts)} ' \
+        'queued parts'
 
 
 def test_mirror_law_skips_the_states_whose_reference_time_is_past(start_node, rclpy_node):

@@ -6,12 +6,13 @@ each of its ticks, one message per frame). The reference for t + reference_delay
 the ball state stamped t, predicted forward along the flight model: the law runs one period ahead
 of the torque loop, so the two run in parallel (docs/architecture.md).
 
-Real time: the trajectories queued when one is taken are taken with it, and only the newest is
-computed (juggler_interfaces.pending.take_newest); the older ones are superseded (counted
-``stale_states_skipped``), and so are its states whose reference time is already past when it is
-taken (``past_states_skipped``). Its first ``realtime_first_points`` references go out in a
-message of their own as soon as they are computed, the rest in a second
-(juggler_interfaces.burst_sending: the controller's next tick need not wait for the whole burst).
+Each trajectory taken is answered with one (the observer sends a burst's first ticks ahead of
+the rest, so the controller's next tick need not wait for the whole burst); ``first_points`` > 0
+splits a burst that comes whole the same way (juggler_interfaces.burst_sending).
+Real time: the trajectories queued when one is taken are taken with it, and only the newest
+burst (its parts) is computed (juggler_interfaces.pending.take_newest_burst); the older ones are
+superseded (counted ``stale_states_skipped``), and so are its states whose reference time is
+already past when it is taken (``past_states_skipped``).
 
 Set points ``apex_height`` (m, world z of the ball centre at the apex) and ``apex_position``
 ([x, y] m) can be changed while juggling (``ros2 param set`` or a parameter event). With no ball
@@ -76,7 +77,7 @@ class MirrorLawNode(Node):
         datasheet = p('datasheet', '', _d('arm datasheet YAML ("" = packaged Buehgler)')).value
         self.delay_ns = sec_to_ns(p('reference_delay', 0.002,
                                     _d('lead of the reference over the ball state, s')).value)
-        self.first_points = first_points_parameter(self, self.lockstep)
+        self.first_points = first_points_parameter(self)
         p('apex_height', 0.6, _d('world z of the ball centre at the apex, m'))
         p('apex_position', [0.0, 0.45], _d('[x, y] of the apex in the annulus, m'))
         defaults = MirrorLawGains()

@@ -78,7 +78,7 @@ class WallLawNode(Node):
         datasheet = p('datasheet', '', _d('wall-arm datasheet YAML ("" = packaged)')).value
         self.delay_ns = sec_to_ns(p('reference_delay', 0.002,
                                     _d('lead of the reference over the ball state, s')).value)
-        self.first_points = first_points_parameter(self, self.lockstep)
+        self.first_points = first_points_parameter(self)
         paper = WallLawParams(ball_radius=0.02)
         law = {field: float(p(name, float(getattr(paper, field)), _d(text)).value)
                for name, (field, text) in LAW_PARAMETERS.items()}

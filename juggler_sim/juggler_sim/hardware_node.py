@@ -570,16 +570,19 @@ class HardwareNode(Node):
         joints = self._joint_out.fill(t, js.q, js.qd, js.tau)
         balls = self._truth_out.fill(t, active, truth.positions[active],
                                      truth.velocities[active])
-        out = [(self.joint_pub, joints), (self.truth_pub, balls)]
-        if self.lockstep and (self.clock_due.take(self.now_ns) or self._ended):
-            out.insert(0, (self.clock_pub, Clock(clock=from_ns(t))))
+        out = []
         if self.exposure_due is not None and self.exposure_due.take(self.now_ns):
-            # built, not refilled: _last_sent must keep the exposure instant's state
+            # First, both built before either is sent: the camera renders once it has the two,
+            # and a frame's latency starts here (the torque loop's joint state follows within
+            # ~0.1 ms). Built, not refilled: _last_sent must keep the exposure instant's state.
             out += [(self.exposure_joint_pub,
                      conv.joint_state(t, self.joint_names, js.q, js.qd, js.tau)),
                     (self.exposure_truth_pub, conv.ball_state_array(
                         t, [conv.Ball(i, truth.positions[i], truth.velocities[i])
                             for i in active]))]
+        if self.lockstep and (self.clock_due.take(self.now_ns) or self._ended):
+            out.append((self.clock_pub, Clock(clock=from_ns(t))))
+        out += [(self.joint_pub, joints), (self.truth_pub, balls)]
         out += self.tick_messages()
         for pub, msg in out:
             pub.publish(msg)

@@ -50,10 +50,14 @@ def camera_info_msg(camera: CameraModel, stamp_ns: int) -> CameraInfo:
     return msg
 
 
-def image_msg(image: np.ndarray, frame_id: str, stamp_ns: int) -> Image:
-    msg = Image(height=image.shape[0], width=image.shape[1], encoding='mono8', is_bigendian=0,
-                step=image.shape[1])
-    msg.header.stamp = from_ns(stamp_ns)
+def image_msg(image: np.ndarray, frame_id: str, stamp_ns: int, msg: Image | None = None
+              ) -> Image:
+    """A mono8 Image of ``image``: a new message, or ``msg`` refilled (publish serializes
+    before it returns, so a published message can be refilled for the next frame)."""
+    msg = msg if msg is not None else Image(encoding='mono8', is_bigendian=0)
+    msg.height, msg.width = image.shape
+    msg.step = image.shape[1]
+    conv.set_stamp(msg.header.stamp, stamp_ns)
     msg.header.frame_id = frame_id
     # One copy of the pixels into the array the message holds (``data = image.tobytes()`` made
     # two: the bytes, then the field's array.array from them)
@@ -109,6 +113,10 @@ class StereoCameraNode(Node):
                           for t in (topics.LEFT_CAMERA_INFO, topics.RIGHT_CAMERA_INFO)]
         self.image_pubs = [self.create_publisher(Image, t, qos.IMAGE)
                            for t in (topics.LEFT_IMAGE, topics.RIGHT_IMAGE)]
+        # refilled each frame (the calibration is fixed: only the stamp of camera_info changes;
+        # building the two camera_info and two images cost ~0.6 ms a frame)
+        self._infos = [camera_info_msg(cam, 0) for cam in self.cameras]
+        self._images = [Image(encoding='mono8', is_bigendian=0) for _ in self.cameras]
         self.create_subscription(JointState, topics.SIM_EXPOSURE_JOINT_STATES, self._on_joints,
                                  qos.SENSOR)
         self.create_subscription(BallStateArray, topics.SIM_EXPOSURE_BALL_TRUTH, self._on_truth,
@@ -116,7 +124,7 @@ class StereoCameraNode(Node):
         self.joints: dict[int, np.ndarray] = {}
         self.truth: dict[int, BallStateArray] = {}
         self.last_exposed: int | None = None   # stamp of the newest frame rendered
-        self.last_frame: list = []             # its messages, (publisher, message)
+        self.last_frame: list = []             # its messages, (publisher, message), as sent
         self.max_lead_ns = sec_to_ns(p('max_stamp_lead', 2.0, _d(
             'a trigger stamped further ahead of this node\'s clock is refused, s (its frame '
             'would make every real frame after it late)')).value)
@@ -210,16 +218,18 @@ class StereoCameraNode(Node):
                     f"stereo_camera ball_count as the simulator's",
                 )
         frame = self.renderer.render_pair(q, positions)
-        out = [(pub, camera_info_msg(cam, stamp)) for pub, cam in zip(self.info_pubs,
-                                                                          self.cameras)]
+        for info in self._infos:
+            conv.set_stamp(info.header.stamp, stamp)
+        out = list(zip(self.info_pubs, self._infos))
         if frame.dropped:
             self.diag.count('frames_dropped')
             images = (np.zeros((0, 0), np.uint8),) * 2
         else:
             self.diag.count('frames')
             images = (frame.left, frame.right)
-        out += [(pub, image_msg(img, cam.frame_id, stamp))
-                for pub, img, cam in zip(self.image_pubs, images, self.cameras)]
+        out += [(pub, image_msg(img, cam.frame_id, stamp, msg))
+                for pub, img, cam, msg in zip(self.image_pubs, images, self.cameras,
+                                              self._images)]
         return out
 
     def destroy_node(self) -> None:

@@ -25,6 +25,9 @@ frames' latency (each burst starts at its own frame's arrival); a state beyond t
 arrival is superseded unused (docs/results.md compares 35 ms with 22 ms).
 Frames queued when one is taken (the node fell behind) are all fed to the tracker and one burst
 is published, from the newest (counted ``frames_without_burst``).
+A burst's first ``first_states`` ticks go out in a message of their own before the rest are
+computed (juggler_interfaces.burst_sending): the law's reference for the torque loop's next tick
+(in lockstep the one the simulator is about to wait for) need not wait for the whole burst.
 
 Striker impact time (``striker_impact_time``, default on): the joint states are read in bulk
 once a frame (a subscription on a helper node that no executor spins, drained with
@@ -52,6 +55,8 @@ from sensor_msgs.msg import JointState
 
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
+from juggler_interfaces.burst_sending import first_parameter
+from juggler_interfaces.cdr_views import JointStateView, view_or_reject
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
@@ -84,6 +89,7 @@ class BallObserverNode(Node):
         # The core's time origin: 0 in lockstep; in real time the first stamp's whole second,
         # so the tracker's float seconds stay small (wall-clock stamps are ~1.8e9 s).
         self._epoch_ns: int | None = 0 if self.lockstep else None
+        self.first_states = first_parameter(self, 'first_states', 'ticks\' states', 2)
         self.max_lead_ns = sec_to_ns(p('max_stamp_lead', 2.0, _d(
             'a frame stamped further ahead of this node\'s clock is refused, s (lockstep '
             'would otherwise release every tick up to its stamp)')).value)
@@ -127,9 +133,11 @@ class BallObserverNode(Node):
             self.contact = StrikerContact(
                 model.surface, len(model.joint_names), model.static, radius
             )
-            # Not spun by any executor: its reader's history (2 s) is drained once a frame.
+            # Not spun by any executor: its reader's history (2 s) is drained once a frame, read
+            # from the CDR bytes (juggler_interfaces.cdr_views: ~8 joint states a frame, each
+            # ~0.1 ms as rclpy's message, on the way to the frame's states).
             self._joints_node, self._joints_sub = unspun_reader(
-                self, 'joints', JointState, topics.JOINT_STATES, qos.SENSOR)
+                self, 'joints', JointState, topics.JOINT_STATES, qos.SENSOR, raw=True)
 
         self.diag = NodeDiagnostics(self)
         # real time: where the frames' latency accumulates (in, and out with the burst)
@@ -140,7 +148,7 @@ class BallObserverNode(Node):
         self._measurements_sub = self.create_subscription(
             BallMeasurementArray, topics.BALL_MEASUREMENTS, self._on_measurements, qos.SENSOR)
         self.frames: deque[BallMeasurementArray] = deque()
-        self._joints_pending: deque[JointState] = deque()  # taken, not yet in the history
+        self._joints_pending: deque[JointStateView] = deque()  # taken, not yet in the history
         self.watermark = -1           # newest frame stamp received (ns)
         self.newest_joints = -1       # newest joint state in the striker history (ns)
         self.lost: list[conv.Ball] = []
@@ -167,7 +175,7 @@ class BallObserverNode(Node):
             while self.next_tick < stamp + self.delay_ns:
                 ticks.append(self.next_tick)
                 self.next_tick += self.tick_ns
-            self._publish(self._states_over(ticks, feed=True))
+            self._publish_split(ticks, feed=True)
             return
         # Real time: every frame queued is fed to the tracker, and one burst is published,
         # from the newest (a backlog's older bursts would be superseded before they count).
@@ -212,7 +220,7 @@ class BallObserverNode(Node):
         while t <= now_ns + self.horizon_ns:
             ticks.append(t)
             t += tick
-        self._publish(self._states_over(ticks))
+        self._publish_split(ticks)
 
     # --- the striker's joint states -----------------------------------------------------
     def _drain_joint_states(self, until_ns: int | None = None) -> None:
@@ -225,9 +233,15 @@ class BallObserverNode(Node):
         depend on how many. Up to the frame's own stamp they are in: they are one hop from
         the simulator, the frame three (camera, processor).
         """
-        for msg in take_pending(self._joints_sub):
+        limit = None                # newest stamp accepted: one clock read a drain
+        for data in take_pending(self._joints_sub):
+            msg = view_or_reject(JointStateView, data, self.diag, 'bad_joint_state')
+            if msg is None:
+                continue
             stamp = to_ns(msg.header.stamp)
-            if stamp > self.get_clock().now().nanoseconds + self.max_lead_ns:
+            if limit is None:
+                limit = self.get_clock().now().nanoseconds + self.max_lead_ns
+            if stamp > limit:
                 # refused here: queued, it would hold every later joint state back
                 self.diag.reject('future_joint_state', f'joint state stamped '
                                  f'{stamp * 1e-9:.4f} s, more than {self.max_lead_ns * 1e-9:g}'
@@ -238,7 +252,7 @@ class BallObserverNode(Node):
         while pending and (until_ns is None or to_ns(pending[0].header.stamp) <= until_ns):
             self._store_joints(pending.popleft())
 
-    def _store_joints(self, msg: JointState) -> None:
+    def _store_joints(self, msg: JointStateView) -> None:
         stamp = to_ns(msg.header.stamp)
         if stamp <= self.newest_joints:
             self.diag.reject('old_joint_state', f'joint state stamped {stamp * 1e-9:.4f} s; '
@@ -327,6 +341,15 @@ class BallObserverNode(Node):
         out[0][1].extend(self.lost)
         self.lost = []
         return out
+
+    def _publish_split(self, ticks_ns: list[int], feed: bool = False) -> None:
+        """A burst's states: its first ``first_states`` ticks' in one message, then the rest's
+        (the split ticks give the states one call would: BallTracker.states_over)."""
+        k = self.first_states
+        if 0 < k < len(ticks_ns):
+            self._publish(self._states_over(ticks_ns[:k], feed))
+            ticks_ns = ticks_ns[k:]
+        self._publish(self._states_over(ticks_ns, feed))
 
     def _publish(self, ticks: list[tuple[int, list[conv.Ball]]]) -> None:
         """One burst: the states of its ticks in one message."""

@@ -53,6 +53,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.ballistics import predict_ball
+from juggler_interfaces.cdr_views import BallStateTrajectoryView, view_or_reject
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
@@ -131,9 +132,10 @@ class StereoProcessorNode(Node):
                     qos.SENSOR, raw=True))]
         # The priors are needed once a frame, the newest only: read then from a depth-1 reader
         # no executor spins, instead of a wake-up (and a deserialization) for every trajectory
-        # the observer sends.
+        # the observer sends; read from its CDR bytes (juggler_interfaces.cdr_views: rclpy's take
+        # built every tick's nested messages, ~1 ms a trajectory, for the last tick's balls).
         self._priors_node, self._priors_sub = unspun_reader(
-            self, 'priors', BallStateTrajectory, topics.BALL_STATES, qos.NEWEST)
+            self, 'priors', BallStateTrajectory, topics.BALL_STATES, qos.NEWEST, raw=True)
 
     def _now_ns(self) -> int:
         """This node's clock, as ``get_clock().now().nanoseconds`` reads it, without building the
@@ -184,7 +186,7 @@ class StereoProcessorNode(Node):
         if not self._ahead(msg, f'{side} {kind}'):
             self.assembler.add(side, kind, msg)
 
-    def _on_states(self, trajectory: BallStateTrajectory) -> None:
+    def _on_states(self, trajectory: BallStateTrajectory | BallStateTrajectoryView) -> None:
         """The newest tick of the observer's trajectory becomes the priors (checked first)."""
         if not trajectory.states:
             self.diag.reject('bad_ball_states', 'ball state trajectory with no states; '
@@ -238,8 +240,10 @@ class StereoProcessorNode(Node):
     def _priors_at(self, stamp_ns: int) -> list[tuple[int, np.ndarray]]:
         pending = take_pending(self._priors_sub)
         self.diag.count('in/ball_states', len(pending))
-        for msg in pending:    # each is checked (and counted when refused); the newest wins
-            self._on_states(msg)
+        for data in pending:   # each is checked (and counted when refused); the newest wins
+            view = view_or_reject(BallStateTrajectoryView, data, self.diag, 'bad_ball_states')
+            if view is not None:
+                self._on_states(view)
         if self.priors is None:
             return []
         dt = (stamp_ns - to_ns(self.priors.header.stamp)) * 1e-9
