@@ -50,11 +50,11 @@ from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.burst_sending import first_points_parameter, send_first_ahead
 from juggler_interfaces.cdr_views import BallStateTrajectoryView, view_or_reject
+from juggler_interfaces.cdr_writers import JointReferenceTrajectoryWriter
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.pending import ticks_to_compute
-from juggler_interfaces.reused_messages import JointReferenceTrajectoryOut
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import (
     BallState,
@@ -131,7 +131,8 @@ class MirrorLawNode(Node):
                      (self.diag.frame_age('ball_states'), self.diag.frame_age('published')))
         self.ref_pub = self.create_publisher(JointReferenceTrajectory, topics.JOINT_REFERENCE,
                                              qos.COMMAND)
-        self._ref_out = JointReferenceTrajectoryOut(self.joint_names)   # refilled per burst
+        # each burst written as its CDR bytes (juggler_interfaces.cdr_writers)
+        self._ref_out = JointReferenceTrajectoryWriter(self.joint_names)
         # read from their CDR bytes (juggler_interfaces.cdr_views: no message built per state)
         self._balls_sub = self.create_subscription(BallStateTrajectory, topics.BALL_STATES,
                                                    self._on_states, qos.SENSOR, raw=True)
@@ -274,7 +275,7 @@ class MirrorLawNode(Node):
         send_first_ahead((self._on_balls(m, now) for m in ticks), self._send, self.first_points)
 
     def _send(self, points: list[tuple[int, np.ndarray, np.ndarray, np.ndarray, int]]) -> None:
-        self.ref_pub.publish(self._ref_out.fill(points))
+        self.ref_pub.publish(self._ref_out(points))
         exposure = max(point[4] for point in points)
         if self.ages is not None and self.ages[1].is_new(exposure):
             self.ages[1].at(self.get_clock().now().nanoseconds, exposure)

@@ -30,11 +30,11 @@ from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.burst_sending import first_points_parameter, send_first_ahead
 from juggler_interfaces.cdr_views import BallStateTrajectoryView, view_or_reject
+from juggler_interfaces.cdr_writers import JointReferenceTrajectoryWriter
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.pending import ticks_to_compute
-from juggler_interfaces.reused_messages import JointReferenceTrajectoryOut
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import (
     BallState,
@@ -103,7 +103,8 @@ class WallLawNode(Node):
         self.diag = NodeDiagnostics(self)
         self.ref_pub = self.create_publisher(JointReferenceTrajectory, topics.JOINT_REFERENCE,
                                              qos.COMMAND)
-        self._ref_out = JointReferenceTrajectoryOut(self.joint_names)   # refilled per burst
+        # each burst written as its CDR bytes (juggler_interfaces.cdr_writers)
+        self._ref_out = JointReferenceTrajectoryWriter(self.joint_names)
         # read from their CDR bytes (juggler_interfaces.cdr_views: no message built per state)
         self._balls_sub = self.create_subscription(BallStateTrajectory, topics.BALL_STATES,
                                                    self._on_states, qos.SENSOR, raw=True)
@@ -130,7 +131,7 @@ class WallLawNode(Node):
         ticks = ticks_to_compute(self._balls_sub, msg, self.diag, self.lockstep,
                                  self.get_clock().now().nanoseconds, self.delay_ns)
         send_first_ahead((self._on_balls(m) for m in ticks),
-                         lambda points: self.ref_pub.publish(self._ref_out.fill(points)),
+                         lambda points: self.ref_pub.publish(self._ref_out(points)),
                          self.first_points)
 
     def _on_balls(self, msg: BallStateArray

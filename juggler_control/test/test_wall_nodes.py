@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import rclpy  # a dependency of the package: missing, the test fails instead of skipping
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 
 from juggler_control import torque_controller_node, wall_law_node
 from juggler_control.racket_reference import JointReference, pose_reference
@@ -15,6 +16,7 @@ from juggler_control.task_space_control import TaskSpaceController
 from juggler_description.robot_models import home_pose
 from juggler_description.wall_arm_kinematics import racket_pose
 from juggler_interfaces import conversions as conv
+from juggler_msgs.msg import JointReferenceTrajectory
 
 NAMES = ['joint1', 'joint2', 'joint3', 'joint5', 'joint6']
 HOME = np.array(home_pose('wall_arm'))
@@ -55,7 +57,7 @@ def test_wall_law_node_publishes_one_period_ahead(context):
         # one frame's burst of two ticks, the ball lost at the second: the ready pose
         node._on_states(conv.ball_state_trajectory([(10_000_000, [ball]), (12_000_000, [])]))
         assert len(out) == 1, 'one reference trajectory per burst'
-        points = out[0].points
+        points = deserialize_message(out[0], JointReferenceTrajectory).points   # sent as bytes
         assert [m.header.stamp.nanosec for m in points] == [12_000_000, 14_000_000]
         q, qd, qdd = conv.reference_from_msg(points[0], NAMES)
         assert racket_pose(q)[:2] == pytest.approx([0.66, -0.25], abs=0.01)   # under the ball

@@ -57,11 +57,11 @@ from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.burst_sending import first_parameter
 from juggler_interfaces.cdr_views import JointStateView, view_or_reject
+from juggler_interfaces.cdr_writers import ball_state_trajectory_bytes
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
 from juggler_interfaces.pending import take_pending, unspun_reader
-from juggler_interfaces.reused_messages import BallStateTrajectoryOut
 from juggler_interfaces.stamps import sec_to_ns, to_ns
 from juggler_msgs.msg import BallMeasurementArray, BallState, BallStateTrajectory
 from juggler_vision.ball_filter import FilterConfig
@@ -144,7 +144,6 @@ class BallObserverNode(Node):
         self.ages = (None if self.lockstep else
                      (self.diag.frame_age('measurements'), self.diag.frame_age('published')))
         self.pub = self.create_publisher(BallStateTrajectory, topics.BALL_STATES, qos.SENSOR)
-        self._states_out = BallStateTrajectoryOut()    # refilled per burst
         self._measurements_sub = self.create_subscription(
             BallMeasurementArray, topics.BALL_MEASUREMENTS, self._on_measurements, qos.SENSOR)
         self.frames: deque[BallMeasurementArray] = deque()
@@ -355,7 +354,9 @@ class BallObserverNode(Node):
         """One burst: the states of its ticks in one message."""
         if not ticks:
             return
-        self.pub.publish(self._states_out.fill(ticks))
+        # written as its CDR bytes (juggler_interfaces.cdr_writers: half the cost of a
+        # refilled message's setters and serialization, on the way to the torque loop)
+        self.pub.publish(ball_state_trajectory_bytes(ticks))
         self.diag.count('states_published', len(ticks))
         self.diag.count('trajectories_published')
 
