@@ -42,11 +42,12 @@ _BE = (struct.Struct('>I').unpack_from, struct.Struct('>iII').unpack_from,
        struct.Struct('>iI').unpack_from, struct.Struct('>i').unpack_from, '>')
 
 
-class _Reader:
+class CdrReader:
     """Sequential CDR (XCDR1, as Fast DDS writes ROS 2 messages) reader of one buffer.
 
     Alignment is relative to the body (after the 4-byte encapsulation header); an empty
-    float64[] has no padding after its count (as Fast CDR writes it)."""
+    float64[] has no padding after its count (as Fast CDR writes it). Public: other views of
+    raw messages (juggler_vision.camera_views) read with it."""
 
     __slots__ = ('buf', 'pos', 'end', 'u32', 'head', 'stamp', 'i32', 'order')
 
@@ -122,7 +123,7 @@ class JointStateView:
     __slots__ = ('header', 'name', 'position', 'velocity', 'effort')
 
     def __init__(self, data: bytes) -> None:
-        r = _Reader(data)
+        r = CdrReader(data)
         self.header = r.header()
         self.name = r.strings()
         self.position = r.float64s()
@@ -136,7 +137,7 @@ class JointTorqueCommandView:
     __slots__ = ('header', 'name', 'effort', 'source_exposure')
 
     def __init__(self, data: bytes) -> None:
-        r = _Reader(data)
+        r = CdrReader(data)
         self.header = r.header()
         self.name = r.strings()
         self.effort = r.float64s()
@@ -149,8 +150,8 @@ class JointReferenceView:
 
     __slots__ = ('header', 'name', 'position', 'velocity', 'acceleration', 'source_exposure')
 
-    def __init__(self, data: bytes | _Reader) -> None:
-        r = data if isinstance(data, _Reader) else _Reader(data)
+    def __init__(self, data: bytes | CdrReader) -> None:
+        r = data if isinstance(data, CdrReader) else CdrReader(data)
         self.header = r.header()
         self.name = r.strings()
         self.position = r.float64s()
@@ -178,8 +179,8 @@ class BallStateArrayView:
 
     __slots__ = ('header', 'balls')
 
-    def __init__(self, data: bytes | _Reader) -> None:
-        r = data if isinstance(data, _Reader) else _Reader(data)
+    def __init__(self, data: bytes | CdrReader) -> None:
+        r = data if isinstance(data, CdrReader) else CdrReader(data)
         self.header = r.header()
         self.balls = []
         for _ in range(r.uint32()):
@@ -199,7 +200,7 @@ class BallStateTrajectoryView:
     __slots__ = ('header', 'states')
 
     def __init__(self, data: bytes) -> None:
-        r = _Reader(data)
+        r = CdrReader(data)
         self.header = r.header()
         self.states = [BallStateArrayView(r) for _ in range(r.uint32())]
 
@@ -211,7 +212,7 @@ class JointReferenceTrajectoryView:
     __slots__ = ('header', 'points')
 
     def __init__(self, data: bytes) -> None:
-        r = _Reader(data)
+        r = CdrReader(data)
         self.header = r.header()
         self.points = [JointReferenceView(r) for _ in range(r.uint32())]
 

@@ -26,7 +26,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from juggler_interfaces.cdr_views import Header, _Reader
+from juggler_interfaces.cdr_views import CdrReader, Header
 
 #: CDR encapsulation (4 bytes), then the header's stamp (sec, nanosec: 8 bytes)
 _STAMP_END = 12
@@ -38,7 +38,7 @@ class ImageView:
     __slots__ = ('header', 'height', 'width', 'encoding', 'is_bigendian', 'step', 'data')
 
     def __init__(self, data: bytes) -> None:
-        r = _Reader(data)
+        r = CdrReader(data)
         self.header = r.header()
         self.height = r.uint32()
         self.width = r.uint32()
@@ -76,7 +76,7 @@ class CameraInfoCache:
         self.decoded = 0    # how many times the calibration was decoded (changed)
 
     def view(self, data: bytes) -> CameraInfoView:
-        header = _Reader(data).header()
+        header = CdrReader(data).header()
         key = (data[:4], data[_STAMP_END:])
         if key != self._key:
             self._calibration = self._deserialize(data)
