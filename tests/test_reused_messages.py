@@ -65,23 +65,3 @@ def test_ball_truth_refill_equals_build_as_balls_are_parked_and_spawned():
         built = conv.ball_state_array(k * 2_000_000, [conv.Ball(i, p[i], v[i]) for i in ids])
         assert received(out.fill(k * 2_000_000, ids, p[ids], v[ids])) == \
             received(built)
-
-
-def test_trajectory_refills_equal_builds_as_their_lengths_change():
-    """One message a frame carries a burst of ticks whose count varies (8-12 a frame, fewer after
-    a late frame): a refill of fewer ticks than the one before must carry exactly those."""
-    rng = np.random.default_rng(5)
-    states_out = reused.BallStateTrajectoryOut()
-    refs_out = reused.JointReferenceTrajectoryOut(NAMES)
-    for k, n in enumerate([9, 12, 3, 1, 11]):
-        stamps = [(k * 20 + i) * 2_000_000 for i in range(n)]
-        ticks = [(s, [conv.Ball(i % 2, rng.normal(size=3), rng.normal(size=3),
-                                rng.normal(size=(6, 6)), int(rng.integers(3)),
-                                int(rng.integers(1 << 40)))
-                      for i in range(int(rng.integers(0, 3)))]) for s in stamps]
-        got = received(states_out.fill(ticks))
-        assert got == received(conv.ball_state_trajectory(ticks))
-        assert [conv.to_ns(s.header.stamp) for s in got.states] == stamps
-        points = [(s, *_vectors(rng), 5 * k) for s in stamps]
-        assert received(refs_out.fill(points)) == received(conv.joint_reference_trajectory(
-            [conv.joint_reference(s, NAMES, q, qd, qdd, e) for s, q, qd, qdd, e in points]))

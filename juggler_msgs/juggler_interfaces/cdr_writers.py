@@ -64,15 +64,8 @@ class CdrWriter:
         self.time(stamp_ns)
         self.string(frame_id)
 
-    def float64s(self, values: Sequence[float]) -> None:
-        """A float64[]: its count, then (if any) the values 8-aligned."""
-        n = len(values)
-        self.uint32(n)
-        if n:
-            self._align(8)
-            self.buf += struct.pack(f'<{n}d', *values)
-
-    def bytes(self) -> bytes:
+    def getvalue(self) -> bytes:
+        """The message's bytes so far."""
         return bytes(self.buf)
 
 
@@ -103,7 +96,7 @@ def ball_state_trajectory_bytes(ticks: Sequence[tuple[int, Sequence[Ball]]]) -> 
         w.uint32(len(balls))
         for b in balls:
             _ball_state(w, b)
-    return w.bytes()
+    return w.getvalue()
 
 
 class JointReferenceTrajectoryWriter:
@@ -145,4 +138,4 @@ class JointReferenceTrajectoryWriter:
                 # numpy's tolist gives Python floats at once (element by element is ~10x slower)
                 self._array(w, values.tolist() if isinstance(values, np.ndarray) else values)
             w.time(int(exposure))
-        return w.bytes()
+        return w.getvalue()

@@ -4,10 +4,11 @@ Why: a generated message's ``__init__`` builds every nested default (a Header bu
 BallState a Point, a Vector3 and a Time, each importing its class on every call), so building a
 JointState costs ~12 us and a one-ball BallStateArray ~18 us here, against ~2-3 us to write the
 same content into a message that exists (``scripts/message_cost.py``, docs/results.md issue 11).
-The simulator, the controller, the law and the observer each send one or more of these every
-control tick. ``publish`` serializes the message before it returns, so refilling it for the next
-send is safe; a caller that keeps a message beyond that (to send it again later) must keep one
-built by :mod:`juggler_interfaces.conversions` instead.
+The simulator and the controller each send one or more of these every control tick (the observer's
+and the laws' bursts are written as CDR bytes: :mod:`juggler_interfaces.cdr_writers`). ``publish``
+serializes the message before it returns, so refilling it for the next send is safe; a caller that
+keeps a message beyond that (to send it again later) must keep one built by
+:mod:`juggler_interfaces.conversions` instead.
 
 Each ``fill`` writes exactly the fields :mod:`juggler_interfaces.conversions` builds from the
 same arguments, so the serialized bytes are the same (``juggler_msgs/test``).
@@ -25,9 +26,7 @@ from juggler_interfaces.topics import WORLD_FRAME
 from juggler_msgs.msg import (
     BallState,
     BallStateArray,
-    BallStateTrajectory,
     JointReference,
-    JointReferenceTrajectory,
     JointTorqueCommand,
 )
 
@@ -102,49 +101,6 @@ class BallStateArrayOut:
             fill_ball_state(s, b)
         m.balls = out
         return m
-
-
-class BallStateTrajectoryOut:
-    """A ``BallStateTrajectory`` (:func:`conversions.ball_state_trajectory`): one
-    :class:`BallStateArrayOut` kept per tick slot."""
-
-    def __init__(self) -> None:
-        self.msg = BallStateTrajectory()
-        self.msg.header.frame_id = WORLD_FRAME
-        self._ticks: list[BallStateArrayOut] = []
-
-    def fill(self, ticks: Sequence[tuple[int, Sequence[Ball]]]) -> BallStateTrajectory:
-        """``ticks`` = [(stamp_ns, balls), ...], at least one."""
-        if not ticks:
-            raise ValueError('a ball state trajectory needs at least one tick')
-        while len(self._ticks) < len(ticks):
-            self._ticks.append(BallStateArrayOut())
-        set_stamp(self.msg.header.stamp, ticks[0][0])
-        self.msg.states = [out.fill(stamp, balls)
-                           for out, (stamp, balls) in zip(self._ticks, ticks)]
-        return self.msg
-
-
-class JointReferenceTrajectoryOut:
-    """A ``JointReferenceTrajectory`` of fixed joint names
-    (:func:`conversions.joint_reference_trajectory`): one :class:`JointReferenceOut` kept per
-    point slot."""
-
-    def __init__(self, names: Sequence[str]) -> None:
-        self.names = list(names)
-        self.msg = JointReferenceTrajectory()
-        self._points: list[JointReferenceOut] = []
-
-    def fill(self, points: Sequence[tuple[int, np.ndarray, np.ndarray, np.ndarray, int]]
-             ) -> JointReferenceTrajectory:
-        """``points`` = [(stamp_ns, q, qd, qdd, source_exposure_ns), ...], at least one."""
-        if not points:
-            raise ValueError('a joint reference trajectory needs at least one point')
-        while len(self._points) < len(points):
-            self._points.append(JointReferenceOut(self.names))
-        set_stamp(self.msg.header.stamp, points[0][0])
-        self.msg.points = [out.fill(*point) for out, point in zip(self._points, points)]
-        return self.msg
 
 
 class BallTruthOut:
