@@ -15,13 +15,13 @@ SENSOR = QoSProfile(
 500 Hz of history costs little and lets a reader that falls behind under CPU load catch up
 instead of losing samples (keep-last overwrites what a slow reader has not acknowledged)."""
 
-NEWEST = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=1,
+RECENT = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=8,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-"""A reader that needs only the newest sample of a stream (the stereo processor's window priors,
-read once a frame from the observer's ~12 ball states a frame): each sample replaces the one
-before in the reader's own history, so the superseded ones cost no take and no
-deserialization. Compatible with writers of the profiles above (reader-side depth)."""
+"""A reader that needs only the last few samples of a stream (the stereo processor's window
+priors, read once a frame from the observer's ~2-4 ball-state trajectories a frame): older ones
+are replaced in the reader's own history, so they cost no take and no deserialization.
+Compatible with writers of the profiles above (reader-side depth)."""
 
 IMAGE = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=60,

@@ -4,7 +4,9 @@ Renders both cameras from the state the simulator publishes at each exposure ins
 camera trigger (``sim/exposure/joint_states`` + ``sim/exposure/ball_truth``, at the simulator's
 ``camera_rate``), with its own copy of the model, so physics and rendering run on different
 cores. Publishes ``stereo/{left,right}/image_raw`` (mono8) and ``stereo/{left,right}/camera_info``,
-all four stamped with the exposure time, as soon as the pair is rendered. (Lockstep has no
+all four stamped with the exposure time, as soon as the pair is rendered; in lockstep the two
+camera_info go out as soon as the camera is triggered, before rendering: the observer's
+exposure notice (ball_observer ``exposure_topic``). (Lockstep has no
 delivery latency to model: the observer's ``vision_delay`` decides which frames count at a tick;
 in real time the latency is the real render and transport time.) A dropped frame is published as its
 two camera_info messages and two *empty* images (0 x 0, no data) with the exposure stamp: a
@@ -193,8 +195,17 @@ class StereoCameraNode(Node):
                 if now - stamp > self.max_age_ns:
                     self.diag.count('frames_skipped_late')
                     continue
-            self.last_frame = self._expose(stamp, q, truth)
-            for pub, msg in self.last_frame:
+            for info in self._infos:
+                conv.set_stamp(info.header.stamp, stamp)
+            infos = list(zip(self.info_pubs, self._infos))
+            if self.lockstep:
+                # the exposure notice: the lockstep observer releases the ticks this frame
+                # proves decided (none of which use its content) while the pair is rendered
+                for pub, msg in infos:
+                    pub.publish(msg)
+            images = self._expose(stamp, q, truth)
+            self.last_frame = infos + images
+            for pub, msg in (images if self.lockstep else self.last_frame):
                 pub.publish(msg)
             if self.ages is not None:
                 self.ages[1].at(self.get_clock().now().nanoseconds, stamp)
@@ -206,6 +217,7 @@ class StereoCameraNode(Node):
                 del buffer[old]
 
     def _expose(self, stamp: int, q: np.ndarray, truth: BallStateArray) -> list:
+        """Render the pair: the two images' (publisher, message)."""
         positions = np.full((self.renderer.options.n_balls, 3), np.nan)
         for ball in truth.balls:
             if 0 <= ball.id < len(positions):
@@ -218,19 +230,15 @@ class StereoCameraNode(Node):
                     f"stereo_camera ball_count as the simulator's",
                 )
         frame = self.renderer.render_pair(q, positions)
-        for info in self._infos:
-            conv.set_stamp(info.header.stamp, stamp)
-        out = list(zip(self.info_pubs, self._infos))
         if frame.dropped:
             self.diag.count('frames_dropped')
             images = (np.zeros((0, 0), np.uint8),) * 2
         else:
             self.diag.count('frames')
             images = (frame.left, frame.right)
-        out += [(pub, image_msg(img, cam.frame_id, stamp, msg))
+        return [(pub, image_msg(img, cam.frame_id, stamp, msg))
                 for pub, img, cam, msg in zip(self.image_pubs, images, self.cameras,
                                               self._images)]
-        return out
 
     def destroy_node(self) -> None:
         self.renderer.close()

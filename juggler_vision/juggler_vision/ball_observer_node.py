@@ -14,6 +14,15 @@ dropped ones included): each frame releases, in one trajectory message (a burst)
 every tick up to its stamp + vision_delay. The output does not depend on CPU load, and downstream
 nodes wake, take and publish once a frame instead of once a tick (a wake-up and a message cost
 more than the state; measured in docs/results.md).
+An exposure notice (``exposure_topic``, default the left camera's camera_info, which the
+simulated cameras publish as soon as they are triggered, before the pair is rendered) releases
+the same ticks earlier: such a burst never uses the content of the frame that released it,
+only the proof that no frame came between, and a notice of frame n with frame n-1's
+measurements in is that proof. So the simulator can run on while a frame is rendered, measured
+and observed (docs/results.md, issue 11). Notices must come one per frame, stamped at or before
+the frame's stamp (synchronized cameras: equal; free-running: the left is the earlier); a frame
+whose measurements arrive after ticks that should have used them were published is counted
+``frames_after_their_ticks`` (a missed notice: the run is no longer deterministic).
 Before the first frame, nothing is published: the scenarios start the simulator only when the whole
 vision chain is matched (``wait_for_subscribers``). Real time: every frame is used as soon as it
 arrives, and in the same way releases in one burst the states of the control ticks from now (one
@@ -51,12 +60,12 @@ from dataclasses import replace
 
 import numpy as np
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import CameraInfo, JointState
 
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.burst_sending import first_parameter
-from juggler_interfaces.cdr_views import JointStateView, view_or_reject
+from juggler_interfaces.cdr_views import CdrReader, JointStateView, view_or_reject
 from juggler_interfaces.cdr_writers import ball_state_trajectory_bytes
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
@@ -94,6 +103,9 @@ class BallObserverNode(Node):
             'a frame stamped further ahead of this node\'s clock is refused, s (lockstep '
             'would otherwise release every tick up to its stamp)')).value)
         self.next_tick = 0            # lockstep: the next tick whose states are not yet queued
+        notice_topic = p('exposure_topic', topics.LEFT_CAMERA_INFO, _d(
+            'lockstep: a topic stamped at each exposure, before the frame\'s measurements (its '
+            'stamps only are read); empty: each frame\'s measurements release its ticks')).value
         defaults, fdefaults = TrackerConfig(), FilterConfig()
         robot = p('robot', 'buehgler', _d('"buehgler" or "wall_arm": whose striker the joint '
                                            'states move')).value
@@ -147,6 +159,14 @@ class BallObserverNode(Node):
         self._measurements_sub = self.create_subscription(
             BallMeasurementArray, topics.BALL_MEASUREMENTS, self._on_measurements, qos.SENSOR)
         self.frames: deque[BallMeasurementArray] = deque()
+        # lockstep: exposures announced and not yet measured, and the newest frame stamp a
+        # released burst relied on having (every frame before it in)
+        self.notices: deque[int] = deque()
+        self.first_notice: int | None = None   # notices after it all came (reliable, ordered)
+        self.released_to = -1
+        if self.lockstep and notice_topic:
+            self._notice_sub = self.create_subscription(
+                CameraInfo, notice_topic, self._on_notice, qos.SENSOR, raw=True)
         self._joints_pending: deque[JointStateView] = deque()  # taken, not yet in the history
         self.watermark = -1           # newest frame stamp received (ns)
         self.newest_joints = -1       # newest joint state in the striker history (ns)
@@ -165,16 +185,8 @@ class BallObserverNode(Node):
     # --- inputs -------------------------------------------------------------------------
     def _on_measurements(self, msg: BallMeasurementArray) -> None:
         if self.lockstep:
-            if not self._accept(msg):
-                return
-            # Every tick t < stamp + vision_delay is decided now: this frame proves that all
-            # frames up to t - vision_delay are in (no frame can exist before time 0).
-            stamp = to_ns(msg.header.stamp)
-            ticks = []
-            while self.next_tick < stamp + self.delay_ns:
-                ticks.append(self.next_tick)
-                self.next_tick += self.tick_ns
-            self._publish_split(ticks, feed=True)
+            if self._accept(msg):
+                self._release()
             return
         # Real time: every frame queued is fed to the tracker, and one burst is published,
         # from the newest (a backlog's older bursts would be superseded before they count).
@@ -189,6 +201,53 @@ class BallObserverNode(Node):
         self._feed(stamp)
         self._publish_burst(self.get_clock().now().nanoseconds)
         self.ages[1].at(self.get_clock().now().nanoseconds, stamp)
+
+    def _on_notice(self, data: bytes) -> None:
+        """Lockstep: an exposure's stamp, announced before its frame's measurements."""
+        self.diag.count('in/exposure_notices')
+        try:
+            stamp = to_ns(CdrReader(data).time())
+        except ValueError as exc:
+            self.diag.reject('bad_exposure_notice', str(exc))
+            return
+        newest = self.notices[-1] if self.notices else self.watermark
+        if stamp <= newest:
+            if stamp == newest:      # a resend of a stalled tick, or the frame already in
+                return
+            self.diag.reject('out_of_order_notice', f'exposure notice {stamp * 1e-9:.4f} s '
+                             f'after {newest * 1e-9:.4f} s; expected increasing stamps')
+            return
+        lead = stamp - self.get_clock().now().nanoseconds
+        if lead > self.max_lead_ns:
+            self.diag.reject('future_notice', f'exposure notice stamped {stamp * 1e-9:.4f} s, '
+                             f'{lead * 1e-9:.3g} s ahead of the clock')
+            return
+        if self.first_notice is None:
+            self.first_notice = stamp
+        self.notices.append(stamp)
+        self._release()
+
+    def _release(self) -> None:
+        """Lockstep: publish the states of every tick now decided.
+
+        Tick t uses the frames exposed at or before t - vision_delay; it is decided once a
+        frame later than that is known (a measurement, or the notice of the next frame after
+        the newest measurement: frames, and notices, arrive in order). No frame exists before
+        time 0. Notices count from the first one received on: a notice sent before this node's
+        reader matched is lost, so a frame before it may have come unannounced.
+        """
+        while self.notices and self.notices[0] <= self.watermark:
+            self.notices.popleft()
+        announced = self.first_notice is not None and self.watermark >= self.first_notice
+        bound = self.notices[0] if self.notices and announced else self.watermark
+        if bound < 0:
+            return
+        ticks = []
+        while self.next_tick < bound + self.delay_ns:
+            ticks.append(self.next_tick)
+            self.next_tick += self.tick_ns
+        self.released_to = max(self.released_to, bound)
+        self._publish_split(ticks, feed=True)
 
     def _accept(self, msg: BallMeasurementArray) -> bool:
         """Count a frame in and buffer it, or refuse it (far ahead of the clock, or not after
@@ -205,6 +264,13 @@ class BallObserverNode(Node):
             self.diag.reject('out_of_order_frame', f'frame {stamp * 1e-9:.4f} s after frame '
                              f'{self.watermark * 1e-9:.4f} s; expected increasing stamps')
             return False
+        if stamp < self.released_to:
+            # published ticks should have used it: a notice of a frame between was missed
+            self.diag.count('frames_after_their_ticks')
+            self.get_logger().error(
+                f'frame {stamp * 1e-9:.4f} s arrived after the states of ticks up to '
+                f'{(self.released_to + self.delay_ns) * 1e-9:.4f} s were published without it '
+                f'(an exposure notice missed?): this run is not deterministic')
         self.watermark = stamp
         self.frames.append(msg)
         return True

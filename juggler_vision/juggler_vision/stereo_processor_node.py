@@ -23,9 +23,12 @@ so splitting would only add a hop and a second pairing step; the CYCLOPS split w
 Transputer compute, and one process handles a pair well within a frame (docs/results.md).
 
 Priors for the windows come from the observer's ``ball/states`` predicted to the exposure time:
-the newest, read at each frame from a depth-1 reader no executor spins (qos.NEWEST: DDS keeps
-only the newest sample, so the burst's superseded states are never taken; what is taken is
-checked and counted).
+the newest tick of the newest trajectory that begins at or before the frame's exposure, read at
+each frame from a reader no executor spins (qos.RECENT: the last few trajectories; what is
+taken is checked and counted; one that begins later waits for a later frame). A lockstep
+observer sends the states of the ticks after an exposure while its pair is rendered
+(ball_observer ``exposure_topic``); whether they are in when the frame is measured depends on
+timing, and the priors (which pick the ids of the measurements) must not.
 Real time: the images and camera_info queued when one is taken go into the pairing with it, and
 of the frames that completes only the newest is measured (the rest counted
 ``frames_skipped_stale``): a reader that fell behind catches up at once.
@@ -45,6 +48,8 @@ an empty array with ``frame_dropped`` set.
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -53,7 +58,11 @@ from sensor_msgs.msg import CameraInfo, Image
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.ballistics import predict_ball
-from juggler_interfaces.cdr_views import BallStateTrajectoryView, view_or_reject
+from juggler_interfaces.cdr_views import (
+    BallStateTrajectoryView,
+    trajectory_start_ns,
+    view_or_reject,
+)
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
@@ -130,12 +139,13 @@ class StereoProcessorNode(Node):
                 (side, 'info', self.create_subscription(
                     CameraInfo, info_topic, lambda m, s=side: self._take(s, 'info', m),
                     qos.SENSOR, raw=True))]
-        # The priors are needed once a frame, the newest only: read then from a depth-1 reader
-        # no executor spins, instead of a wake-up (and a deserialization) for every trajectory
-        # the observer sends; read from its CDR bytes (juggler_interfaces.cdr_views: rclpy's take
-        # built every tick's nested messages, ~1 ms a trajectory, for the last tick's balls).
+        # The priors are needed once a frame: read then from a reader no executor spins,
+        # instead of a wake-up (and a deserialization) for every trajectory the observer sends;
+        # read from its CDR bytes (juggler_interfaces.cdr_views: rclpy's take built every tick's
+        # nested messages, ~1 ms a trajectory, for the last tick's balls), the one chosen only.
         self._priors_node, self._priors_sub = unspun_reader(
-            self, 'priors', BallStateTrajectory, topics.BALL_STATES, qos.NEWEST, raw=True)
+            self, 'priors', BallStateTrajectory, topics.BALL_STATES, qos.RECENT, raw=True)
+        self._later_priors: deque[tuple[int, bytes]] = deque()  # (first tick, bytes), taken
 
     def _now_ns(self) -> int:
         """This node's clock, as ``get_clock().now().nanoseconds`` reads it, without building the
@@ -240,8 +250,19 @@ class StereoProcessorNode(Node):
     def _priors_at(self, stamp_ns: int) -> list[tuple[int, np.ndarray]]:
         pending = take_pending(self._priors_sub)
         self.diag.count('in/ball_states', len(pending))
-        for data in pending:   # each is checked (and counted when refused); the newest wins
-            view = view_or_reject(BallStateTrajectoryView, data, self.diag, 'bad_ball_states')
+        for data in pending:
+            try:
+                start = trajectory_start_ns(data)
+            except ValueError as exc:
+                self.diag.reject('bad_ball_states', f'undecodable ball state trajectory: {exc}')
+                continue
+            self._later_priors.append((-1 if start is None else start, data))
+        chosen = None   # the newest begun by this exposure (an empty one: rejected there)
+        later = self._later_priors
+        while later and (later[0][0] <= stamp_ns or len(later) > qos.RECENT.depth):
+            chosen = later.popleft()[1]
+        if chosen is not None:
+            view = view_or_reject(BallStateTrajectoryView, chosen, self.diag, 'bad_ball_states')
             if view is not None:
                 self._on_states(view)
         if self.priors is None:
