@@ -184,6 +184,9 @@ def test_real_time_is_hardware_like(start_node, rclpy_node):
     assert gaps.max() >= 250_000_000, 'the frozen ticks were published late instead of skipped'
     assert int(diag['missed_cycles']) >= 20, diag
     assert int(diag['stale_command_zero_torque']) > 0, diag
+    # how long after its instant each exposure tick's trigger went out: within its period
+    age = diag.get('age_ms/trigger_sent', '').split()
+    assert age[:1] == ['p50'] and float(age[1]) < RT_TICK_NS * 1e-6, diag
 
 
 #: the scheduled-kick test's ball: just above the home paddle, falling, struck at ~31 ms

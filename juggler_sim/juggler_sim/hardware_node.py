@@ -213,6 +213,10 @@ class HardwareNode(Node):
         self.clock_pub = (self.create_publisher(Clock, topics.CLOCK, qos.CLOCK)
                           if self.lockstep else None)
         self.diag.add_gauge('sim_time', lambda: f'{self.now_ns * 1e-9:.3f}')
+        # real time: how long after its instant an exposure tick's trigger is out (the cycle's
+        # own lateness, where every frame's latency starts)
+        self._trigger_age = (self.diag.frame_age('trigger_sent')
+                             if not self.lockstep and self.exposure_due is not None else None)
         self.joint_pub = self.create_publisher(JointState, topics.JOINT_STATES, qos.SENSOR)
         self._joint_out = JointStateOut(self.joint_names)
         self._truth_out = BallTruthOut()
@@ -480,13 +484,16 @@ class HardwareNode(Node):
 
     # --- real time ----------------------------------------------------------------------
     def _start_realtime(self) -> None:
-        # Both clocks read together: the wall clock stamps, the steady clock paces.
+        # Both clocks read together: the wall clock stamps, the steady clock paces; and the
+        # timer started at once, so it wakes just after each tick's instant (its phase is its
+        # creation's: the log line and tick 0's first publish before it cost ~2 ms, and every
+        # tick went out that much after its stamp, ahead of every frame's latency).
         self.t0_wall_ns = self.get_clock().now().nanoseconds
         self.pacer = TickPacer(self.tick_ns, time.monotonic_ns())
+        self.create_timer(self.tick_ns * 1e-9, self._realtime_tick, clock=self._steady)
+        self._publish_tick()
         self.get_logger().info(f'all subscribers matched: starting real time, tick 0 at '
                                f'{self.t0_wall_ns * 1e-9:.3f} s (wall clock)')
-        self._publish_tick()
-        self.create_timer(self.tick_ns * 1e-9, self._realtime_tick, clock=self._steady)
 
     def _realtime_torque(self, wall_ns: int) -> np.ndarray:
         """The torque of the period starting at the current tick: the newest fresh command."""
@@ -571,7 +578,8 @@ class HardwareNode(Node):
         balls = self._truth_out.fill(t, active, truth.positions[active],
                                      truth.velocities[active])
         out = []
-        if self.exposure_due is not None and self.exposure_due.take(self.now_ns):
+        trigger = self.exposure_due is not None and self.exposure_due.take(self.now_ns)
+        if trigger:
             # First, both built before either is sent: the camera renders once it has the two,
             # and a frame's latency starts here (the torque loop's joint state follows within
             # ~0.1 ms). Built, not refilled: _last_sent must keep the exposure instant's state.
@@ -587,6 +595,8 @@ class HardwareNode(Node):
         for pub, msg in out:
             pub.publish(msg)
             self._last_sent[pub] = msg
+            if trigger and self._trigger_age is not None and pub is self.exposure_truth_pub:
+                self._trigger_age.at(self.get_clock().now().nanoseconds, t)
 
     def _publish_impacts(self, impacts: list[Impact]) -> None:
         for e in impacts:
