@@ -145,8 +145,6 @@ def test_trajectory_views_equal_the_messages():
             _stamped(s, rng)
         view = cdr_views.BallStateTrajectoryView(serialize_message(msg))
         _same_header(view, msg)
-        assert cdr_views.trajectory_start_ns(serialize_message(msg)) == \
-            to_ns(msg.states[0].header.stamp)
         assert len(view.states) == len(msg.states)
         for got, want in zip(view.states, msg.states):
             _same_header(got, want)
@@ -166,7 +164,6 @@ def test_trajectory_views_equal_the_messages():
         assert deserialize_message(data, JointReferenceTrajectory) == traj
         view = cdr_views.JointReferenceTrajectoryView(data)
         _same_header(view, traj)
-        assert cdr_views.trajectory_start_ns(data) == to_ns(points[0].header.stamp)
         assert len(view.points) == len(points)
         for got, want in zip(view.points, points):
             _same_header(got, want)
@@ -176,5 +173,3 @@ def test_trajectory_views_equal_the_messages():
             assert to_ns(got.source_exposure) == to_ns(want.source_exposure)
     with pytest.raises(ValueError):     # a point count past the end
         cdr_views.JointReferenceTrajectoryView(data[:len(data) // 2])
-    from juggler_msgs.msg import BallStateTrajectory
-    assert cdr_views.trajectory_start_ns(serialize_message(BallStateTrajectory())) is None

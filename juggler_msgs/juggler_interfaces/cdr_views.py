@@ -205,18 +205,6 @@ class BallStateTrajectoryView:
         self.states = [BallStateArrayView(r) for _ in range(r.uint32())]
 
 
-def trajectory_start_ns(data: bytes) -> int | None:
-    """The stamp of a trajectory's first tick (a ``BallStateTrajectory``'s or a
-    ``JointReferenceTrajectory``'s: each tick's message begins with its header), in ns, read
-    without the rest; None for a trajectory without ticks."""
-    r = CdrReader(data)
-    r.header()
-    if r.uint32() == 0:
-        return None
-    stamp = r.time()
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
 class JointReferenceTrajectoryView:
     """``juggler_msgs/JointReferenceTrajectory``: ``points``, a :class:`JointReferenceView` a
     tick."""

@@ -58,11 +58,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from juggler_interfaces import conversions as conv
 from juggler_interfaces import qos, topics
 from juggler_interfaces.ballistics import predict_ball
-from juggler_interfaces.cdr_views import (
-    BallStateTrajectoryView,
-    trajectory_start_ns,
-    view_or_reject,
-)
+from juggler_interfaces.cdr_views import BallStateTrajectoryView, CdrReader, view_or_reject
 from juggler_interfaces.diagnostics import NodeDiagnostics
 from juggler_interfaces.node_main import run_node
 from juggler_interfaces.parameters import describe as _d
@@ -251,13 +247,13 @@ class StereoProcessorNode(Node):
         pending = take_pending(self._priors_sub)
         self.diag.count('in/ball_states', len(pending))
         for data in pending:
-            try:
-                start = trajectory_start_ns(data)
+            try:    # header.stamp: the trajectory's first tick (BallStateTrajectory.msg)
+                begins = to_ns(CdrReader(data).time())
             except ValueError as exc:
                 self.diag.reject('bad_ball_states', f'undecodable ball state trajectory: {exc}')
                 continue
-            self._later_priors.append((-1 if start is None else start, data))
-        chosen = None   # the newest begun by this exposure (an empty one: rejected there)
+            self._later_priors.append((begins, data))
+        chosen = None   # the newest begun by this exposure
         later = self._later_priors
         while later and (later[0][0] <= stamp_ns or len(later) > qos.RECENT.depth):
             chosen = later.popleft()[1]
