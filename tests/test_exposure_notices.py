@@ -108,6 +108,23 @@ def test_notices_count_from_the_first_one_received_on(context):
         obs.node.destroy_node()
 
 
+def test_a_notice_after_its_frames_measurements_is_no_news(context):
+    """A driver may send camera_info after the images: a notice of a frame already measured
+    announces nothing and is no error; the next one counts."""
+    obs = Observer(context)
+    try:
+        obs.node._on_measurements(_frame(0))
+        obs.node._on_notice(_notice(0))
+        obs.node._on_measurements(_frame(1))
+        released = obs.newest_tick()
+        obs.node._on_notice(_notice(1))
+        assert obs.newest_tick() == released and not obs.node.diag.rejected
+        obs.node._on_notice(_notice(2))
+        assert obs.newest_tick() > _exposure(2) + DELAY_NS - 2 * TICK_NS
+    finally:
+        obs.node.destroy_node()
+
+
 def test_a_frame_after_the_ticks_that_needed_it_is_counted(context):
     obs = Observer(context)
     try:

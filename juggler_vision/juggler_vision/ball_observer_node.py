@@ -163,6 +163,7 @@ class BallObserverNode(Node):
         # released burst relied on having (every frame before it in)
         self.notices: deque[int] = deque()
         self.first_notice: int | None = None   # notices after it all came (reliable, ordered)
+        self.newest_notice = -1
         self.released_to = -1
         if self.lockstep and notice_topic:
             self._notice_sub = self.create_subscription(
@@ -210,22 +211,23 @@ class BallObserverNode(Node):
         except ValueError as exc:
             self.diag.reject('bad_exposure_notice', str(exc))
             return
-        newest = self.notices[-1] if self.notices else self.watermark
-        if stamp <= newest:
-            if stamp == newest:      # a resend of a stalled tick, or the frame already in
-                return
-            self.diag.reject('out_of_order_notice', f'exposure notice {stamp * 1e-9:.4f} s '
-                             f'after {newest * 1e-9:.4f} s; expected increasing stamps')
-            return
+        if stamp <= self.newest_notice:
+            if stamp < self.newest_notice:
+                self.diag.reject('out_of_order_notice', f'exposure notice {stamp * 1e-9:.4f} '
+                                 f's after {self.newest_notice * 1e-9:.4f} s; expected '
+                                 f'increasing stamps')
+            return                   # (equal: a resend of a stalled tick)
         lead = stamp - self.get_clock().now().nanoseconds
         if lead > self.max_lead_ns:
             self.diag.reject('future_notice', f'exposure notice stamped {stamp * 1e-9:.4f} s, '
                              f'{lead * 1e-9:.3g} s ahead of the clock')
             return
+        self.newest_notice = stamp
         if self.first_notice is None:
             self.first_notice = stamp
-        self.notices.append(stamp)
-        self._release()
+        if stamp > self.watermark:   # else its frame's measurements are in: nothing new
+            self.notices.append(stamp)
+            self._release()
 
     def _release(self) -> None:
         """Lockstep: publish the states of every tick now decided.
